@@ -1,0 +1,251 @@
+"""Bed generation: random placement above the roughness, DEM settling to static equilibrium, and
+the bed file (NetCDF) every wave run of a sweep starts from."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+import wavebed
+from wavebed.build import buoyant_gravity, granular_model
+from wavebed.config import Case
+from wavebed.dem.model import GranularModel, ParticleSet
+from wavebed.errors import InitialStateError, WavebedError
+
+BED_SECTIONS = ("domain", "grains", "bed", "contact", "fluid")
+
+
+def bed_fingerprint(case: Case) -> str:
+    """Hash of the case sections a bed depends on; a bed made for other values is refused."""
+    data = case.model_dump(mode="json", include=set(BED_SECTIONS))
+    data["bed"].pop("file", None)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def roughness_hemispheres(length: float, diameter: float) -> np.ndarray:
+    """Centres of fixed hemispheres of diameter ``diameter`` densely along z = 0, periodic in x:
+    n = ⌊L/d⌋ of them, evenly spaced (touching when L/d is whole)."""
+    n = int(math.floor(length / diameter + 1e-9))
+    x = (np.arange(n) + 0.5) * (length / n)
+    return np.stack([x, np.zeros(n), np.zeros(n)], axis=1)
+
+
+def initial_grains(case: Case) -> ParticleSet:
+    """Mobile grains on a randomly filled, randomly jittered lattice above the roughness (no two
+    overlap by construction), plus the fixed roughness grains first in the list."""
+    rng = np.random.default_rng(case.bed.seed)
+    g, length = case.grains, case.domain.length
+    count = g.number(length)
+    diameter = g.diameter * (1.0 + g.polydispersity * rng.uniform(-1.0, 1.0, count))
+    d_max = g.diameter * (1.0 + g.polydispersity)
+    spacing = case.bed.placement_spacing * d_max
+    columns = int(math.floor(length / spacing))
+    if columns < 1:
+        raise InitialStateError(f"domain length {length} m is shorter than one placement spacing ({spacing} m)")
+    fill = 0.8
+    rows = int(math.ceil(count / (fill * columns)))
+    bottom = (g.diameter if case.bed.roughness == "hemispheres" else 0.5 * d_max) + 0.5 * spacing
+    top = bottom + (rows - 1) * spacing + 0.5 * d_max
+    if top > case.domain.height:
+        raise InitialStateError(
+            f"{count} grains placed {columns} per row need {rows} rows up to z = {top:.4g} m, above "
+            f"domain.height = {case.domain.height} m: raise the height or lower bed.placement_spacing"
+        )
+    sites = rng.choice(columns * rows, size=count, replace=False)
+    column, row = sites % columns, sites // columns
+    pitch = length / columns
+    jitter = 0.45 * (spacing - d_max)
+    x = (column + 0.5) * pitch + rng.uniform(-jitter, jitter, count)
+    z = bottom + row * spacing + rng.uniform(-jitter, jitter, count)
+    mobile = np.stack([np.mod(x, length), np.zeros(count), z], axis=1)
+    if case.bed.roughness == "hemispheres":
+        fixed = roughness_hemispheres(length, g.diameter)
+    else:
+        fixed = np.zeros((0, 3))
+    position = np.concatenate([fixed, mobile])
+    diameters = np.concatenate([np.full(len(fixed), g.diameter), diameter])
+    is_fixed = np.concatenate([np.ones(len(fixed), bool), np.zeros(count, bool)])
+    return ParticleSet(position=position, diameter=diameters, density=g.density, fixed=is_fixed)
+
+
+@dataclass
+class SettlingResult:
+    model: GranularModel
+    time: float
+    kinetic_energy_ratio: float
+
+
+def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> SettlingResult:
+    """Let the grains fall under their buoyant weight until the kinetic energy criterion holds.
+
+    Equilibrium: E_k < tol · N m g' d, checked every ``bed.check_interval``, after the grains
+    have first started to fall (E_k rose above the threshold).
+    """
+    gravity = buoyant_gravity(case) if case.bed.buoyancy else case.fluid.gravity
+    model = granular_model(case, particles, gravity=gravity, background_damping=case.bed.settling_damping)
+    dt = case.time.dt
+    mobile = ~particles.fixed
+    scale = float(np.sum(particles.mass[mobile]) * gravity * case.grains.diameter)
+    threshold = case.bed.kinetic_energy_tolerance * scale
+    chunk = max(1, int(round(case.bed.check_interval / dt)))
+    model.compute_forces(dt)
+    time, moving, ratio = 0.0, False, math.inf
+    steps = 0
+    while time < case.bed.max_settling_time:
+        for _ in range(max(1, chunk // case.time.check_interval)):
+            model.step(dt, min(chunk, case.time.check_interval))
+            steps += min(chunk, case.time.check_interval)
+            model.check_health(dt, steps * dt, steps, case.time.max_overlap)
+        time = steps * dt
+        energy = model.kinetic_energy()
+        ratio = energy / scale
+        if progress:
+            print(f"\rsettling: t = {time:.3f} s, E_k / (N m g' d) = {ratio:.3e}", end="", file=sys.stderr)
+        if energy > threshold:
+            moving = True
+        elif moving:
+            break
+    if progress:
+        print(file=sys.stderr)
+    if ratio >= case.bed.kinetic_energy_tolerance:
+        raise WavebedError(
+            f"the bed did not settle within bed.max_settling_time = {case.bed.max_settling_time} s: "
+            f"E_k / (N m g' d) = {ratio:.3e} > bed.kinetic_energy_tolerance = {case.bed.kinetic_energy_tolerance:.1e}"
+        )
+    return SettlingResult(model, time, ratio)
+
+
+def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float) -> float:
+    """Mean over x-bins one grain wide of the highest grain top z + d/2 [m]: the bed surface."""
+    d = float(np.median(diameter[mobile]))
+    bins = max(1, int(length // d))
+    index = np.clip((position[mobile, 0] / length * bins).astype(int), 0, bins - 1)
+    tops = np.full(bins, -np.inf)
+    np.maximum.at(tops, index, position[mobile, 2] + 0.5 * diameter[mobile])
+    return float(np.mean(tops[np.isfinite(tops)]))
+
+
+def solid_fraction(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, z_low: float, z_high: float) -> float:
+    """Area fraction of discs (the grains' x–z sections) in the slab z_low < z < z_high."""
+    r = 0.5 * diameter[mobile]
+    z = position[mobile, 2]
+    lo = np.clip(z_low - z, -r, r)
+    hi = np.clip(z_high - z, -r, r)
+
+    def segment(a):  # area of a disc of radius r below height a from its centre
+        return r * r * np.arcsin(a / r) + a * np.sqrt(r * r - a * a) + 0.5 * math.pi * r * r
+
+    return float(np.sum(segment(hi) - segment(lo)) / (length * (z_high - z_low)))
+
+
+def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
+    """Write a settled bed as NetCDF: grains, contact springs, and how it was made."""
+    model = result.model
+    i, j, history = model.contacts()
+    position = model.positions()
+    mobile = model.mobile
+    walls = len(model.box.walls)
+    surface = bed_surface_height(position, model.diameter, mobile, model.box.length_x)
+    ds = xr.Dataset(
+        {
+            "position": (("particle", "spatial"), position, {"units": "m", "long_name": "grain centre"}),
+            "velocity": (("particle", "spatial"), model.velocities(), {"units": "m s-1", "long_name": "grain velocity"}),
+            "angular_velocity": (("particle", "spatial"), model.angular_velocities(), {"units": "rad s-1", "long_name": "grain angular velocity"}),
+            "diameter": (("particle",), model.diameter, {"units": "m", "long_name": "grain diameter"}),
+            "density": (("particle",), np.full(model.count, case.grains.density), {"units": "kg m-3", "long_name": "grain density"}),
+            "fixed": (("particle",), (~mobile).astype("i1"), {"long_name": "fixed grain (bed roughness) flag", "flag_values": np.array([0, 1], "i1"), "flag_meanings": "mobile fixed"}),
+            "contact_i": (("contact",), i, {"long_name": "first grain of a contact"}),
+            "contact_j": (("contact",), j, {"long_name": "second grain of a contact"}),
+            "contact_spring": (("contact", "spatial"), history, {"units": "m", "long_name": "tangential spring of a contact"}),
+            "wall_spring": (("particle", "wall", "spatial"), model.wall_history.numpy().reshape(model.count, walls, 3), {"units": "m", "long_name": "tangential spring of a grain-wall contact"}),
+        },
+        coords={"spatial": ["x", "y", "z"]},
+        attrs={
+            "Conventions": "CF-1.10",
+            "title": "wavebed settled bed",
+            "source": f"wavebed {wavebed.__version__}",
+            "fingerprint": bed_fingerprint(case),
+            "domain_length": model.box.length_x,
+            "settling_time": result.time,
+            "kinetic_energy_ratio": result.kinetic_energy_ratio,
+            "bed_surface_height": surface,
+            "bed_surface_height_units": "m",
+            "case": json.dumps(case.model_dump(mode="json", include=set(BED_SECTIONS))),
+        },
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    ds.to_netcdf(tmp)
+    tmp.replace(path)
+
+
+@dataclass
+class Bed:
+    particles: ParticleSet
+    contact_i: np.ndarray
+    contact_j: np.ndarray
+    contact_spring: np.ndarray
+    wall_spring: np.ndarray
+    surface_height: float
+
+
+def load_bed(path: Path, case: Case | None = None) -> Bed:
+    """Read a bed file; with ``case``, refuse a bed made for different grains, domain or contacts."""
+    path = Path(path)
+    if not path.exists():
+        raise WavebedError(f"bed file {path} does not exist: make it with `wavebed bed CASE.toml`")
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    if case is not None and ds.attrs.get("fingerprint") != bed_fingerprint(case):
+        made_for = json.loads(ds.attrs.get("case", "{}"))
+        now = case.model_dump(mode="json", include=set(BED_SECTIONS))
+        changed = [
+            f"{section}.{key}"
+            for section in BED_SECTIONS
+            for key in sorted(set(now.get(section, {})) | set(made_for.get(section, {})))
+            if key != "file" and now.get(section, {}).get(key) != made_for.get(section, {}).get(key)
+        ]
+        raise WavebedError(
+            f"bed file {path} was made for another case (differs in: {', '.join(changed) or 'unknown'}); "
+            "run `wavebed bed` again"
+        )
+    particles = ParticleSet(
+        position=ds.position.values,
+        diameter=ds.diameter.values,
+        density=ds.density.values,
+        fixed=ds.fixed.values.astype(bool),
+        velocity=ds.velocity.values,
+        angular_velocity=ds.angular_velocity.values,
+    )
+    return Bed(
+        particles,
+        ds.contact_i.values.astype(np.int32),
+        ds.contact_j.values.astype(np.int32),
+        ds.contact_spring.values.reshape(-1, 3),
+        ds.wall_spring.values,
+        float(ds.attrs["bed_surface_height"]),
+    )
+
+
+def model_from_bed(case: Case, bed: Bed, *, gravity: float) -> GranularModel:
+    """A model starting from a saved bed, its contact springs included."""
+    model = granular_model(case, bed.particles, gravity=gravity)
+    model.set_contacts(bed.contact_i, bed.contact_j, bed.contact_spring)
+    if bed.wall_spring.shape == (model.count, len(model.box.walls), 3):
+        model.wall_history.assign(bed.wall_spring.reshape(-1, 3))
+    return model
+
+
+def make_bed(case: Case, path: Path | None = None, *, progress: bool = False) -> tuple[Path, SettlingResult]:
+    """Place, settle and save the bed of ``case`` (to ``bed.file`` unless ``path`` is given)."""
+    path = Path(path) if path is not None else case.bed_path()
+    result = settle(case, initial_grains(case), progress=progress)
+    save_bed(path, case, result)
+    return path, result

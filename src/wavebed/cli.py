@@ -1,0 +1,155 @@
+"""The ``wavebed`` command: init, check, bed, run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from wavebed import units
+from wavebed.errors import CaseFileError, InstabilityError, WavebedError
+
+EXIT_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 2, 3, 130
+
+
+def _steepness(text: str) -> float:
+    try:
+        return units.to_si(text, units.DIMENSIONLESS)
+    except units.UnitError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def _load(args):
+    from wavebed.config import load_case
+
+    case = load_case(args.case)
+    if getattr(args, "device", None):
+        case.device = args.device
+    return case
+
+
+def cmd_init(args) -> int:
+    from wavebed.presets import describe_waves, preset_case, presets, render_case
+
+    if args.list:
+        for name in presets:
+            print(f"{name}: {presets[name]['description']}")
+        return 0
+    if args.preset is None or args.case is None:
+        print("error: give a preset and a case file name (wavebed init oda1995-a case.toml)", file=sys.stderr)
+        return EXIT_INPUT
+    path = Path(args.case)
+    if path.exists() and not args.force:
+        print(f"error: {path} exists; use --force to overwrite it", file=sys.stderr)
+        return EXIT_INPUT
+    case = preset_case(args.preset, args.steepness)
+    summary = describe_waves(case)
+    path.write_text(render_case(case, f"wavebed case from preset {args.preset!r}\n{summary}"))
+    print(f"wrote {path}\n{summary}")
+    return 0
+
+
+def cmd_check(args) -> int:
+    from wavebed.bed import initial_grains
+    from wavebed.build import buoyant_gravity, granular_model
+    from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
+    from wavebed.presets import describe_waves
+
+    case = _load(args)
+    c, m = case.contact, case.grains.density * 3.141592653589793 * case.grains.diameter**3 / 6
+    for label, mass in (("grain-grain", effective_mass(m, m)), ("grain-wall", effective_mass(m))):
+        t_c = contact_duration(c.normal_stiffness, c.normal_damping, mass)
+        e = restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
+        print(f"{label}: contact time {t_c * 1e3:.3f} ms = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
+    particles = initial_grains(case)
+    granular_model(case, particles, gravity=buoyant_gravity(case))
+    print(f"{int((~particles.fixed).sum())} mobile grains, {int(particles.fixed.sum())} fixed; {describe_waves(case)}")
+    print(f"{args.case}: valid")
+    return 0
+
+
+def cmd_bed(args) -> int:
+    from wavebed.bed import make_bed, solid_fraction, bed_surface_height
+
+    case = _load(args)
+    path, result = make_bed(case, Path(args.output) if args.output else None, progress=not args.quiet)
+    m = result.model
+    surface = bed_surface_height(m.positions(), m.diameter, m.mobile, m.box.length_x)
+    d = case.grains.diameter
+    phi = solid_fraction(m.positions(), m.diameter, m.mobile, m.box.length_x, 1.5 * d, surface - 1.5 * d)
+    print(
+        f"wrote {path}: settled in {result.time:.3f} s simulated (E_k ratio {result.kinetic_energy_ratio:.2e}), "
+        f"surface at z = {surface * 1e3:.2f} mm = {surface / d:.2f} d, solid (area) fraction {phi:.3f}"
+    )
+    return 0
+
+
+def cmd_run(args) -> int:
+    from wavebed.bed import make_bed
+    from wavebed.run import run_case
+
+    case = _load(args)
+    if args.end_time is not None:
+        case.time.end_time = units.to_si(args.end_time, units.TIME)
+    output = Path(args.output)
+    restart = None
+    if args.restart is not None:
+        restart = Path(args.restart) if args.restart != "latest" else output
+    if restart is None and not case.bed_path().exists():
+        print(f"no bed file {case.bed_path()}: making it first (wavebed bed)", file=sys.stderr)
+        make_bed(case, progress=not args.quiet)
+    try:
+        simulation = run_case(case, output, restart=restart, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted; checkpoint written in {output / 'checkpoints'}; continue with --restart", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s; output in {output}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="wavebed", description="Sand grains moved by water waves, grain by grain.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    p = commands.add_parser("init", help="write an annotated case file from a preset")
+    p.add_argument("preset", nargs="?", help="preset name (see --list)")
+    p.add_argument("case", nargs="?", help="case file to write")
+    p.add_argument("--steepness", type=_steepness, help="wave steepness H/L, e.g. 1/20")
+    p.add_argument("--list", action="store_true", help="list the presets")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    p.set_defaults(handler=cmd_init)
+
+    p = commands.add_parser("check", help="validate a case file and print its derived numbers")
+    p.add_argument("case")
+    p.add_argument("--device")
+    p.set_defaults(handler=cmd_check)
+
+    p = commands.add_parser("bed", help="place and settle the bed, write the bed file")
+    p.add_argument("case")
+    p.add_argument("-o", "--output", help="bed file (default: bed.file of the case)")
+    p.add_argument("--device", help="cpu or cuda (overrides the case)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(handler=cmd_bed)
+
+    p = commands.add_parser("run", help="run a case into an output folder")
+    p.add_argument("case")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--restart", nargs="?", const="latest", help="continue from the latest checkpoint of the output folder, or from a given checkpoint file")
+    p.add_argument("--end-time", help="override time.end_time, e.g. '0.5 s'")
+    p.add_argument("--device", help="cpu or cuda (overrides the case)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(handler=cmd_run)
+
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except InstabilityError as error:
+        print(f"error: the run went unstable: {error}\nthe last good checkpoint is kept", file=sys.stderr)
+        return EXIT_UNSTABLE
+    except (CaseFileError, WavebedError, units.UnitError, FileNotFoundError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,323 @@
+"""Case files: TOML, validated on load into typed, SI-valued objects.
+
+Every quantity may be written as a plain number (SI) or as ``"value unit"``; see
+:mod:`wavebed.units`. An unknown key or a bad value is a :class:`~wavebed.errors.CaseFileError`
+that names the key, the value given and what is allowed. ``docs/case-file.md`` documents every key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
+
+from wavebed import units
+from wavebed.errors import CaseFileError
+from wavebed.output import output_writers
+from wavebed.physics.contact import damping_models, normal_models, tangential_models
+
+
+class SIUnit(str):
+    """Marks a field's SI unit (used by the annotated case writer and the reference docs)."""
+
+
+def _quantity(dimension: units.Dimension):
+    def convert(value: Any) -> Any:
+        try:
+            return units.to_si(value, dimension)
+        except units.UnitError as error:
+            raise ValueError(str(error)) from None
+
+    return BeforeValidator(convert)
+
+
+Length = Annotated[float, _quantity(units.LENGTH), Field(gt=0), SIUnit("m")]
+Time = Annotated[float, _quantity(units.TIME), Field(gt=0), SIUnit("s")]
+Density = Annotated[float, _quantity(units.DENSITY), Field(gt=0), SIUnit("kg/m^3")]
+Stiffness = Annotated[float, _quantity(units.STIFFNESS), Field(gt=0), SIUnit("N/m")]
+Damping = Annotated[float, _quantity(units.DAMPING), Field(ge=0), SIUnit("kg/s")]
+Rate = Annotated[float, _quantity(units.RATE), Field(ge=0), SIUnit("1/s")]
+Acceleration = Annotated[float, _quantity(units.ACCELERATION), Field(gt=0), SIUnit("m/s^2")]
+KinematicViscosity = Annotated[float, _quantity(units.KINEMATIC_VISCOSITY), Field(gt=0), SIUnit("m^2/s")]
+Ratio = Annotated[float, _quantity(units.DIMENSIONLESS), SIUnit("1")]
+
+
+def _registered(registry):
+    def check(value: Any) -> Any:
+        if value not in registry:
+            raise ValueError(f"unknown {registry.kind} {value!r}; known: {', '.join(registry.names())}")
+        return value
+
+    return BeforeValidator(check)
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, use_attribute_docstrings=True)
+
+
+class DomainConfig(Section):
+    """The vertical x–z slice the grains live in."""
+
+    length: Length = 0.20
+    """Length of the domain along the wave, x."""
+    height: Length = 0.10
+    """Height of the domain, z; a grain above it stops the run."""
+    periodic_x: bool = True
+    """Grains leaving through x = L re-enter at x = 0 with their velocity; if false, walls at x = 0 and x = L."""
+
+
+class GrainsConfig(Section):
+    """The mobile grains: spheres whose centres move in the x–z plane."""
+
+    diameter: Length = 2.0e-3
+    """Grain diameter d (the mean one when polydisperse)."""
+    density: Density = 2650.0
+    """Grain density ρ_s (quartz: 2650)."""
+    count: int | None = Field(default=None, gt=0)
+    """Number of mobile grains; give this or `layers`."""
+    layers: float | None = Field(default=None, gt=0)
+    """Number of grain layers instead of `count`: count = layers × length / diameter."""
+    polydispersity: Annotated[float, Field(ge=0, lt=0.5)] = 0.0
+    """Diameters are drawn uniformly from d (1 ± polydispersity); 0 for one size."""
+
+    @model_validator(mode="after")
+    def _count_or_layers(self) -> "GrainsConfig":
+        if (self.count is None) == (self.layers is None):
+            raise ValueError("give exactly one of 'count' and 'layers'")
+        return self
+
+    def number(self, domain_length: float) -> int:
+        if self.count is not None:
+            return self.count
+        return int(round(self.layers * domain_length / self.diameter))
+
+
+class BedConfig(Section):
+    """How the settled bed is made and where it is kept."""
+
+    roughness: Literal["hemispheres", "flat"] = "hemispheres"
+    """"hemispheres": fixed hemispheres of the grain diameter densely along z = 0; "flat": a plane wall."""
+    file: str = "bed.nc"
+    """Bed file, relative to the case file: written by `wavebed bed`, read by `wavebed run`."""
+    seed: int = 1
+    """Seed of the random placement: the same seed gives the same bed."""
+    placement_spacing: Annotated[float, Field(gt=1.0, le=3.0)] = 1.3
+    """Grains start on a randomly jittered, randomly filled lattice of this spacing × the largest diameter."""
+    buoyancy: bool = True
+    """Settle under the buoyant weight, gravity × (1 − ρ_f/ρ_s), as in still water."""
+    settling_damping: Rate = 20.0
+    """Rate c of a drag −c m v that acts only while settling; stands in for the water (gravity × (1 − ρ_f/ρ_s) / w_s ≈ 21 1/s for 2 mm quartz)."""
+    kinetic_energy_tolerance: Annotated[float, Field(gt=0)] = 1.0e-10
+    """Static equilibrium is reached when the total kinetic energy < tolerance × N m g' d."""
+    max_settling_time: Time = 5.0
+    """Stop with an error if equilibrium is not reached by this simulated time."""
+    check_interval: Time = 0.01
+    """Simulated time between evaluations of the kinetic-energy criterion."""
+
+
+class ContactConfig(Section):
+    """The contact law (grain–grain, grain–hemisphere and grain–wall alike): sub-models and constants."""
+
+    normal: Annotated[str, _registered(normal_models), normal_models] = "hooke"
+    """Elastic normal sub-model."""
+    damping: Annotated[str, _registered(damping_models), damping_models] = "viscous"
+    """Normal damping sub-model."""
+    tangential: Annotated[str, _registered(tangential_models), tangential_models] = "history"
+    """Tangential sub-model."""
+    normal_stiffness: Stiffness = 100.0
+    """Normal spring constant k_n (the paper's 1.0e5 dyn/cm)."""
+    tangential_stiffness: Stiffness = 25.0
+    """Tangential spring constant k_t (the paper's 2.5e4 dyn/cm)."""
+    normal_damping: Damping = 5.0e-3
+    """Normal dashpot η_n (the paper's 5.0 g/s)."""
+    tangential_damping: Damping = 2.5e-3
+    """Tangential dashpot η_t (the paper's 2.5 g/s)."""
+    friction: Annotated[float, Field(ge=0)] = math.tan(math.radians(30.0))
+    """Coulomb friction coefficient μ (the paper's tan 30°)."""
+
+
+class FluidConfig(Section):
+    """The water."""
+
+    density: Density = 1000.0
+    """Fluid density ρ_f."""
+    kinematic_viscosity: KinematicViscosity = 1.0e-6
+    """Kinematic viscosity ν."""
+    gravity: Acceleration = 9.81
+    """Gravitational acceleration g (acts in −z)."""
+
+
+class WavesConfig(Section):
+    """The waves over the bed."""
+
+    theory: Literal["linear"] = "linear"
+    """Wave theory imposed above the bed."""
+    depth: Length = 0.05
+    """Still-water depth h above the bed surface."""
+    period: Time = 2.0
+    """Wave period T."""
+    steepness: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=0, lt=0.2), SIUnit("1")] = 0.05
+    """Wave steepness H/L; the height H follows from the dispersion relation. "1/20" is accepted."""
+
+
+class CouplingConfig(Section):
+    """How grains and fluid act on each other."""
+
+    mode: Literal["none"] = "none"
+    """"none": grains alone, under the buoyant weight (the coupled fluid is not in this version)."""
+
+
+class TimeConfig(Section):
+    """Time stepping and the checks that stop an unstable run."""
+
+    dt: Time = 1.0e-5
+    """Time step, shared by grains and fluid."""
+    end_time: Time = 2.0
+    """Simulated time at which `wavebed run` stops."""
+    steps_per_contact: Annotated[float, Field(ge=3.2)] = 20.0
+    """Refuse a dt that resolves the shortest contact in fewer steps (velocity Verlet is unstable below π)."""
+    neighbor_skin: Annotated[float, Field(gt=0, le=2)] = 0.2
+    """Verlet skin, in units of the largest grain diameter."""
+    check_interval: int = Field(default=100, gt=0)
+    """Steps between checks for NaN, runaway overlap and grains outrunning the skin."""
+    max_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.25
+    """Runaway overlap, in units of the smaller diameter of the pair."""
+
+
+class CheckpointConfig(Section):
+    """Restart files."""
+
+    interval: Time | None = 0.5
+    """Simulated time between checkpoints (also written at the end and on Ctrl-C)."""
+    wall_time_interval: Time | None = None
+    """Wall-clock time between checkpoints (either or both)."""
+    keep: int = Field(default=2, ge=1)
+    """How many of the latest checkpoints to keep."""
+
+
+class OutputConfig(Section):
+    """What the run writes, and how often."""
+
+    interval: Time = 0.05
+    """Simulated time between particle snapshots."""
+    formats: list[Annotated[str, _registered(output_writers), output_writers]] = ["netcdf", "vtk"]
+    """Particle output formats: "netcdf" (particles.nc, for analysis), "vtk" (.vtp + .pvd, for ParaView)."""
+    checkpoint: CheckpointConfig = CheckpointConfig()
+    """Restart files."""
+
+
+class Case(Section):
+    """A whole case file."""
+
+    name: str = "case"
+    """Short name of the case (used in output attributes)."""
+    description: str = ""
+    """Free text."""
+    device: str = "cpu"
+    """Where the kernels run: "cpu" or "cuda" (or "cuda:N")."""
+    domain: DomainConfig = DomainConfig()
+    grains: GrainsConfig = GrainsConfig(layers=6)
+    bed: BedConfig = BedConfig()
+    contact: ContactConfig = ContactConfig()
+    fluid: FluidConfig = FluidConfig()
+    waves: WavesConfig = WavesConfig()
+    coupling: CouplingConfig = CouplingConfig()
+    time: TimeConfig = TimeConfig()
+    output: OutputConfig = OutputConfig()
+
+    _source: Path | None = PrivateAttr(default=None)
+
+    @property
+    def source(self) -> Path | None:
+        """The case file this case was read from (bed files are relative to it)."""
+        return self._source
+
+    @source.setter
+    def source(self, path: Path | None) -> None:
+        self._source = path
+
+    def bed_path(self) -> Path:
+        path = Path(self.bed.file)
+        if not path.is_absolute() and self.source is not None:
+            path = self.source.parent / path
+        return path
+
+
+def _allowed(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Keys allowed in the section at ``loc`` (for error messages)."""
+    for key in loc[:-1]:
+        field = model.model_fields.get(str(key))
+        annotation = getattr(field, "annotation", None)
+        if not (isinstance(annotation, type) and issubclass(annotation, BaseModel)):
+            return []
+        model = annotation
+    return sorted(model.model_fields)
+
+
+def _lookup(data: Any, loc: tuple) -> Any:
+    for key in loc:
+        if isinstance(data, dict) and key in data:
+            data = data[key]
+        elif isinstance(data, list) and isinstance(key, int) and key < len(data):
+            data = data[key]
+        else:
+            return None
+    return data
+
+
+def format_validation_error(error: ValidationError, data: dict, origin: str) -> str:
+    lines = [f"{origin}: invalid case file"]
+    for item in error.errors():
+        loc = tuple(k for k in item["loc"] if k not in ("function-after",))
+        key = ".".join(str(k) for k in loc) or "(top level)"
+        if item["type"] == "extra_forbidden":
+            allowed = ", ".join(_allowed(Case, loc)) or "none"
+            section = ".".join(str(k) for k in loc[:-1]) or "top level"
+            lines.append(f"  unknown key '{key}' (value {item['input']!r}); allowed in [{section}]: {allowed}")
+        else:
+            value = _lookup(data, loc)
+            message = item["msg"].removeprefix("Value error, ")
+            shown = f" = {value!r}" if value is not None else ""
+            lines.append(f"  {key}{shown}: {message}")
+    return "\n".join(lines)
+
+
+def case_from_dict(data: dict, origin: str = "case") -> Case:
+    try:
+        return Case.model_validate(data)
+    except ValidationError as error:
+        raise CaseFileError(format_validation_error(error, data, origin)) from None
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise CaseFileError(f"{path}: cannot read the case file ({error.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise CaseFileError(f"{path}: not valid TOML: {error}") from None
+    case = case_from_dict(data, str(path))
+    case.source = path.resolve()
+    return case
+
+
+def set_value(case: Case, dotted_key: str, value: Any) -> Case:
+    """A copy of ``case`` with one key changed (``waves.steepness``), validated like the file."""
+    data = case.model_dump(mode="json")
+    *sections, last = dotted_key.split(".")
+    target = data
+    for section in sections:
+        if not isinstance(target.get(section), dict):
+            raise CaseFileError(f"unknown section '{section}' in key '{dotted_key}'")
+        target = target[section]
+    target[last] = value
+    new = case_from_dict(data, f"--set {dotted_key}")
+    new.source = case.source
+    return new

@@ -1,0 +1,240 @@
+"""Warp kernels of the grain model: neighbour list, contact forces, velocity-Verlet integration.
+
+Every kernel runs unchanged on the CPU and on CUDA. The force kernel is generated per contact law
+(:func:`make_force_kernel`) so that the law's sub-models are inlined at compile time.
+
+Conventions: grain ``i`` stores in its neighbour list only partners ``j > i`` (a half list), so each
+pair is evaluated once and Newton's third law holds to round-off; forces are accumulated with
+atomic adds. Positions are wrapped into [0, L) in a periodic x, and every pair distance uses the
+minimum image, which needs L > 2 × cut-off (checked by the model).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+from wavebed.physics.contact import ContactParameters
+
+f64 = wp.float64
+vec3 = wp.vec3d
+
+
+@wp.struct
+class Domain:
+    """Geometry and body forces seen by the kernels."""
+
+    length_x: wp.float64  # periodic length in x [m]
+    periodic_x: wp.int32  # 1 if x is periodic
+    gravity: wp.vec3d  # body acceleration on every mobile grain [m/s²]
+    background_damping: wp.float64  # rate c of a drag −c m v [1/s], used only to settle a bed
+
+
+@wp.func
+def minimum_image(dx: vec3, domain: Domain) -> vec3:
+    if domain.periodic_x != 0:
+        dx = vec3(dx[0] - domain.length_x * wp.round(dx[0] / domain.length_x), dx[1], dx[2])
+    return dx
+
+
+@wp.kernel
+def build_neighbor_list(
+    grid: wp.uint64,
+    x: wp.array(dtype=vec3),
+    radius: wp.array(dtype=f64),
+    fixed: wp.array(dtype=wp.int32),
+    skin: f64,
+    search_radius: f64,
+    domain: Domain,
+    old_count: wp.array(dtype=wp.int32),
+    old_neighbors: wp.array(dtype=wp.int32),
+    old_history: wp.array(dtype=vec3),
+    old_capacity: wp.int32,
+    capacity: wp.int32,
+    count: wp.array(dtype=wp.int32),
+    neighbors: wp.array(dtype=wp.int32),
+    history: wp.array(dtype=vec3),
+    x_reference: wp.array(dtype=vec3),
+    most_neighbors: wp.array(dtype=wp.int32),
+):
+    """Half Verlet list: j > i within R_i + R_j + skin, carrying each pair's tangential history
+    over from the previous list; not both fixed. Counts beyond ``capacity`` are reported through
+    ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently."""
+    i = wp.tid()
+    xi = x[i]
+    x_reference[i] = xi
+    n = int(0)
+    shifts = int(0)
+    if domain.periodic_x != 0:
+        shifts = 1
+    for s in range(-shifts, shifts + 1):
+        shift = vec3(f64(float(s)) * domain.length_x, f64(0.0), f64(0.0))
+        centre = xi + shift
+        # only images that can reach the domain are searched
+        if s != 0 and (centre[0] < -search_radius or centre[0] > domain.length_x + search_radius):
+            continue
+        query = wp.hash_grid_query(grid, centre, search_radius)
+        j = int(0)
+        while wp.hash_grid_query_next(query, j):
+            if j <= i:
+                continue
+            if fixed[i] != 0 and fixed[j] != 0:
+                continue
+            # the unwrapped distance to this image decides, so a partner is taken from one image only
+            gap = wp.length(x[j] - centre) - radius[i] - radius[j]
+            if gap < skin:
+                if n < capacity:
+                    carried = vec3(f64(0.0))
+                    for k in range(old_count[i]):
+                        if k < old_capacity:
+                            if old_neighbors[i * old_capacity + k] == j:
+                                carried = old_history[i * old_capacity + k]
+                    neighbors[i * capacity + n] = j
+                    history[i * capacity + n] = carried
+                n += 1
+    count[i] = n
+    wp.atomic_max(most_neighbors, 0, n)
+
+
+def make_force_kernel(contact_law):
+    """Force and torque on every grain from its contacts, the walls and the body forces."""
+
+    @wp.kernel(module="unique")
+    def compute_forces(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        omega: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        mass: wp.array(dtype=f64),
+        fixed: wp.array(dtype=wp.int32),
+        external_force: wp.array(dtype=vec3),
+        count: wp.array(dtype=wp.int32),
+        neighbors: wp.array(dtype=wp.int32),
+        history: wp.array(dtype=vec3),
+        capacity: wp.int32,
+        wall_point: wp.array(dtype=vec3),
+        wall_normal: wp.array(dtype=vec3),
+        wall_history: wp.array(dtype=vec3),
+        grain_contact: ContactParameters,
+        wall_contact: ContactParameters,
+        domain: Domain,
+        dt: f64,
+        force: wp.array(dtype=vec3),
+        torque: wp.array(dtype=vec3),
+        overlap_ratio: wp.array(dtype=f64),
+    ):
+        i = wp.tid()
+        xi = x[i]
+        ri = radius[i]
+        vi = v[i]
+        wi = omega[i]
+        fi = vec3(f64(0.0))
+        ti = vec3(f64(0.0))
+        worst = f64(0.0)
+        for k in range(count[i]):
+            slot = i * capacity + k
+            j = neighbors[slot]
+            rj = radius[j]
+            dx = minimum_image(x[j] - xi, domain)
+            distance = wp.length(dx)
+            delta = ri + rj - distance
+            if delta > f64(0.0):
+                n = dx / distance
+                v_rel = vi - v[j] + wp.cross(wi, ri * n) + wp.cross(omega[j], rj * n)
+                f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
+                history[slot] = xi_new
+                fi += f
+                ti += wp.cross(ri * n, f)
+                wp.atomic_sub(force, j, f)
+                wp.atomic_add(torque, j, wp.cross(rj * n, f))
+                worst = wp.max(worst, delta / (f64(2.0) * wp.min(ri, rj)))
+            else:
+                history[slot] = vec3(f64(0.0))
+        if fixed[i] == 0:
+            walls = wall_point.shape[0]
+            for w in range(walls):
+                slot = i * walls + w
+                delta = ri - wp.dot(xi - wall_point[w], wall_normal[w])
+                if delta > f64(0.0):
+                    n = -wall_normal[w]
+                    v_rel = vi + wp.cross(wi, ri * n)
+                    f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
+                    wall_history[slot] = xi_new
+                    fi += f
+                    ti += wp.cross(ri * n, f)
+                    worst = wp.max(worst, delta / (f64(2.0) * ri))
+                else:
+                    wall_history[slot] = vec3(f64(0.0))
+            fi += mass[i] * (domain.gravity - domain.background_damping * vi) + external_force[i]
+        wp.atomic_add(force, i, fi)
+        wp.atomic_add(torque, i, ti)
+        overlap_ratio[i] = worst
+
+    return compute_forces
+
+
+@wp.kernel
+def kick_drift(
+    x: wp.array(dtype=vec3),
+    v: wp.array(dtype=vec3),
+    omega: wp.array(dtype=vec3),
+    force: wp.array(dtype=vec3),
+    torque: wp.array(dtype=vec3),
+    inverse_mass: wp.array(dtype=f64),
+    inverse_inertia: wp.array(dtype=f64),
+    x_reference: wp.array(dtype=vec3),
+    half_skin: f64,
+    domain: Domain,
+    dt: f64,
+    rebuild: wp.array(dtype=wp.int32),
+):
+    """First half of a velocity-Verlet step: half kick with the old forces, full drift, wrap into
+    the periodic box, flag a neighbour-list rebuild once any grain has moved half the skin; then
+    clear the force accumulators for the next force evaluation."""
+    i = wp.tid()
+    half = f64(0.5) * dt
+    vi = v[i] + half * inverse_mass[i] * force[i]
+    v[i] = vi
+    omega[i] = omega[i] + half * inverse_inertia[i] * torque[i]
+    xi = x[i] + dt * vi
+    if domain.periodic_x != 0:
+        xi = vec3(xi[0] - domain.length_x * wp.floor(xi[0] / domain.length_x), xi[1], xi[2])
+    x[i] = xi
+    if wp.length(minimum_image(xi - x_reference[i], domain)) > half_skin:
+        rebuild[0] = 1
+    force[i] = vec3(f64(0.0))
+    torque[i] = vec3(f64(0.0))
+
+
+@wp.kernel
+def kick(
+    v: wp.array(dtype=vec3),
+    omega: wp.array(dtype=vec3),
+    force: wp.array(dtype=vec3),
+    torque: wp.array(dtype=vec3),
+    inverse_mass: wp.array(dtype=f64),
+    inverse_inertia: wp.array(dtype=f64),
+    dt: f64,
+):
+    """Second half kick of velocity Verlet with the new forces."""
+    i = wp.tid()
+    half = f64(0.5) * dt
+    v[i] = v[i] + half * inverse_mass[i] * force[i]
+    omega[i] = omega[i] + half * inverse_inertia[i] * torque[i]
+
+
+@wp.kernel
+def set_contact_history(
+    pair_i: wp.array(dtype=wp.int32),
+    pair_j: wp.array(dtype=wp.int32),
+    pair_history: wp.array(dtype=vec3),
+    count: wp.array(dtype=wp.int32),
+    neighbors: wp.array(dtype=wp.int32),
+    capacity: wp.int32,
+    history: wp.array(dtype=vec3),
+):
+    """Put saved tangential springs (from a bed file) into the slots of the current list."""
+    c = wp.tid()
+    i = pair_i[c]
+    for k in range(count[i]):
+        if neighbors[i * capacity + k] == pair_j[c]:
+            history[i * capacity + k] = pair_history[c]

@@ -1,0 +1,540 @@
+"""The grain model: state of every grain and ``step(dt)``; no clock, no output (see simulation).
+
+Time integration is velocity Verlet (kick–drift–kick, as LAMMPS ``nve/sphere``):
+
+    v(t+Δt/2) = v(t) + Δt F(t)/2m;   x(t+Δt) = x(t) + Δt v(t+Δt/2);
+    F(t+Δt) = F(x(t+Δt), v(t+Δt/2));  v(t+Δt) = v(t+Δt/2) + Δt F(t+Δt)/2m,
+
+and the same for the angular velocity with the torque and I = (2/5) m R². For conservative forces
+it is second order and symplectic (energy error bounded, no drift); a linear contact of angular
+frequency ω = √(k/m_eff) is stable for ω Δt < 2, i.e. more than π steps per contact time. Velocity
+dependent (damping, friction) forces are evaluated with the half-step velocity, which makes them
+first order; wavebed therefore asks for at least 20 steps per contact (see ``check_time_step``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from wavebed.dem import kernels
+from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
+from wavebed.physics.contact import (
+    ContactParameters,
+    contact_duration,
+    effective_mass,
+    make_contact_law,
+)
+
+vec3 = wp.vec3d
+
+INITIAL_OVERLAP_TOLERANCE = 0.01
+"""Largest overlap, as a fraction of the smaller diameter, accepted in an initial state: a settled
+bed carries contact overlaps of order m g' × layers / k_n (0.2 % of d in the paper's bed)."""
+
+
+@dataclass
+class ParticleSet:
+    """Grains on the host, SI units. Fixed grains (bed roughness) never move."""
+
+    position: np.ndarray  # (N, 3) m
+    diameter: np.ndarray  # (N,) m
+    density: np.ndarray  # (N,) kg/m³
+    fixed: np.ndarray  # (N,) bool
+    velocity: np.ndarray | None = None  # (N, 3) m/s
+    angular_velocity: np.ndarray | None = None  # (N, 3) rad/s
+
+    def __post_init__(self) -> None:
+        n = len(self.diameter)
+        self.position = np.asarray(self.position, dtype=np.float64).reshape(n, 3)
+        self.diameter = np.asarray(self.diameter, dtype=np.float64)
+        self.density = np.broadcast_to(np.asarray(self.density, dtype=np.float64), (n,)).copy()
+        self.fixed = np.asarray(self.fixed, dtype=bool).reshape(n)
+        zeros = np.zeros((n, 3))
+        self.velocity = zeros.copy() if self.velocity is None else np.asarray(self.velocity, np.float64).reshape(n, 3)
+        if self.angular_velocity is None:
+            self.angular_velocity = zeros.copy()
+        self.angular_velocity = np.asarray(self.angular_velocity, np.float64).reshape(n, 3)
+
+    @property
+    def count(self) -> int:
+        return len(self.diameter)
+
+    @property
+    def mass(self) -> np.ndarray:
+        return self.density * math.pi * self.diameter**3 / 6.0
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """A contact law by sub-model names plus its constants (SI)."""
+
+    normal_stiffness: float
+    tangential_stiffness: float
+    normal_damping: float
+    tangential_damping: float
+    friction: float
+    normal: str = "hooke"
+    damping: str = "viscous"
+    tangential: str = "history"
+
+    def parameters(self) -> ContactParameters:
+        p = ContactParameters()
+        p.normal_stiffness = self.normal_stiffness
+        p.tangential_stiffness = self.tangential_stiffness
+        p.normal_damping = self.normal_damping
+        p.tangential_damping = self.tangential_damping
+        p.friction = self.friction
+        return p
+
+
+@dataclass(frozen=True)
+class Wall:
+    """An infinite plane; ``normal`` points into the domain."""
+
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+
+
+@dataclass
+class Box:
+    """The periodic-x box the grains live in."""
+
+    length_x: float
+    periodic_x: bool = True
+    walls: list[Wall] = field(default_factory=list)
+
+
+_FORCE_KERNELS: dict[tuple[str, str, str], object] = {}
+
+
+def force_kernel(law: ContactLaw):
+    """The compiled force kernel of a contact law (one per sub-model combination)."""
+    key = (law.normal, law.damping, law.tangential)
+    if key not in _FORCE_KERNELS:
+        _FORCE_KERNELS[key] = kernels.make_force_kernel(make_contact_law(*key))
+    return _FORCE_KERNELS[key]
+
+
+class GranularModel:
+    """State of all grains on one device and the step that advances it.
+
+    Parameters
+    ----------
+    particles : the grains (mobile and fixed).
+    contact : law for grain–grain and grain–fixed-grain contacts.
+    box : periodic length and walls.
+    wall_contact : law for grain–wall contacts (default: ``contact``).
+    gravity : body acceleration [m/s²] on mobile grains (a reduced value accounts for buoyancy
+        when there is no fluid).
+    background_damping : rate c [1/s] of an extra drag −c m v, used only to settle a bed.
+    skin : Verlet skin [m]: the list holds pairs closer than R_i + R_j + skin and is rebuilt
+        once any grain has moved skin/2.
+    device : ``"cpu"`` or ``"cuda"``; physics code never branches on it.
+    """
+
+    def __init__(
+        self,
+        particles: ParticleSet,
+        contact: ContactLaw,
+        box: Box,
+        *,
+        wall_contact: ContactLaw | None = None,
+        gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+        background_damping: float = 0.0,
+        skin: float,
+        device: str = "cpu",
+        neighbor_capacity: int = 8,
+    ):
+        wall_contact = wall_contact or contact
+        if (wall_contact.normal, wall_contact.damping, wall_contact.tangential) != (
+            contact.normal,
+            contact.damping,
+            contact.tangential,
+        ):
+            raise ValueError("grain–grain and grain–wall contacts must use the same sub-models")
+        self.device = wp.get_device(device)
+        self.contact = contact
+        self.wall_contact = wall_contact
+        self.box = box
+        self.skin = float(skin)
+        self.count = particles.count
+        self.mobile = ~particles.fixed
+        self.diameter = particles.diameter.copy()
+        self.mass = particles.mass
+        self.search_radius = float(particles.diameter.max() + self.skin)
+        if box.periodic_x and box.length_x <= 2.0 * self.search_radius:
+            raise InitialStateError(
+                f"periodic length {box.length_x} m must exceed twice the neighbour cut-off "
+                f"({self.search_radius} m)"
+            )
+        self._check_initial_state(particles)
+
+        inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
+        inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
+        inverse_inertia = np.where(particles.fixed, 0.0, 1.0 / inertia)
+
+        d = self.device
+        self.x = wp.array(particles.position, dtype=vec3, device=d)
+        self.v = wp.array(particles.velocity * self.mobile[:, None], dtype=vec3, device=d)
+        self.omega = wp.array(particles.angular_velocity * self.mobile[:, None], dtype=vec3, device=d)
+        self.force = wp.zeros(self.count, dtype=vec3, device=d)
+        self.torque = wp.zeros(self.count, dtype=vec3, device=d)
+        self.external_force = wp.zeros(self.count, dtype=vec3, device=d)
+        self.radius = wp.array(0.5 * self.diameter, dtype=wp.float64, device=d)
+        self.mass_array = wp.array(self.mass, dtype=wp.float64, device=d)
+        self.inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
+        self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
+        self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
+        self.overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
+
+        walls = box.walls
+        self.wall_point = wp.array(np.array([w.point for w in walls]).reshape(-1, 3), dtype=vec3, device=d)
+        self.wall_normal = wp.array(
+            np.array([np.asarray(w.normal) / np.linalg.norm(w.normal) for w in walls]).reshape(-1, 3),
+            dtype=vec3,
+            device=d,
+        )
+        self.wall_history = wp.zeros(self.count * len(walls), dtype=vec3, device=d)
+
+        self.domain = kernels.Domain()
+        self.domain.length_x = float(box.length_x)
+        self.domain.periodic_x = int(box.periodic_x)
+        self.gravity = tuple(float(g) for g in gravity)
+        self.domain.gravity = vec3(*self.gravity)
+        self.domain.background_damping = float(background_damping)
+
+        self.capacity = int(neighbor_capacity)
+        self._allocate_lists(self.capacity)
+        self.x_reference = wp.zeros(self.count, dtype=vec3, device=d)
+        self._rebuild_flag = wp.zeros(1, dtype=wp.int32, device=d)
+        self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
+        cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
+        self._grid = wp.HashGrid(cells, 1, cells, device=d, dtype=wp.float64)
+        self._force_kernel = force_kernel(contact)
+        self._recorded_dt: float | None = None
+        self.rebuilds = 0
+        self.build_neighbor_list()
+
+    # --- set-up -------------------------------------------------------------------------------
+
+    def _check_initial_state(self, particles: ParticleSet) -> None:
+        """Refuse grains that start overlapping (beyond round-off) or outside the box."""
+        position, radius = particles.position, 0.5 * particles.diameter
+        if not np.all(np.isfinite(position)):
+            bad = int(np.flatnonzero(~np.isfinite(position).all(axis=1))[0])
+            raise InitialStateError(f"grain {bad} has a non-finite position {position[bad]}")
+        if self.box.periodic_x:
+            outside = (position[:, 0] < 0) | (position[:, 0] >= self.box.length_x)
+            if outside.any():
+                bad = int(np.flatnonzero(outside)[0])
+                raise InitialStateError(
+                    f"grain {bad} at x = {position[bad, 0]} m lies outside the periodic box [0, {self.box.length_x})"
+                )
+        pairs = _close_pairs(position, radius, self.box, 0.0)
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            gap = _pair_distance(position, i, j, self.box) - radius[i] - radius[j]
+            tolerance = INITIAL_OVERLAP_TOLERANCE * 2.0 * np.minimum(radius[i], radius[j])
+            worst = int(np.argmin(gap))
+            moving = self.mobile[i] | self.mobile[j]
+            if moving[worst] and gap[worst] < -tolerance[worst]:
+                a, b = int(i[worst]), int(j[worst])
+                raise InitialStateError(
+                    f"initial grains {a} at {position[a]} and {b} at {position[b]} overlap by "
+                    f"{-gap[worst]:.3e} m ({-gap[worst] / (2 * min(radius[a], radius[b])):.2%} of d)"
+                )
+        for w in self.box.walls:
+            normal = np.asarray(w.normal) / np.linalg.norm(w.normal)
+            depth = radius - (position - np.asarray(w.point)) @ normal
+            depth[~self.mobile] = -np.inf
+            if depth.max() > INITIAL_OVERLAP_TOLERANCE * 2.0 * radius.min():
+                bad = int(np.argmax(depth))
+                raise InitialStateError(
+                    f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"
+                )
+
+    def _allocate_lists(self, capacity: int) -> None:
+        d = self.device
+        self.neighbor_count = wp.zeros(self.count, dtype=wp.int32, device=d)
+        self.neighbors = wp.zeros(self.count * capacity, dtype=wp.int32, device=d)
+        self.history = wp.zeros(self.count * capacity, dtype=vec3, device=d)
+
+    def build_neighbor_list(self) -> None:
+        """Rebuild the Verlet list, carrying contact histories over; grow it if it overflows."""
+        self._grid.build(self.x, self.search_radius)
+        old = (self.neighbor_count, self.neighbors, self.history, self.capacity)
+        capacity = self.capacity
+        while True:
+            count = wp.zeros(self.count, dtype=wp.int32, device=self.device)
+            neighbors = wp.zeros(self.count * capacity, dtype=wp.int32, device=self.device)
+            history = wp.zeros(self.count * capacity, dtype=vec3, device=self.device)
+            self._most_neighbors.zero_()
+            wp.launch(
+                kernels.build_neighbor_list,
+                dim=self.count,
+                inputs=[
+                    self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
+                    self.domain, old[0], old[1], old[2], old[3], capacity,
+                ],
+                outputs=[count, neighbors, history, self.x_reference, self._most_neighbors],
+                device=self.device,
+            )
+            most = int(self._most_neighbors.numpy()[0])
+            if most <= capacity:
+                break
+            capacity = max(2 * capacity, most)
+        self.neighbor_count, self.neighbors, self.history = count, neighbors, history
+        if capacity != self.capacity:
+            self.capacity = capacity
+            self._recorded_dt = None
+        self.rebuilds += 1
+        if self._recorded_dt is not None:
+            self._force_launch.set_param_by_name("count", self.neighbor_count)
+            self._force_launch.set_param_by_name("neighbors", self.neighbors)
+            self._force_launch.set_param_by_name("history", self.history)
+        self._rebuild_flag.zero_()
+
+    def _record(self, dt: float) -> None:
+        """Record the three launches of a step once per dt; they are replayed every step."""
+        d = self.device
+        self._kick_drift_launch = wp.launch(
+            kernels.kick_drift,
+            dim=self.count,
+            inputs=[
+                self.x, self.v, self.omega, self.force, self.torque, self.inverse_mass,
+                self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt,
+            ],
+            outputs=[self._rebuild_flag],
+            device=d,
+            record_cmd=True,
+        )
+        self._force_launch = wp.launch(
+            self._force_kernel,
+            dim=self.count,
+            inputs=[
+                self.x, self.v, self.omega, self.radius, self.mass_array, self.fixed,
+                self.external_force, self.neighbor_count, self.neighbors, self.history,
+                self.capacity, self.wall_point, self.wall_normal, self.wall_history,
+                self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
+            ],
+            outputs=[self.force, self.torque, self.overlap_ratio],
+            device=d,
+            record_cmd=True,
+        )
+        self._kick_launch = wp.launch(
+            kernels.kick,
+            dim=self.count,
+            inputs=[self.v, self.omega, self.force, self.torque, self.inverse_mass, self.inverse_inertia, dt],
+            device=d,
+            record_cmd=True,
+        )
+        self._rebuild_flag_host = self._rebuild_flag.numpy() if d.is_cpu else None
+        self._recorded_dt = dt
+
+    # --- stepping -----------------------------------------------------------------------------
+
+    def compute_forces(self, dt: float) -> None:
+        """Evaluate forces at the current state (needed once before the first step)."""
+        if self._recorded_dt != dt:
+            self._record(dt)
+        self.force.zero_()
+        self.torque.zero_()
+        self._force_launch.launch()
+
+    def step(self, dt: float, steps: int = 1) -> None:
+        """Advance ``steps`` velocity-Verlet steps of size ``dt`` [s]."""
+        if self._recorded_dt != dt:
+            self._record(dt)
+        for _ in range(steps):
+            self._kick_drift_launch.launch()
+            if self._rebuild_requested():
+                self.build_neighbor_list()
+            self._force_launch.launch()
+            self._kick_launch.launch()
+
+    def _rebuild_requested(self) -> bool:
+        if self._rebuild_flag_host is not None:
+            return bool(self._rebuild_flag_host[0])
+        return bool(self._rebuild_flag.numpy()[0])
+
+    # --- checks -------------------------------------------------------------------------------
+
+    def critical_contact_time(self) -> float:
+        """Shortest contact duration of any pair the grains can form [s] (grain–grain with the two
+        lightest mobile grains, grain–fixed grain, grain–wall)."""
+        masses = np.sort(self.mass[self.mobile])
+        if len(masses) == 0:
+            return math.inf
+        law, wall = self.contact, self.wall_contact
+        pairs = [(law, effective_mass(masses[0], masses[1] if len(masses) > 1 else masses[0]))]
+        if (~self.mobile).any():
+            pairs.append((law, effective_mass(masses[0])))
+        if self.box.walls:
+            pairs.append((wall, effective_mass(masses[0])))
+        return min(contact_duration(c.normal_stiffness, c.normal_damping, m) for c, m in pairs)
+
+    def check_time_step(self, dt: float, steps_per_contact: float = 20.0) -> None:
+        """Refuse a dt that resolves the shortest contact in fewer than ``steps_per_contact`` steps."""
+        t_c = self.critical_contact_time()
+        if dt * steps_per_contact > t_c:
+            raise TimeStepError(
+                f"time step {dt:.3e} s resolves the shortest contact (t_c = {t_c:.3e} s, from the "
+                f"normal stiffness and the lightest grain's mass) in {t_c / dt:.1f} steps; at least "
+                f"{steps_per_contact:g} are needed: use dt <= {t_c / steps_per_contact:.3e} s"
+            )
+
+    def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
+        """Stop on NaN, on an overlap beyond ``max_overlap`` × d, or on grains moving more than
+        half the skin in one step (the list could then miss contacts)."""
+        x, v = self.x.numpy(), self.v.numpy()
+        finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
+        if not finite.all():
+            i = int(np.flatnonzero(~finite)[0])
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): grain {i} has a non-finite state "
+                f"(position {x[i]}, velocity {v[i]})",
+                time=time, iteration=iteration, quantity="NaN", index=i,
+            )
+        overlap = self.overlap_ratio.numpy()
+        i = int(np.argmax(overlap))
+        if overlap[i] > max_overlap:
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): runaway overlap {overlap[i]:.3f} d at grain "
+                f"{i} (position {x[i]}), above the limit {max_overlap} d: the contact is too soft "
+                f"for the impact speed, or dt too large",
+                time=time, iteration=iteration, quantity="overlap", index=i,
+            )
+        speed = np.linalg.norm(v, axis=1)
+        i = int(np.argmax(speed))
+        if speed[i] * dt > 0.5 * self.skin:
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): grain {i} moves {speed[i] * dt:.3e} m per "
+                f"step (speed {speed[i]:.3g} m/s), more than half the neighbour skin",
+                time=time, iteration=iteration, quantity="speed", index=i,
+            )
+
+    # --- diagnostics and state ----------------------------------------------------------------
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy of the mobile grains [J]."""
+        v, w = self.v.numpy(), self.omega.numpy()
+        inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
+        m = self.mobile
+        return float(
+            0.5 * np.sum(self.mass[m] * np.sum(v[m] ** 2, axis=1))
+            + 0.5 * np.sum(inertia[m] * np.sum(w[m] ** 2, axis=1))
+        )
+
+    def set_body_force(self, gravity: tuple[float, float, float], background_damping: float) -> None:
+        self.gravity = tuple(float(g) for g in gravity)
+        self.domain.gravity = vec3(*self.gravity)
+        self.domain.background_damping = float(background_damping)
+        self._recorded_dt = None
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pairs (i, j) with a live tangential spring and that spring ξ [m]."""
+        count = self.neighbor_count.numpy()
+        neighbors = self.neighbors.numpy().reshape(self.count, self.capacity)
+        history = self.history.numpy().reshape(self.count, self.capacity, 3)
+        slot = np.arange(self.capacity)[None, :] < count[:, None]
+        live = slot & np.any(history != 0.0, axis=2)
+        i, k = np.nonzero(live)
+        return i.astype(np.int32), neighbors[i, k].astype(np.int32), history[i, k]
+
+    def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray) -> None:
+        """Load tangential springs saved by :meth:`contacts` into the current list."""
+        if len(i) == 0:
+            return
+        wp.launch(
+            kernels.set_contact_history,
+            dim=len(i),
+            inputs=[
+                wp.array(np.asarray(i, np.int32), dtype=wp.int32, device=self.device),
+                wp.array(np.asarray(j, np.int32), dtype=wp.int32, device=self.device),
+                wp.array(np.asarray(history, np.float64).reshape(-1, 3), dtype=vec3, device=self.device),
+                self.neighbor_count, self.neighbors, self.capacity,
+            ],
+            outputs=[self.history],
+            device=self.device,
+        )
+
+    _STATE = ("x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history")
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Everything a bit-for-bit restart needs, as host arrays."""
+        state = {name: getattr(self, name).numpy().copy() for name in self._STATE}
+        state["capacity"] = np.array(self.capacity)
+        state["gravity"] = np.array(self.gravity)
+        state["background_damping"] = np.array(self.domain.background_damping)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        if state["x"].shape[0] != self.count:
+            raise InitialStateError(
+                f"checkpoint holds {state['x'].shape[0]} grains, the case {self.count}"
+            )
+        self.capacity = int(state["capacity"])
+        self._allocate_lists(self.capacity)
+        for name in self._STATE:
+            target = getattr(self, name)
+            wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+        self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]))
+
+    def positions(self) -> np.ndarray:
+        return self.x.numpy().copy()
+
+    def velocities(self) -> np.ndarray:
+        return self.v.numpy().copy()
+
+    def angular_velocities(self) -> np.ndarray:
+        return self.omega.numpy().copy()
+
+
+def _pair_distance(position: np.ndarray, i: np.ndarray, j: np.ndarray, box: Box) -> np.ndarray:
+    dx = position[j] - position[i]
+    if box.periodic_x:
+        dx[:, 0] -= box.length_x * np.round(dx[:, 0] / box.length_x)
+    return np.linalg.norm(dx, axis=1)
+
+
+def _close_pairs(position: np.ndarray, radius: np.ndarray, box: Box, gap: float) -> np.ndarray:
+    """Host-side pairs (i < j) whose surfaces are closer than ``gap``, by sorting into cells;
+    used once at set-up, not in the time loop."""
+    cell = 2.0 * radius.max() + gap
+    keys = np.floor(position[:, [0, 2]] / cell).astype(np.int64)
+    if box.periodic_x:
+        keys[:, 0] %= max(1, int(box.length_x // cell))
+    n_cells_x = int(keys[:, 0].max()) + 3
+    found = []
+    order = np.lexsort((keys[:, 0], keys[:, 1]))
+    sorted_keys = keys[order]
+    flat = sorted_keys[:, 1] * n_cells_x + sorted_keys[:, 0]
+    for dz in (-1, 0, 1):
+        for dxc in (-1, 0, 1):
+            shifted = keys.copy()
+            shifted[:, 0] += dxc
+            shifted[:, 1] += dz
+            if box.periodic_x:
+                shifted[:, 0] %= max(1, int(box.length_x // cell))
+            target = shifted[:, 1] * n_cells_x + shifted[:, 0]
+            lo = np.searchsorted(flat, target, side="left")
+            hi = np.searchsorted(flat, target, side="right")
+            counts = hi - lo
+            if counts.sum() == 0:
+                continue
+            i = np.repeat(np.arange(len(position)), counts)
+            starts = np.repeat(lo, counts)
+            offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+            j = order[starts + offsets]
+            found.append(np.stack([i, j], axis=1))
+    if not found:
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = np.concatenate(found)
+    pairs = pairs[pairs[:, 0] < pairs[:, 1]]
+    pairs = np.unique(pairs, axis=0)
+    close = _pair_distance(position, pairs[:, 0], pairs[:, 1], box) < radius[pairs[:, 0]] + radius[pairs[:, 1]] + gap
+    return pairs[close]

@@ -1,0 +1,28 @@
+"""Errors a user can act on. Each message names the cause, and where and when it happened."""
+
+
+class WavebedError(Exception):
+    """Base class of the errors wavebed raises on bad input or a failed run."""
+
+
+class CaseFileError(WavebedError):
+    """A case file that cannot be read or does not validate."""
+
+
+class InitialStateError(WavebedError):
+    """Initial grains that overlap, lie outside the domain, or do not fit the case."""
+
+
+class TimeStepError(WavebedError):
+    """A time step that does not resolve the contact time or another stability limit."""
+
+
+class InstabilityError(WavebedError):
+    """A run that went unstable: NaN, runaway overlap, or grains moving too far per step."""
+
+    def __init__(self, message: str, *, time: float, iteration: int, quantity: str, index: int | None):
+        super().__init__(message)
+        self.time = time
+        self.iteration = iteration
+        self.quantity = quantity
+        self.index = index

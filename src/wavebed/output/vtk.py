@@ -1,0 +1,102 @@
+"""Particle output for ParaView: one ``.vtp`` (VTK XML PolyData) per snapshot and a ``.pvd``
+collection that lists them with their times. Binary data, base64-encoded inline."""
+
+from __future__ import annotations
+
+import base64
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from wavebed.output import output_writers
+from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
+
+_VTK_TYPES = {np.dtype("float64"): "Float64", np.dtype("int32"): "Int32", np.dtype("int64"): "Int64", np.dtype("uint8"): "UInt8"}
+
+
+def _data_array(name: str, values: np.ndarray, components: int = 1) -> str:
+    values = np.ascontiguousarray(values)
+    raw = values.tobytes()
+    payload = base64.b64encode(np.uint64(len(raw)).tobytes() + raw).decode("ascii")
+    return (
+        f'<DataArray type="{_VTK_TYPES[values.dtype]}" Name="{name}" '
+        f'NumberOfComponents="{components}" format="binary">{payload}</DataArray>'
+    )
+
+
+def write_vtp(path: Path, points: np.ndarray, point_data: dict[str, np.ndarray]) -> None:
+    """Write points with per-point data as a VTK XML PolyData file (vertices only)."""
+    n = len(points)
+    arrays = []
+    for name, values in point_data.items():
+        components = 1 if values.ndim == 1 else values.shape[1]
+        arrays.append(_data_array(name, values, components))
+    connectivity = _data_array("connectivity", np.arange(n, dtype=np.int64))
+    offsets = _data_array("offsets", np.arange(1, n + 1, dtype=np.int64))
+    text = (
+        '<?xml version="1.0"?>\n'
+        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n'
+        f'<PolyData><Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0" '
+        'NumberOfStrips="0" NumberOfPolys="0">\n'
+        f'<PointData Scalars="diameter" Vectors="velocity">{"".join(arrays)}</PointData>\n'
+        f"<Points>{_data_array('Points', points.astype(np.float64), 3)}</Points>\n"
+        f"<Verts>{connectivity}{offsets}</Verts>\n"
+        "</Piece></PolyData>\n</VTKFile>\n"
+    )
+    path.write_text(text)
+
+
+def write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
+    """A ParaView collection: each (time, file) is one time step."""
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="1.0">', "<Collection>"]
+    lines += [f'<DataSet timestep="{t!r}" part="0" file="{name}"/>' for t, name in entries]
+    lines += ["</Collection>", "</VTKFile>", ""]
+    tmp = path.with_suffix(".pvd.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(path)
+
+
+def read_pvd(path: Path) -> list[tuple[float, str]]:
+    root = ET.parse(path).getroot()
+    return [(float(e.get("timestep")), e.get("file")) for e in root.iter("DataSet")]
+
+
+@output_writers.register("vtk")
+class VTKParticleWriter:
+    """Writes ``vtk/particles_NNNNNN.vtp`` and ``particles.pvd`` in the output folder."""
+
+    def __init__(self, directory: Path, schedule, *, attributes: dict[str, str] | None = None):
+        self.directory = Path(directory)
+        self.folder = self.directory / "vtk"
+        self.pvd = self.directory / "particles.pvd"
+        self.schedule = schedule
+        self.entries: list[tuple[float, str]] = []
+
+    def open(self, model, restart_time: float | None) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._diameter = model.diameter.copy()
+        self._fixed = (~model.mobile).astype(np.uint8)
+        if restart_time is not None and self.pvd.exists():
+            self.entries = [(t, f) for t, f in read_pvd(self.pvd) if t <= restart_time + 1e-12]
+        else:
+            self.entries = []
+
+    def write(self, clock, model) -> None:
+        snapshot = particle_snapshot(model)
+        name = f"vtk/particles_{len(self.entries):06d}.vtp"
+        write_vtp(
+            self.directory / name,
+            snapshot["position"],
+            {
+                "diameter": self._diameter,
+                "velocity": snapshot["velocity"],
+                "angular_velocity": snapshot["angular_velocity"],
+                "fixed": self._fixed,
+            },
+        )
+        self.entries.append((clock.time, name))
+        write_pvd(self.pvd, self.entries)
+
+    def close(self) -> None:
+        pass
