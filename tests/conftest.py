@@ -1,0 +1,45 @@
+import math
+
+import numpy as np
+import pytest
+
+from wavebed.config import case_from_dict
+from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+
+DIAMETER = 2.0e-3
+DENSITY = 2650.0
+MASS = DENSITY * math.pi * DIAMETER**3 / 6.0
+PAPER_LAW = ContactLaw(100.0, 25.0, 5.0e-3, 2.5e-3, math.tan(math.radians(30.0)))
+
+
+def small_case(tmp_path, **sections):
+    """A case a few seconds long: 20 d wide, 3 layers."""
+    data = {
+        "name": "small",
+        "domain": {"length": 0.04, "height": 0.03},
+        "grains": {"count": 60},
+        "bed": {"file": str(tmp_path / "bed.nc"), "kinetic_energy_tolerance": 1e-8},
+        "time": {"end_time": 0.02},
+        "output": {"interval": 0.005, "checkpoint": {"interval": 0.01}},
+    }
+    for section, values in sections.items():
+        data.setdefault(section, {}).update(values)
+    return case_from_dict(data)
+
+
+def two_grains(separation, velocity_a, velocity_b, *, law=PAPER_LAW, length=0.2, fixed_b=False, walls=()):
+    """Two grains of the paper's size on the x axis at height 1 cm, no gravity."""
+    x0 = 0.05
+    particles = ParticleSet(
+        position=[[x0, 0.0, 0.01], [x0 + separation, 0.0, 0.01]],
+        diameter=[DIAMETER, DIAMETER],
+        density=DENSITY,
+        fixed=[False, fixed_b],
+        velocity=[velocity_a, velocity_b],
+    )
+    return GranularModel(particles, law, Box(length, True, list(walls)), gravity=(0.0, 0.0, 0.0), skin=0.2 * DIAMETER)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

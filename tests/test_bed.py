@@ -1,0 +1,106 @@
+"""A settled bed: at rest, small overlaps, a random 2D packing density; its file round-trips."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import small_case
+from wavebed.bed import bed_surface_height, initial_grains, load_bed, make_bed, model_from_bed, roughness_hemispheres, solid_fraction
+from wavebed.build import buoyant_gravity
+from wavebed.config import set_value
+from wavebed.dem.model import _close_pairs
+from wavebed.errors import InitialStateError, WavebedError
+
+
+@pytest.fixture(scope="module")
+def settled(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("bed")
+    case = small_case(tmp, domain={"length": 0.06, "height": 0.04}, grains={"count": None, "layers": 6})
+    path, result = make_bed(case)
+    return case, path, result
+
+
+def test_initial_placement_does_not_overlap_and_is_reproducible(tmp_path):
+    case = small_case(tmp_path)
+    a, b = initial_grains(case), initial_grains(case)
+    assert np.array_equal(a.position, b.position)
+    mobile = ~a.fixed
+    pairs = _close_pairs(a.position, 0.5 * a.diameter, _box(case), 0.0)
+    assert not any(mobile[i] or mobile[j] for i, j in pairs)
+    assert mobile.sum() == 60 and a.fixed.sum() == 20
+
+
+def _box(case):
+    from wavebed.build import box
+
+    return box(case)
+
+
+def test_hemispheres_are_dense_and_periodic():
+    x = roughness_hemispheres(0.2, 2e-3)[:, 0]
+    assert len(x) == 100
+    assert np.allclose(np.diff(x), 2e-3) and x[0] + 0.2 - x[-1] == pytest.approx(2e-3)
+
+
+def test_settled_bed_is_static(settled):
+    case, path, result = settled
+    model = result.model
+    mobile = model.mobile
+    # at rest: the kinetic energy criterion held, and no grain moves faster than 1 mm/s
+    assert result.kinetic_energy_ratio < case.bed.kinetic_energy_tolerance
+    assert np.linalg.norm(model.velocities()[mobile], axis=1).max() < 1e-3
+    # overlaps stay below 1 % of d: order m g' × layers / k_n = 0.2 % of d here
+    assert model.overlap_ratio.numpy().max() < 0.01
+
+
+def test_settled_bed_has_a_random_2d_packing_fraction(settled):
+    # Monodisperse discs deposited under gravity pack between random close packing,
+    # φ ≈ 0.82–0.84 (Berryman 1983, Phys. Rev. A 27, 1053: φ_rcp(2D) = 0.82 ± 0.02) and the
+    # hexagonal crystal they partly order into, π/(2√3) = 0.9069; friction lowers it towards
+    # random loose packing, ≈ 0.77 for frictional discs (Silbert 2010, Soft Matter 6, 2918).
+    # Measured in the interior (1.5 d above the roughness, 1.5 d below the surface).
+    case, path, result = settled
+    model = result.model
+    d = case.grains.diameter
+    x = model.positions()
+    surface = bed_surface_height(x, model.diameter, model.mobile, model.box.length_x)
+    assert 5.0 < surface / d < 7.5  # six layers, as MODEL.md §6 (surface at z/d ≈ 5–6 above the hemispheres)
+    phi = solid_fraction(x, model.diameter, model.mobile, model.box.length_x, 1.5 * d, surface - 1.5 * d)
+    assert 0.75 < phi < math.pi / (2 * math.sqrt(3))
+
+
+def test_solid_fraction_of_a_hexagonal_packing_is_exact():
+    d, n = 1.0, 40
+    rows = []
+    for k in range(n):
+        x = (np.arange(n) + 0.5 * (k % 2)) * d
+        rows.append(np.stack([x, np.zeros(n), np.full(n, k * d * math.sqrt(3) / 2)], axis=1))
+    position = np.concatenate(rows)
+    phi = solid_fraction(position, np.full(len(position), d), np.ones(len(position), bool), n * d, 5.0, 25.0)
+    assert phi == pytest.approx(math.pi / (2 * math.sqrt(3)), rel=2e-3)
+
+
+def test_bed_file_round_trips_with_its_contact_springs(settled):
+    case, path, result = settled
+    bed = load_bed(path, case)
+    assert np.array_equal(bed.particles.position, result.model.positions())
+    model = model_from_bed(case, bed, gravity=buoyant_gravity(case))
+    i0, j0, h0 = result.model.contacts()
+    i1, j1, h1 = model.contacts()
+    assert len(i0) > 0
+    assert set(zip(i0, j0)) == set(zip(i1, j1))
+    assert np.array_equal(h0[np.lexsort((j0, i0))], h1[np.lexsort((j1, i1))])
+
+
+def test_bed_made_for_another_case_is_refused(settled):
+    case, path, _ = settled
+    other = set_value(case, "grains.density", 2500.0)
+    with pytest.raises(WavebedError, match=r"made for another case \(differs in: grains.density\)"):
+        load_bed(path, other)
+
+
+def test_bed_that_does_not_fit_the_domain_is_refused(tmp_path):
+    case = small_case(tmp_path, domain={"height": 0.01})
+    with pytest.raises(InitialStateError, match="domain.height"):
+        initial_grains(case)

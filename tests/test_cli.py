@@ -1,0 +1,63 @@
+"""The command line: init, check, bed, run, restart, and clear errors for bad input."""
+
+import tomllib
+
+import pytest
+import tomli_w
+
+from wavebed.cli import EXIT_INPUT, main
+from wavebed.output.netcdf import open_particles
+
+
+def write_small_case(tmp_path, **time):
+    assert main(["init", "oda1995-a", str(tmp_path / "case.toml"), "--steepness", "1/60"]) == 0
+    data = tomllib.loads((tmp_path / "case.toml").read_text())
+    data["domain"].update(length=0.03, height=0.03)
+    data["grains"] = {"count": 30, "diameter": "2 mm", "density": 2650.0}
+    data["bed"]["kinetic_energy_tolerance"] = 1e-4
+    data["time"].update(end_time="10 ms", **time)
+    data["output"]["interval"] = "5 ms"
+    (tmp_path / "case.toml").write_text(tomli_w.dumps(data))
+    return tmp_path / "case.toml"
+
+
+def test_init_writes_an_annotated_case_with_the_steepness(tmp_path, capsys):
+    path = tmp_path / "case.toml"
+    assert main(["init", "oda1995-b", str(path), "--steepness", "2/100"]) == 0
+    text = path.read_text()
+    assert "steepness = 0.02" in text and "# Wave period T. [s]" in text
+    assert "L = 8.67" in capsys.readouterr().out
+    assert main(["init", "oda1995-b", str(path)]) == EXIT_INPUT  # will not overwrite
+
+
+def test_init_lists_presets(capsys):
+    assert main(["init", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "oda1995-a" in out and "oda1995-b" in out
+
+
+def test_bed_then_run_then_restart(tmp_path, capsys):
+    case = write_small_case(tmp_path)
+    assert main(["check", str(case)]) == 0
+    assert "74.4 steps, restitution 0.715" in capsys.readouterr().out
+    assert main(["bed", str(case), "-q"]) == 0
+    assert (tmp_path / "bed.nc").exists()
+    out = tmp_path / "out"
+    assert main(["run", str(case), "-o", str(out), "-q"]) == 0
+    assert open_particles(out).sizes["time"] == 3
+    assert main(["run", str(case), "-o", str(out), "-q", "--restart", "--end-time", "15 ms"]) == 0
+    assert open_particles(out).sizes["time"] == 4
+
+
+def test_invalid_case_file_is_an_error_naming_the_key(tmp_path, capsys):
+    case = write_small_case(tmp_path)
+    case.write_text(case.read_text().replace("[contact]", "[contact]\nstiffness = 3"))
+    assert main(["run", str(case), "-o", str(tmp_path / "out")]) == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert "unknown key 'contact.stiffness'" in err and "normal_stiffness" in err
+
+
+def test_unresolved_contact_time_is_an_error(tmp_path, capsys):
+    case = write_small_case(tmp_path, dt="1e-4 s")
+    assert main(["bed", str(case)]) == EXIT_INPUT
+    assert "at least 20 are needed" in capsys.readouterr().err

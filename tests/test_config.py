@@ -1,0 +1,88 @@
+import pytest
+
+from wavebed.config import Case, case_from_dict, load_case, set_value
+from wavebed.errors import CaseFileError
+from wavebed.presets import preset_case, presets, render_case
+
+
+def test_defaults_are_the_paper_constants():
+    case = Case()
+    assert case.contact.normal_stiffness == 100.0
+    assert case.contact.tangential_stiffness == 25.0
+    assert case.contact.normal_damping == 5.0e-3
+    assert case.contact.tangential_damping == 2.5e-3
+    assert case.contact.friction == pytest.approx(0.57735, rel=1e-5)
+    assert case.time.dt == 1e-5
+    assert case.grains.number(case.domain.length) == 600
+
+
+def test_unknown_key_names_the_key_the_value_and_the_allowed_keys(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text("[grains]\ndiamter = 0.002\nlayers = 6\n")
+    with pytest.raises(CaseFileError) as error:
+        load_case(path)
+    text = str(error.value)
+    assert "grains.diamter" in text and "0.002" in text
+    assert "diameter" in text and "polydispersity" in text
+
+
+def test_bad_value_names_the_key_and_what_is_allowed(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text('[grains]\ndiameter = "2 s"\nlayers = 6\n[contact]\ntangential = "sticky"\n')
+    with pytest.raises(CaseFileError) as error:
+        load_case(path)
+    text = str(error.value)
+    assert "grains.diameter = '2 s'" in text and "a length" in text
+    assert "contact.tangential = 'sticky'" in text and "history" in text and "frictionless" in text
+
+
+def test_units_in_case_files_are_converted_to_si(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text('[grains]\ndiameter = "2 mm"\ndensity = "2.65 g/cm^3"\nlayers = 6\n[contact]\nnormal_stiffness = "1.0e5 dyn/cm"\n[waves]\nsteepness = "1/60"\n')
+    case = load_case(path)
+    assert case.grains.diameter == pytest.approx(2e-3)
+    assert case.grains.density == pytest.approx(2650.0)
+    assert case.contact.normal_stiffness == pytest.approx(100.0)
+    assert case.waves.steepness == pytest.approx(1 / 60)
+
+
+def test_count_and_layers_are_exclusive():
+    with pytest.raises(CaseFileError, match="exactly one"):
+        case_from_dict({"grains": {"count": 10, "layers": 2}})
+
+
+def test_invalid_toml_is_reported(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text("[grains\n")
+    with pytest.raises(CaseFileError, match="not valid TOML"):
+        load_case(path)
+
+
+@pytest.mark.parametrize("name", presets.names())
+def test_every_preset_renders_to_an_annotated_file_that_loads_back_equal(tmp_path, name):
+    case = preset_case(name, steepness=1 / 60)
+    text = render_case(case, "header")
+    assert "[m]" in text and "# Normal spring constant" in text
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    again = load_case(path)
+    assert again.model_dump() == case.model_dump()
+    assert again.waves.steepness == pytest.approx(1 / 60)
+
+
+def test_presets_match_the_paper_cases():
+    a, b = preset_case("oda1995-a"), preset_case("oda1995-b")
+    assert (a.waves.depth, a.waves.period) == (0.05, 2.0)
+    assert (b.waves.depth, b.waves.period) == (0.5, 4.0)
+
+
+def test_unknown_preset_lists_the_known_ones():
+    with pytest.raises(KeyError, match="oda1995-a"):
+        preset_case("oda2000")
+
+
+def test_set_value_validates_like_a_file():
+    case = set_value(Case(), "waves.steepness", "1/40")
+    assert case.waves.steepness == pytest.approx(0.025)
+    with pytest.raises(CaseFileError, match="waves.steepness"):
+        set_value(Case(), "waves.steepness", "steep")

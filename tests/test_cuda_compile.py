@@ -1,0 +1,30 @@
+"""Every kernel compiles for CUDA ahead of time, with or without a GPU, so the GPU path cannot rot."""
+
+import itertools
+
+import pytest
+import warp as wp
+
+from wavebed.dem import kernels
+from wavebed.dem.model import ContactLaw, force_kernel
+from wavebed.physics.contact import damping_models, normal_models, tangential_models
+
+ARCH = 80  # A100/H100 class; PTX from it runs on newer GPUs too
+
+
+def compile_for_cuda(module, tmp_path):
+    paths = wp.compile_aot_module(module, arch=ARCH, module_dir=tmp_path)
+    assert paths and all(p.exists() and p.stat().st_size > 0 for p in paths)
+
+
+def test_dem_kernels_compile_for_cuda(tmp_path):
+    compile_for_cuda(kernels.build_neighbor_list.module, tmp_path)
+
+
+@pytest.mark.parametrize(
+    "normal, damping, tangential",
+    list(itertools.product(normal_models.names(), damping_models.names(), tangential_models.names())),
+)
+def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
+    kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential))
+    compile_for_cuda(kernel.module, tmp_path)

@@ -1,0 +1,157 @@
+"""Grain dynamics: conservation laws, periodicity, neighbour list, and refusal of bad states."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import DIAMETER, MASS, PAPER_LAW, two_grains
+from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall, _close_pairs
+from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
+
+ELASTIC = ContactLaw(100.0, 25.0, 0.0, 0.0, 0.0, tangential="frictionless")
+
+
+def gas(rng, count=80, length=0.03, height=0.03, speed=0.2):
+    """Grains on a jittered lattice with random velocities (no overlaps)."""
+    columns = int(length / (1.5 * DIAMETER))
+    sites = rng.choice(columns * columns, size=count, replace=False)
+    x = (sites % columns + 0.5) * length / columns
+    z = (sites // columns + 0.5) * 1.5 * DIAMETER + DIAMETER
+    position = np.stack([x, np.zeros(count), z], axis=1)
+    velocity = rng.normal(0.0, speed, (count, 3))
+    velocity[:, 1] = 0.0
+    spin = np.zeros((count, 3))
+    spin[:, 1] = rng.normal(0.0, 50.0, count)
+    return ParticleSet(position=position, diameter=np.full(count, DIAMETER), density=2650.0, fixed=np.zeros(count, bool), velocity=velocity, angular_velocity=spin)
+
+
+def total_energy(model, gravity):
+    """Kinetic + gravitational + elastic energy [J] for the frictionless linear spring law."""
+    x = model.positions()
+    r = 0.5 * model.diameter
+    elastic = 0.0
+    pairs = _close_pairs(x, r, model.box, 0.0)
+    if len(pairs):
+        dx = x[pairs[:, 1]] - x[pairs[:, 0]]
+        dx[:, 0] -= model.box.length_x * np.round(dx[:, 0] / model.box.length_x)
+        delta = r[pairs[:, 0]] + r[pairs[:, 1]] - np.linalg.norm(dx, axis=1)
+        elastic += 0.5 * model.contact.normal_stiffness * np.sum(np.clip(delta, 0, None) ** 2)
+    for wall in model.box.walls:
+        depth = r - (x - np.asarray(wall.point)) @ np.asarray(wall.normal)
+        elastic += 0.5 * model.contact.normal_stiffness * np.sum(np.clip(depth, 0, None) ** 2)
+    potential = -np.sum(model.mass * (x @ np.asarray(gravity)))
+    return model.kinetic_energy() + potential + elastic
+
+
+def test_undamped_frictionless_system_conserves_energy(rng):
+    # Velocity Verlet is symplectic: for this conservative system the energy error stays bounded,
+    # O((ω dt)²), with no drift. Bound: 0.5 % of the kinetic energy over 40 contact times at
+    # 60 steps per contact (measured 0.1 %).
+    gravity = (0.0, 0.0, -9.81)
+    particles = gas(rng)
+    model = GranularModel(particles, ELASTIC, Box(0.03, True, [Wall((0, 0, 0), (0, 0, 1))]), gravity=gravity, skin=0.2 * DIAMETER)
+    t_c = math.pi * math.sqrt(MASS / 2 / 100.0)
+    dt = t_c / 60
+    model.compute_forces(dt)
+    e0 = total_energy(model, gravity)
+    k0 = model.kinetic_energy()
+    energies = []
+    for _ in range(40):
+        model.step(dt, 60)
+        energies.append(total_energy(model, gravity))
+    error = np.abs(np.array(energies) - e0).max() / k0
+    assert error < 5e-3
+    # no drift: the last quarter is no worse than the first
+    assert np.abs(np.array(energies[-10:]) - e0).max() < 3 * np.abs(np.array(energies[:10]) - e0).max() + 1e-3 * k0
+
+
+def test_momentum_is_conserved_in_periodic_x(rng):
+    particles = gas(rng, count=100)
+    model = GranularModel(particles, PAPER_LAW, Box(0.03, True, []), gravity=(0, 0, 0), skin=0.2 * DIAMETER)
+    p0 = (particles.mass[:, None] * particles.velocity).sum(axis=0)
+    dt = 1e-5
+    model.compute_forces(dt)
+    model.step(dt, 3000)
+    p = (model.mass[:, None] * model.velocities()).sum(axis=0)
+    scale = np.sum(particles.mass * np.linalg.norm(particles.velocity, axis=1))
+    assert np.abs(p - p0).max() < 1e-13 * scale
+    assert model.kinetic_energy() < 0.9 * 0.5 * np.sum(particles.mass * np.sum(particles.velocity**2, axis=1))
+    assert model.rebuilds > 1
+
+
+def test_a_grain_crossing_x_equals_l_reenters_at_zero_with_its_velocity():
+    length = 0.02
+    particles = ParticleSet(position=[[length - 1e-4, 0, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False], velocity=[[0.3, 0, 0.05]])
+    model = GranularModel(particles, PAPER_LAW, Box(length, True, []), gravity=(0, 0, 0), skin=0.2 * DIAMETER)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 100)
+    x, v = model.positions()[0], model.velocities()[0]
+    assert x[0] == pytest.approx(0.3 * 100e-5 - 1e-4, rel=1e-9)
+    assert np.array_equal(v, [0.3, 0.0, 0.05])
+
+
+def test_collision_across_the_periodic_boundary_matches_one_inside():
+    length, half_gap = 0.08, 0.5 * DIAMETER * 1.000155  # contact starts mid-step, not on a razor edge
+
+    def pair(xa, xb):
+        particles = ParticleSet(
+            position=[[xa, 0, 0.01], [xb, 0, 0.01]], diameter=[DIAMETER, DIAMETER], density=2650.0,
+            fixed=[False, False], velocity=[[0.1, 0, 0], [-0.1, 0, 0]],
+        )
+        return GranularModel(particles, PAPER_LAW, Box(length, True, []), gravity=(0, 0, 0), skin=0.2 * DIAMETER)
+
+    inside = pair(0.5 * length - half_gap, 0.5 * length + half_gap)
+    across = pair(length - half_gap, half_gap)
+    for model in (inside, across):
+        model.compute_forces(1e-6)
+        model.step(1e-6, 1500)
+    assert np.allclose(across.velocities(), inside.velocities(), rtol=0, atol=1e-9)
+    assert across.velocities()[1, 0] > 0.07  # they did bounce
+
+
+def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng):
+    particles = gas(rng, count=150, length=0.04, speed=0.0)
+    small = GranularModel(particles, PAPER_LAW, Box(0.04, True, []), gravity=(0, 0, 0), skin=1.0 * DIAMETER, neighbor_capacity=1)
+    assert small.capacity > 1
+    count = small.neighbor_count.numpy()
+    listed = {(i, j) for i in range(small.count) for j in small.neighbors.numpy().reshape(small.count, small.capacity)[i, : count[i]]}
+    expected = {tuple(p) for p in _close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
+    assert listed == expected
+
+
+def test_overlapping_initial_grains_are_refused_by_name():
+    with pytest.raises(InitialStateError, match=r"initial grains 0 at .* and 1 at .* overlap by 5\.000e-04 m \(25\.00% of d\)"):
+        two_grains(0.75 * DIAMETER, [0, 0, 0], [0, 0, 0])
+
+
+def test_grain_through_a_wall_is_refused():
+    with pytest.raises(InitialStateError, match="penetrates the wall"):
+        two_grains(3 * DIAMETER, [0, 0, 0], [0, 0, 0], walls=[Wall((0, 0, 0.0105), (0, 0, 1.0))])
+
+
+def test_time_step_that_does_not_resolve_the_contact_is_refused():
+    model = two_grains(2 * DIAMETER, [0, 0, 0], [0, 0, 0])
+    model.check_time_step(1e-5)  # the paper's dt: 74 steps per contact
+    with pytest.raises(TimeStepError, match=r"resolves the shortest contact .* in 7\.4 steps; at least 20"):
+        model.check_time_step(1e-4)
+
+
+def test_nan_stops_with_the_grain_named():
+    model = two_grains(2 * DIAMETER, [0, 0, 0], [0, 0, 0])
+    bad = model.velocities()
+    bad[1, 2] = np.nan
+    model.v.assign(bad)
+    with pytest.raises(InstabilityError, match="grain 1 has a non-finite state") as error:
+        model.check_health(1e-5, 0.5, 50000, 0.25)
+    assert error.value.quantity == "NaN" and error.value.index == 1
+
+
+def test_runaway_overlap_stops_with_the_grain_named():
+    soft = ContactLaw(1.0, 0.25, 0.0, 0.0, 0.5)
+    model = two_grains(DIAMETER * 1.0001, [2.0, 0, 0], [-2.0, 0, 0], law=soft)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 30)
+    with pytest.raises(InstabilityError, match="runaway overlap") as error:
+        model.check_health(1e-5, 3e-4, 30, 0.25)
+    assert error.value.quantity == "overlap"

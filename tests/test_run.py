@@ -1,0 +1,107 @@
+"""Runs: output files, restarts that continue bit-for-bit, Ctrl-C, and failures that lose nothing."""
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from conftest import small_case
+from wavebed.bed import make_bed
+from wavebed.errors import InstabilityError
+from wavebed.output.checkpoint import latest_checkpoint, read_checkpoint
+from wavebed.output.netcdf import open_particles
+from wavebed.run import build_simulation, run_case
+from wavebed.schedules import IterationInterval
+from wavebed.simulation import Callback
+
+
+@pytest.fixture(scope="module")
+def case(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("run")
+    # a loose bed still falling, so that grains collide, rebuild lists and carry springs
+    case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.03})
+    make_bed(case)
+    return case
+
+
+def test_output_is_cf_netcdf_readable_with_xarray(case, tmp_path):
+    run_case(case, tmp_path)
+    ds = open_particles(tmp_path)
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert ds.sizes["particle"] == 80
+    assert np.allclose(ds.time.values, np.arange(0.0, 0.0301, 0.005))
+    assert ds.time.attrs["units"] == "s" and ds.time.attrs["standard_name"] == "time"
+    for name, unit in [("x", "m"), ("z", "m"), ("u", "m s-1"), ("w", "m s-1"), ("omega_y", "rad s-1"), ("diameter", "m")]:
+        assert ds[name].attrs["units"] == unit and ds[name].attrs["long_name"]
+    assert "[grains]" in ds.attrs["case"]
+    assert (ds.fixed == 1).sum() == 20
+    assert np.all(ds.y.values == 0.0)  # centres stay in the x–z plane
+
+
+def test_vtk_output_lists_every_snapshot(case, tmp_path):
+    run_case(case, tmp_path)
+    entries = list(ET.parse(tmp_path / "particles.pvd").getroot().iter("DataSet"))
+    assert [float(e.get("timestep")) for e in entries] == pytest.approx(list(np.arange(0.0, 0.0301, 0.005)))
+    piece = ET.parse(tmp_path / entries[-1].get("file")).getroot().find("PolyData/Piece")
+    assert piece.get("NumberOfPoints") == "80"
+    names = {a.get("Name") for a in piece.iter("DataArray")}
+    assert {"diameter", "velocity", "angular_velocity", "Points"} <= names
+
+
+def final_state(simulation):
+    return {k: v for k, v in simulation.model.state_dict().items()}
+
+
+def test_a_split_run_equals_an_unsplit_one_bit_for_bit(case, tmp_path):
+    whole = run_case(case, tmp_path / "whole")
+    first = case.model_copy(deep=True)
+    first.time.end_time = 0.012  # not on a checkpoint or output time
+    run_case(first, tmp_path / "split")
+    rest = build_simulation(case, tmp_path / "split", restart=tmp_path / "split")
+    assert rest.iteration == 1200
+    rest.run()
+    a, b = final_state(whole), final_state(rest)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+    assert whole.model.rebuilds > 2
+    with open_particles(tmp_path / "whole") as x, open_particles(tmp_path / "split") as y:
+        assert np.array_equal(x.time.values, y.time.values)
+        assert np.array_equal(x.x.values, y.x.values) and np.array_equal(x.omega_y.values, y.omega_y.values)
+
+
+def test_ctrl_c_writes_a_checkpoint_to_continue_from(case, tmp_path):
+    simulation = build_simulation(case, tmp_path)
+
+    def interrupt(sim):
+        if sim.iteration == 700:
+            raise KeyboardInterrupt
+
+    simulation.callbacks["interrupt"] = Callback(interrupt, IterationInterval(700))
+    with pytest.raises(KeyboardInterrupt):
+        simulation.run()
+    header, _ = read_checkpoint(latest_checkpoint(tmp_path))
+    assert header["iteration"] == 700
+    with open_particles(tmp_path) as ds:
+        assert ds.sizes["time"] == 2  # t = 0 and 0.005 s, all flushed
+
+
+def test_an_unstable_run_stops_naming_the_grain_and_keeps_the_last_good_checkpoint(case, tmp_path):
+    simulation = build_simulation(case, tmp_path)
+
+    def poison(sim):
+        if sim.iteration == 1500:
+            v = sim.model.velocities()
+            v[42, 2] = np.nan
+            sim.model.v.assign(v)
+
+    simulation.callbacks["poison"] = Callback(poison, IterationInterval(1500))
+    with pytest.raises(InstabilityError, match="grain 42 has a non-finite state") as error:
+        simulation.run()
+    assert error.value.time == pytest.approx(0.016)
+    header, state = read_checkpoint(latest_checkpoint(tmp_path))
+    assert header["time"] == pytest.approx(0.01)
+    assert np.isfinite(state["v"]).all()
+    with xr.open_dataset(tmp_path / "particles.nc") as ds:
+        assert np.isfinite(ds.w.values).all() and ds.sizes["time"] == 4
