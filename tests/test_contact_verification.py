@@ -5,6 +5,7 @@ Expected values: e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m
 "Computational Granular Dynamics", sec. 3.1). Tolerance 1 % (issue: foundation).
 """
 
+import dataclasses
 import itertools
 import math
 
@@ -100,7 +101,7 @@ def test_viscous_repulsive_never_pulls_and_so_restitutes_more():
     assert restitution_coefficient(k, eta, m_eff) < e < 1.0
 
 
-def rolling_push(push_ratio, *, on_fixed_grain, steps=200, dt=1e-5):
+def rolling_push(push_ratio, *, on_fixed_grain, tangential, steps=200, dt=1e-5):
     """A grain pressed by its weight N onto a wall or a fixed grain below it and pushed sideways
     at its centre with F = push_ratio × μN. Returns (slip speed of the contact point, v_x,
     tangential force |F_t| / μN)."""
@@ -118,7 +119,8 @@ def rolling_push(push_ratio, *, on_fixed_grain, steps=200, dt=1e-5):
         fixed=[True] * len(below) + [False],
     )
     walls = [] if on_fixed_grain else [Wall((0, 0, 0), (0, 0, 1.0))]
-    model = GranularModel(particles, PAPER_LAW, Box(0.2, True, walls), gravity=(0, 0, -g), skin=0.2 * DIAMETER)
+    law = dataclasses.replace(PAPER_LAW, tangential=tangential)
+    model = GranularModel(particles, law, Box(0.2, True, walls), gravity=(0, 0, -g), skin=0.2 * DIAMETER)
     push = np.zeros((particles.count, 3))
     push[-1, 0] = push_ratio * PAPER_LAW.friction * weight
     model.external_force.assign(push)
@@ -142,19 +144,20 @@ def rolling_push(push_ratio, *, on_fixed_grain, steps=200, dt=1e-5):
     return slip, v[0], np.linalg.norm(force) / (PAPER_LAW.friction * abs(normal))
 
 
+@pytest.mark.parametrize("tangential", [name for name in tangential_models.names() if name != "frictionless"])
 @pytest.mark.parametrize("on_fixed_grain", [False, True], ids=["on a wall", "on a fixed grain"])
-def test_coulomb_stick_below_and_slide_above_the_friction_limit(on_fixed_grain):
+def test_coulomb_stick_below_and_slide_above_the_friction_limit(on_fixed_grain, tangential):
     # A sphere pushed at its centre with F rolls without slipping as long as the friction it
     # needs, (2/7) F (I = 2/5 m R²), is below μN; i.e. it sticks for F < 3.5 μN and slides above
     # (rigid-body mechanics, e.g. Goldstein, Classical Mechanics). The shear spring is what holds it.
     t = 200 * 1e-5
     push = 0.6 * 3.5
-    _, stick_v, stick_spring = rolling_push(push, on_fixed_grain=on_fixed_grain)
+    _, stick_v, stick_spring = rolling_push(push, on_fixed_grain=on_fixed_grain, tangential=tangential)
     # rolling without slip: a = F / (m + I/R²) = (5/7) F/m (sliding would give (F − μN)/m, 27 % less);
     # and the friction force stays below the Coulomb limit
     assert stick_v == pytest.approx(5 / 7 * push * PAPER_LAW.friction * 9.81 * t, rel=0.03)
     assert stick_spring < 1.0
-    slide_slip, slide_v, slide_spring = rolling_push(1.3 * 3.5, on_fixed_grain=on_fixed_grain)
+    slide_slip, slide_v, slide_spring = rolling_push(1.3 * 3.5, on_fixed_grain=on_fixed_grain, tangential=tangential)
     assert slide_slip > 0.1 * slide_v
     assert slide_spring == pytest.approx(1.0, rel=0.01)  # held at the Coulomb limit μN
     # sliding: a = (F − μN)/m exactly, as long as the grain stays on its support

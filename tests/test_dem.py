@@ -155,3 +155,12 @@ def test_runaway_overlap_stops_with_the_grain_named():
     with pytest.raises(InstabilityError, match="runaway overlap") as error:
         model.check_health(1e-5, 3e-4, 30, 0.25)
     assert error.value.quantity == "overlap"
+
+
+def test_a_grain_leaving_the_top_of_the_domain_stops_the_run():
+    particles = ParticleSet(position=[[0.01, 0, 0.009]], diameter=[DIAMETER], density=2650.0, fixed=[False], velocity=[[0, 0, 1.0]])
+    model = GranularModel(particles, PAPER_LAW, Box(0.02, True, [], height=0.01), gravity=(0, 0, 0), skin=0.2 * DIAMETER)
+    model.step(1e-5, 200)
+    with pytest.raises(InstabilityError, match="grain 0 at z = 0.011 m has left the domain") as error:
+        model.check_health(1e-5, 2e-3, 200, 0.25)
+    assert error.value.quantity == "position"

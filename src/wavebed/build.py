@@ -27,7 +27,7 @@ def box(case: Case) -> Box:
     walls = [Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
     if not case.domain.periodic_x:
         walls += [Wall((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), Wall((length, 0.0, 0.0), (-1.0, 0.0, 0.0))]
-    return Box(length_x=length, periodic_x=case.domain.periodic_x, walls=walls)
+    return Box(length_x=length, periodic_x=case.domain.periodic_x, walls=walls, height=case.domain.height)
 
 
 def buoyant_gravity(case: Case) -> float:

@@ -3,6 +3,9 @@
 Every kernel runs unchanged on the CPU and on CUDA. The force kernel is generated per contact law
 (:func:`make_force_kernel`) so that the law's sub-models are inlined at compile time.
 
+Each kernel thread handles ``per_thread`` consecutive grains: 1 on a GPU, a few dozen on the CPU,
+where Warp runs threads one after another and a thread's set-up costs as much as a contact.
+
 Conventions: grain ``i`` stores in its neighbour list only partners ``j > i`` (a half list), so each
 pair is evaluated once and Newton's third law holds to round-off; forces are accumulated with
 atomic adds. Positions are wrapped into [0, L) in a periodic x, and every pair distance uses the
@@ -17,6 +20,10 @@ from wavebed.physics.contact import ContactParameters
 
 f64 = wp.float64
 vec3 = wp.vec3d
+
+# Forward-only kernels (no adjoints to build) at -O3: Warp's CPU default is -O2.
+MODULE_OPTIONS = {"enable_backward": False, "optimization_level": 3}
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct
@@ -55,55 +62,58 @@ def build_neighbor_list(
     history: wp.array(dtype=vec3),
     x_reference: wp.array(dtype=vec3),
     most_neighbors: wp.array(dtype=wp.int32),
+    per_thread: wp.int32,
 ):
     """Half Verlet list: j > i within R_i + R_j + skin, carrying each pair's tangential history
     over from the previous list; not both fixed. Counts beyond ``capacity`` are reported through
     ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently."""
-    i = wp.tid()
-    xi = x[i]
-    x_reference[i] = xi
-    n = int(0)
-    shifts = int(0)
-    if domain.periodic_x != 0:
-        shifts = 1
-    for s in range(-shifts, shifts + 1):
-        shift = vec3(f64(float(s)) * domain.length_x, f64(0.0), f64(0.0))
-        centre = xi + shift
-        # only images that can reach the domain are searched
-        if s != 0 and (centre[0] < -search_radius or centre[0] > domain.length_x + search_radius):
-            continue
-        query = wp.hash_grid_query(grid, centre, search_radius)
-        j = int(0)
-        while wp.hash_grid_query_next(query, j):
-            if j <= i:
+    first = wp.tid() * per_thread
+    for i in range(first, wp.min(first + per_thread, x.shape[0])):
+        xi = x[i]
+        x_reference[i] = xi
+        n = int(0)
+        shifts = int(0)
+        if domain.periodic_x != 0:
+            shifts = 1
+        for s in range(-shifts, shifts + 1):
+            shift = vec3(f64(float(s)) * domain.length_x, f64(0.0), f64(0.0))
+            centre = xi + shift
+            # only images that can reach the domain are searched
+            if s != 0 and (centre[0] < -search_radius or centre[0] > domain.length_x + search_radius):
                 continue
-            if fixed[i] != 0 and fixed[j] != 0:
-                continue
-            # the unwrapped distance to this image decides, so a partner is taken from one image only
-            gap = wp.length(x[j] - centre) - radius[i] - radius[j]
-            if gap < skin:
-                if n < capacity:
-                    carried = vec3(f64(0.0))
-                    for k in range(old_count[i]):
-                        if k < old_capacity:
-                            if old_neighbors[i * old_capacity + k] == j:
-                                carried = old_history[i * old_capacity + k]
-                    neighbors[i * capacity + n] = j
-                    history[i * capacity + n] = carried
-                n += 1
-    count[i] = n
-    wp.atomic_max(most_neighbors, 0, n)
+            query = wp.hash_grid_query(grid, centre, search_radius)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j <= i:
+                    continue
+                if fixed[i] != 0 and fixed[j] != 0:
+                    continue
+                # the unwrapped distance to this image decides, so a partner is taken from one image only
+                gap = wp.length(x[j] - centre) - radius[i] - radius[j]
+                if gap < skin:
+                    if n < capacity:
+                        carried = vec3(f64(0.0))
+                        for k in range(old_count[i]):
+                            if k < old_capacity:
+                                if old_neighbors[i * old_capacity + k] == j:
+                                    carried = old_history[i * old_capacity + k]
+                        neighbors[i * capacity + n] = j
+                        history[i * capacity + n] = carried
+                    n += 1
+        count[i] = n
+        wp.atomic_max(most_neighbors, 0, n)
 
 
 def make_force_kernel(contact_law):
     """Force and torque on every grain from its contacts, the walls and the body forces."""
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
     def compute_forces(
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
+        inverse_diameter: wp.array(dtype=f64),
         mass: wp.array(dtype=f64),
         fixed: wp.array(dtype=wp.int32),
         external_force: wp.array(dtype=vec3),
@@ -121,53 +131,58 @@ def make_force_kernel(contact_law):
         force: wp.array(dtype=vec3),
         torque: wp.array(dtype=vec3),
         overlap_ratio: wp.array(dtype=f64),
+        per_thread: wp.int32,
     ):
-        i = wp.tid()
-        xi = x[i]
-        ri = radius[i]
-        vi = v[i]
-        wi = omega[i]
-        fi = vec3(f64(0.0))
-        ti = vec3(f64(0.0))
-        worst = f64(0.0)
-        for k in range(count[i]):
-            slot = i * capacity + k
-            j = neighbors[slot]
-            rj = radius[j]
-            dx = minimum_image(x[j] - xi, domain)
-            distance = wp.length(dx)
-            delta = ri + rj - distance
-            if delta > f64(0.0):
-                n = dx / distance
-                v_rel = vi - v[j] + wp.cross(wi, ri * n) + wp.cross(omega[j], rj * n)
-                f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
-                history[slot] = xi_new
-                fi += f
-                ti += wp.cross(ri * n, f)
-                wp.atomic_sub(force, j, f)
-                wp.atomic_add(torque, j, wp.cross(rj * n, f))
-                worst = wp.max(worst, delta / (f64(2.0) * wp.min(ri, rj)))
-            else:
-                history[slot] = vec3(f64(0.0))
-        if fixed[i] == 0:
-            walls = wall_point.shape[0]
-            for w in range(walls):
-                slot = i * walls + w
-                delta = ri - wp.dot(xi - wall_point[w], wall_normal[w])
+        first = wp.tid() * per_thread
+        for i in range(first, wp.min(first + per_thread, x.shape[0])):
+            xi = x[i]
+            ri = radius[i]
+            vi = v[i]
+            wi = omega[i]
+            fi = vec3(f64(0.0))
+            ti = vec3(f64(0.0))
+            worst = f64(0.0)
+            for k in range(count[i]):
+                slot = i * capacity + k
+                j = neighbors[slot]
+                rj = radius[j]
+                dx = minimum_image(x[j] - xi, domain)
+                distance = wp.length(dx)
+                delta = ri + rj - distance
                 if delta > f64(0.0):
-                    n = -wall_normal[w]
-                    v_rel = vi + wp.cross(wi, ri * n)
-                    f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
-                    wall_history[slot] = xi_new
+                    n = dx * (f64(1.0) / distance)
+                    # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
+                    v_rel = vi - v[j] + wp.cross(ri * wi + rj * omega[j], n)
+                    f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
+                    history[slot] = xi_new
                     fi += f
-                    ti += wp.cross(ri * n, f)
-                    worst = wp.max(worst, delta / (f64(2.0) * ri))
+                    # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
+                    arm = wp.cross(n, f)
+                    ti += ri * arm
+                    wp.atomic_sub(force, j, f)
+                    wp.atomic_add(torque, j, rj * arm)
+                    worst = wp.max(worst, delta * wp.max(inverse_diameter[i], inverse_diameter[j]))
                 else:
-                    wall_history[slot] = vec3(f64(0.0))
-            fi += mass[i] * (domain.gravity - domain.background_damping * vi) + external_force[i]
-        wp.atomic_add(force, i, fi)
-        wp.atomic_add(torque, i, ti)
-        overlap_ratio[i] = worst
+                    history[slot] = vec3(f64(0.0))
+            if fixed[i] == 0:
+                walls = wall_point.shape[0]
+                for w in range(walls):
+                    slot = i * walls + w
+                    delta = ri - wp.dot(xi - wall_point[w], wall_normal[w])
+                    if delta > f64(0.0):
+                        n = -wall_normal[w]
+                        v_rel = vi + wp.cross(wi, ri * n)
+                        f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
+                        wall_history[slot] = xi_new
+                        fi += f
+                        ti += wp.cross(ri * n, f)
+                        worst = wp.max(worst, delta * inverse_diameter[i])
+                    else:
+                        wall_history[slot] = vec3(f64(0.0))
+                fi += mass[i] * (domain.gravity - domain.background_damping * vi) + external_force[i]
+            wp.atomic_add(force, i, fi)
+            wp.atomic_add(torque, i, ti)
+            overlap_ratio[i] = worst
 
     return compute_forces
 
@@ -186,40 +201,49 @@ def kick_drift(
     domain: Domain,
     dt: f64,
     rebuild: wp.array(dtype=wp.int32),
+    per_thread: wp.int32,
 ):
-    """First half of a velocity-Verlet step: half kick with the old forces, full drift, wrap into
-    the periodic box, flag a neighbour-list rebuild once any grain has moved half the skin; then
-    clear the force accumulators for the next force evaluation."""
-    i = wp.tid()
-    half = f64(0.5) * dt
-    vi = v[i] + half * inverse_mass[i] * force[i]
-    v[i] = vi
-    omega[i] = omega[i] + half * inverse_inertia[i] * torque[i]
-    xi = x[i] + dt * vi
-    if domain.periodic_x != 0:
-        xi = vec3(xi[0] - domain.length_x * wp.floor(xi[0] / domain.length_x), xi[1], xi[2])
-    x[i] = xi
-    if wp.length(minimum_image(xi - x_reference[i], domain)) > half_skin:
-        rebuild[0] = 1
-    force[i] = vec3(f64(0.0))
-    torque[i] = vec3(f64(0.0))
+    """One leapfrog step of the half-step velocities, v(t+Δt/2) = v(t−Δt/2) + Δt F(t)/m, and the
+    drift x(t+Δt) = x(t) + Δt v(t+Δt/2) (velocity Verlet with its two half kicks merged); then
+    wrap into the periodic box, flag a neighbour-list rebuild once any grain has moved half the
+    skin, and clear the force accumulators for the next force evaluation."""
+    first = wp.tid() * per_thread
+    for i in range(first, wp.min(first + per_thread, x.shape[0])):
+        vi = v[i] + dt * inverse_mass[i] * force[i]
+        v[i] = vi
+        omega[i] = omega[i] + dt * inverse_inertia[i] * torque[i]
+        xi = x[i] + dt * vi
+        if domain.periodic_x != 0:
+            # a grain moves far less than L per step, so one shift wraps it
+            if xi[0] >= domain.length_x:
+                xi = vec3(xi[0] - domain.length_x, xi[1], xi[2])
+            elif xi[0] < f64(0.0):
+                xi = vec3(xi[0] + domain.length_x, xi[1], xi[2])
+        x[i] = xi
+        moved = minimum_image(xi - x_reference[i], domain)
+        if wp.dot(moved, moved) > half_skin * half_skin:
+            rebuild[0] = 1
+        force[i] = vec3(f64(0.0))
+        torque[i] = vec3(f64(0.0))
 
 
 @wp.kernel
-def kick(
+def half_kick(
     v: wp.array(dtype=vec3),
     omega: wp.array(dtype=vec3),
     force: wp.array(dtype=vec3),
     torque: wp.array(dtype=vec3),
     inverse_mass: wp.array(dtype=f64),
     inverse_inertia: wp.array(dtype=f64),
-    dt: f64,
+    half_dt: f64,
+    v_out: wp.array(dtype=vec3),
+    omega_out: wp.array(dtype=vec3),
 ):
-    """Second half kick of velocity Verlet with the new forces."""
+    """v_out = v + (Δt/2) F/m: from full-step to half-step velocities (half_dt = −Δt/2) or back
+    (half_dt = +Δt/2)."""
     i = wp.tid()
-    half = f64(0.5) * dt
-    v[i] = v[i] + half * inverse_mass[i] * force[i]
-    omega[i] = omega[i] + half * inverse_inertia[i] * torque[i]
+    v_out[i] = v[i] + half_dt * inverse_mass[i] * force[i]
+    omega_out[i] = omega[i] + half_dt * inverse_inertia[i] * torque[i]
 
 
 @wp.kernel

@@ -5,7 +5,11 @@ Time integration is velocity Verlet (kick–drift–kick, as LAMMPS ``nve/sphere
     v(t+Δt/2) = v(t) + Δt F(t)/2m;   x(t+Δt) = x(t) + Δt v(t+Δt/2);
     F(t+Δt) = F(x(t+Δt), v(t+Δt/2));  v(t+Δt) = v(t+Δt/2) + Δt F(t+Δt)/2m,
 
-and the same for the angular velocity with the torque and I = (2/5) m R². For conservative forces
+and the same for the angular velocity with the torque and I = (2/5) m R². The model stores the
+half-step velocities and merges the two half kicks of consecutive steps into one (leapfrog form),
+so a step is two launches; full-step velocities are formed on demand for output. The trajectory
+is therefore independent of how steps are grouped into calls, which makes restarts bit-for-bit.
+For conservative forces
 it is second order and symplectic (energy error bounded, no drift); a linear contact of angular
 frequency ω = √(k/m_eff) is stable for ω Δt < 2, i.e. more than π steps per contact time. Velocity
 dependent (damping, friction) forces are evaluated with the half-step velocity, which makes them
@@ -30,6 +34,8 @@ from wavebed.physics.contact import (
 )
 
 vec3 = wp.vec3d
+
+CPU_GRAINS_PER_THREAD = 64
 
 INITIAL_OVERLAP_TOLERANCE = 0.01
 """Largest overlap, as a fraction of the smaller diameter, accepted in an initial state: a settled
@@ -106,6 +112,7 @@ class Box:
     length_x: float
     periodic_x: bool = True
     walls: list[Wall] = field(default_factory=list)
+    height: float = math.inf  # a grain above it has left the domain
 
 
 _FORCE_KERNELS: dict[tuple[str, str, str], object] = {}
@@ -178,13 +185,21 @@ class GranularModel:
         inverse_inertia = np.where(particles.fixed, 0.0, 1.0 / inertia)
 
         d = self.device
+        # launch shape only: on the CPU one thread per grain would cost more set-up than physics
+        self.per_thread = 1 if d.is_cuda else CPU_GRAINS_PER_THREAD
+        self.threads = -(-self.count // self.per_thread)
         self.x = wp.array(particles.position, dtype=vec3, device=d)
+        # full-step velocities until the first force evaluation, half-step ones after it
         self.v = wp.array(particles.velocity * self.mobile[:, None], dtype=vec3, device=d)
         self.omega = wp.array(particles.angular_velocity * self.mobile[:, None], dtype=vec3, device=d)
+        self._half_step_dt: float | None = None
+        self._v_full = wp.zeros(self.count, dtype=vec3, device=d)
+        self._omega_full = wp.zeros(self.count, dtype=vec3, device=d)
         self.force = wp.zeros(self.count, dtype=vec3, device=d)
         self.torque = wp.zeros(self.count, dtype=vec3, device=d)
         self.external_force = wp.zeros(self.count, dtype=vec3, device=d)
         self.radius = wp.array(0.5 * self.diameter, dtype=wp.float64, device=d)
+        self.inverse_diameter = wp.array(1.0 / self.diameter, dtype=wp.float64, device=d)
         self.mass_array = wp.array(self.mass, dtype=wp.float64, device=d)
         self.inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
         self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
@@ -257,40 +272,50 @@ class GranularModel:
                     f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"
                 )
 
-    def _allocate_lists(self, capacity: int) -> None:
+    def _new_lists(self, capacity: int):
         d = self.device
-        self.neighbor_count = wp.zeros(self.count, dtype=wp.int32, device=d)
-        self.neighbors = wp.zeros(self.count * capacity, dtype=wp.int32, device=d)
-        self.history = wp.zeros(self.count * capacity, dtype=vec3, device=d)
+        return (
+            wp.zeros(self.count, dtype=wp.int32, device=d),
+            wp.zeros(self.count * capacity, dtype=wp.int32, device=d),
+            wp.zeros(self.count * capacity, dtype=vec3, device=d),
+        )
+
+    def _allocate_lists(self, capacity: int) -> None:
+        """The current list and a spare of the same capacity that the next build writes into."""
+        self.neighbor_count, self.neighbors, self.history = self._new_lists(capacity)
+        self._spare_lists = self._new_lists(capacity)
 
     def build_neighbor_list(self) -> None:
-        """Rebuild the Verlet list, carrying contact histories over; grow it if it overflows."""
+        """Rebuild the Verlet list into the spare buffers, carrying contact histories over, and
+        swap; if a grain has more partners than the capacity, grow both and build again."""
         self._grid.build(self.x, self.search_radius)
-        old = (self.neighbor_count, self.neighbors, self.history, self.capacity)
         capacity = self.capacity
+        spare = self._spare_lists
         while True:
-            count = wp.zeros(self.count, dtype=wp.int32, device=self.device)
-            neighbors = wp.zeros(self.count * capacity, dtype=wp.int32, device=self.device)
-            history = wp.zeros(self.count * capacity, dtype=vec3, device=self.device)
             self._most_neighbors.zero_()
             wp.launch(
                 kernels.build_neighbor_list,
-                dim=self.count,
+                dim=self.threads,
                 inputs=[
                     self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
-                    self.domain, old[0], old[1], old[2], old[3], capacity,
+                    self.domain, self.neighbor_count, self.neighbors, self.history, self.capacity, capacity,
                 ],
-                outputs=[count, neighbors, history, self.x_reference, self._most_neighbors],
+                outputs=[*spare, self.x_reference, self._most_neighbors, self.per_thread],
                 device=self.device,
             )
             most = int(self._most_neighbors.numpy()[0])
             if most <= capacity:
                 break
             capacity = max(2 * capacity, most)
-        self.neighbor_count, self.neighbors, self.history = count, neighbors, history
+            spare = self._new_lists(capacity)
+        previous = (self.neighbor_count, self.neighbors, self.history)
+        self.neighbor_count, self.neighbors, self.history = spare
         if capacity != self.capacity:
             self.capacity = capacity
+            self._spare_lists = self._new_lists(capacity)
             self._recorded_dt = None
+        else:
+            self._spare_lists = previous
         self.rebuilds += 1
         if self._recorded_dt is not None:
             self._force_launch.set_param_by_name("count", self.neighbor_count)
@@ -299,36 +324,34 @@ class GranularModel:
         self._rebuild_flag.zero_()
 
     def _record(self, dt: float) -> None:
-        """Record the three launches of a step once per dt; they are replayed every step."""
+        """Record the two launches of a step once per dt; they are replayed every step."""
         d = self.device
+        if self._half_step_dt is not None and self._half_step_dt != dt:
+            # re-centre the half-step velocities on the new step
+            self._shift_velocities(0.5 * self._half_step_dt, self.v, self.omega)
+            self._shift_velocities(-0.5 * dt, self.v, self.omega)
+            self._half_step_dt = dt
         self._kick_drift_launch = wp.launch(
             kernels.kick_drift,
-            dim=self.count,
+            dim=self.threads,
             inputs=[
                 self.x, self.v, self.omega, self.force, self.torque, self.inverse_mass,
                 self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt,
             ],
-            outputs=[self._rebuild_flag],
+            outputs=[self._rebuild_flag, self.per_thread],
             device=d,
             record_cmd=True,
         )
         self._force_launch = wp.launch(
             self._force_kernel,
-            dim=self.count,
+            dim=self.threads,
             inputs=[
-                self.x, self.v, self.omega, self.radius, self.mass_array, self.fixed,
+                self.x, self.v, self.omega, self.radius, self.inverse_diameter, self.mass_array, self.fixed,
                 self.external_force, self.neighbor_count, self.neighbors, self.history,
                 self.capacity, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
             ],
-            outputs=[self.force, self.torque, self.overlap_ratio],
-            device=d,
-            record_cmd=True,
-        )
-        self._kick_launch = wp.launch(
-            kernels.kick,
-            dim=self.count,
-            inputs=[self.v, self.omega, self.force, self.torque, self.inverse_mass, self.inverse_inertia, dt],
+            outputs=[self.force, self.torque, self.overlap_ratio, self.per_thread],
             device=d,
             record_cmd=True,
         )
@@ -338,15 +361,21 @@ class GranularModel:
     # --- stepping -----------------------------------------------------------------------------
 
     def compute_forces(self, dt: float) -> None:
-        """Evaluate forces at the current state (needed once before the first step)."""
+        """Evaluate forces at the current state and turn the velocities into half-step ones;
+        needed once before the first step (a restart loads forces and velocities instead)."""
         if self._recorded_dt != dt:
             self._record(dt)
         self.force.zero_()
         self.torque.zero_()
         self._force_launch.launch()
+        if self._half_step_dt is None:
+            self._shift_velocities(-0.5 * dt, self.v, self.omega)
+            self._half_step_dt = dt
 
     def step(self, dt: float, steps: int = 1) -> None:
         """Advance ``steps`` velocity-Verlet steps of size ``dt`` [s]."""
+        if self._half_step_dt is None:
+            self.compute_forces(dt)
         if self._recorded_dt != dt:
             self._record(dt)
         for _ in range(steps):
@@ -354,7 +383,21 @@ class GranularModel:
             if self._rebuild_requested():
                 self.build_neighbor_list()
             self._force_launch.launch()
-            self._kick_launch.launch()
+
+    def _shift_velocities(self, half_dt: float, v_out, omega_out) -> None:
+        wp.launch(
+            kernels.half_kick,
+            dim=self.count,
+            inputs=[self.v, self.omega, self.force, self.torque, self.inverse_mass, self.inverse_inertia, half_dt],
+            outputs=[v_out, omega_out],
+            device=self.device,
+        )
+
+    def _full_step_velocities(self):
+        if self._half_step_dt is None:
+            return self.v, self.omega
+        self._shift_velocities(0.5 * self._half_step_dt, self._v_full, self._omega_full)
+        return self._v_full, self._omega_full
 
     def _rebuild_requested(self) -> bool:
         if self._rebuild_flag_host is not None:
@@ -388,8 +431,8 @@ class GranularModel:
             )
 
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
-        """Stop on NaN, on an overlap beyond ``max_overlap`` × d, or on grains moving more than
-        half the skin in one step (the list could then miss contacts)."""
+        """Stop on NaN, on an overlap beyond ``max_overlap`` × d, on a grain above the domain, or
+        on grains moving more than half the skin in one step (the list could then miss contacts)."""
         x, v = self.x.numpy(), self.v.numpy()
         finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
         if not finite.all():
@@ -408,6 +451,14 @@ class GranularModel:
                 f"for the impact speed, or dt too large",
                 time=time, iteration=iteration, quantity="overlap", index=i,
             )
+        outside = self.mobile & (x[:, 2] > self.box.height)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): grain {i} at z = {x[i, 2]:.4g} m has left the "
+                f"domain (height {self.box.height} m)",
+                time=time, iteration=iteration, quantity="position", index=i,
+            )
         speed = np.linalg.norm(v, axis=1)
         i = int(np.argmax(speed))
         if speed[i] * dt > 0.5 * self.skin:
@@ -421,7 +472,7 @@ class GranularModel:
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy of the mobile grains [J]."""
-        v, w = self.v.numpy(), self.omega.numpy()
+        v, w = self.velocities(), self.angular_velocities()
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
         m = self.mobile
         return float(
@@ -468,6 +519,7 @@ class GranularModel:
         """Everything a bit-for-bit restart needs, as host arrays."""
         state = {name: getattr(self, name).numpy().copy() for name in self._STATE}
         state["capacity"] = np.array(self.capacity)
+        state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
         state["gravity"] = np.array(self.gravity)
         state["background_damping"] = np.array(self.domain.background_damping)
         return state
@@ -483,15 +535,19 @@ class GranularModel:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
         self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]))
+        half_step_dt = float(state["half_step_dt"])
+        self._half_step_dt = None if math.isnan(half_step_dt) else half_step_dt
 
     def positions(self) -> np.ndarray:
         return self.x.numpy().copy()
 
     def velocities(self) -> np.ndarray:
-        return self.v.numpy().copy()
+        """Full-step grain velocities [m/s]."""
+        return self._full_step_velocities()[0].numpy().copy()
 
     def angular_velocities(self) -> np.ndarray:
-        return self.omega.numpy().copy()
+        """Full-step angular velocities [rad/s]."""
+        return self._full_step_velocities()[1].numpy().copy()
 
 
 def _pair_distance(position: np.ndarray, i: np.ndarray, j: np.ndarray, box: Box) -> np.ndarray:

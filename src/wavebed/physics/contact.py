@@ -96,30 +96,48 @@ damping_models.register("viscous_repulsive")(
 
 
 @wp.func
+def coulomb_limit(
+    xi_new: vec3, v_t: vec3, normal_force: f64, p: ContactParameters
+) -> tuple[vec3, vec3]:
+    """Spring–dashpot force F_t = −k_t ξ − η_t v_t [N], cut to the Coulomb limit μ|F_n|.
+
+    When the contact slides, F_t keeps its direction at length μ|F_n| and the spring is reset
+    to ξ = −(F_t + η_t v_t)/k_t, so that it holds exactly the Coulomb force (as LAMMPS
+    ``gran/hooke/history``). Returns (F_t on grain i, new ξ).
+    """
+    force = -p.tangential_stiffness * xi_new - p.tangential_damping * v_t
+    limit = p.friction * wp.abs(normal_force)
+    magnitude_squared = wp.dot(force, force)
+    # compared squared: the square root is only needed when the contact slides
+    if magnitude_squared > limit * limit:
+        force = force * (limit / wp.sqrt(magnitude_squared))
+        xi_new = -(force + p.tangential_damping * v_t) / p.tangential_stiffness
+    return force, xi_new
+
+
+@wp.func
 def tangential_history(
     xi: vec3, v_t: vec3, n: vec3, normal_force: f64, p: ContactParameters, dt: f64
 ) -> tuple[vec3, vec3]:
-    """Cundall–Strack spring–dashpot with Coulomb friction (Cundall & Strack 1979).
+    """Cundall–Strack spring–dashpot with Coulomb friction (Cundall & Strack 1979), as LAMMPS
+    ``gran/hooke/history``: the spring ξ is projected onto the current tangent plane and
+    stretched by the slip, ξ ← ξ − (ξ·n) n + v_t Δt, then :func:`coulomb_limit`. The projection
+    shortens ξ by a factor cos θ per step of contact rotation θ, an O(θ²) loss; in the quasi-2D
+    slice, where ξ turns with the tangent, that is the only difference from an exact rotation."""
+    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, p)
 
-    The spring ξ is first turned into the current tangent plane, keeping its length, then
-    stretched by the tangential slip: ξ ← R(ξ) + v_t Δt. Trial force F_t = −k_t ξ − η_t v_t [N].
-    If |F_t| > μ|F_n| the contact slides: F_t is cut to μ|F_n| along itself and the spring is
-    reset to ξ = −(F_t + η_t v_t)/k_t, so that it holds exactly the Coulomb force
-    (as LAMMPS ``gran/hooke/history``). Returns (F_t on grain i, new ξ).
-    """
-    length = wp.length(xi)
+
+@wp.func
+def tangential_history_rescaled(
+    xi: vec3, v_t: vec3, n: vec3, normal_force: f64, p: ContactParameters, dt: f64
+) -> tuple[vec3, vec3]:
+    """As ``history``, but the projected spring is rescaled to its former length, so that a
+    rotating contact keeps its stored force (Luding 2008, Granular Matter 10, 235)."""
     xi_plane = xi - wp.dot(xi, n) * n
-    plane_length = wp.length(xi_plane)
-    if plane_length > f64(0.0):
-        xi_plane = xi_plane * (length / plane_length)
-    xi_new = xi_plane + v_t * dt
-    force = -p.tangential_stiffness * xi_new - p.tangential_damping * v_t
-    limit = p.friction * wp.abs(normal_force)
-    magnitude = wp.length(force)
-    if magnitude > limit:
-        force = force * (limit / magnitude)
-        xi_new = -(force + p.tangential_damping * v_t) / p.tangential_stiffness
-    return force, xi_new
+    plane_squared = wp.dot(xi_plane, xi_plane)
+    if plane_squared > f64(0.0):
+        xi_plane = xi_plane * wp.sqrt(wp.dot(xi, xi) / plane_squared)
+    return coulomb_limit(xi_plane + v_t * dt, v_t, normal_force, p)
 
 
 @wp.func
@@ -131,7 +149,10 @@ def tangential_frictionless(
 
 
 tangential_models.register("history")(
-    SubModel(tangential_history, "Cundall–Strack spring–dashpot with Coulomb limit μ|F_n|")
+    SubModel(tangential_history, "Cundall–Strack spring–dashpot with Coulomb limit μ|F_n|, spring projected")
+)
+tangential_models.register("history_rescaled")(
+    SubModel(tangential_history_rescaled, "as history, spring rescaled to keep its length")
 )
 tangential_models.register("frictionless")(SubModel(tangential_frictionless, "F_t = 0"))
 
