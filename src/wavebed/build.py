@@ -2,8 +2,16 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 from wavebed.config import Case
 from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.physics import waves
+
+
+class WaveBreakingWarning(UserWarning):
+    """The imposed wave is higher than a real one could be at this depth."""
 
 
 def contact_law(case: Case) -> ContactLaw:
@@ -48,3 +56,57 @@ def granular_model(case: Case, particles: ParticleSet, *, gravity: float, backgr
     )
     model.check_time_step(case.time.dt, case.time.steps_per_contact)
     return model
+
+
+def linear_wave(case: Case, bed_level: float):
+    """The case's wave, its bed (z′ = −h) at the bed surface; warns past McCowan's breaking limit."""
+    from wavebed.fluid.model import LinearWave
+
+    w = case.waves
+    height = waves.wave_height(w.steepness, w.depth, w.period, case.fluid.gravity)
+    message = waves.breaking_warning(height, w.depth)
+    if message:
+        warnings.warn(message, WaveBreakingWarning, stacklevel=2)
+    return LinearWave(height, w.period, w.depth, bed_level, case.fluid.gravity, case.fluid.density)
+
+
+def fluid_model(case: Case, bed_surface: float):
+    """The fluid of the in-bed region (MODEL.md §1): by default the whole cells below the initial
+    bed surface, so that the surface layer of grains feels the imposed wave, as in the paper."""
+    from wavebed.fluid.model import FluidModel, FluidSettings
+
+    c = case.coupling
+    height = c.computed_height
+    if height is None:
+        height = max(1, math.floor(bed_surface / c.cell_size + 1e-9)) * c.cell_size
+    settings = FluidSettings(
+        length_x=case.domain.length,
+        computed_height=height,
+        cell_size=c.cell_size,
+        density=case.fluid.density,
+        kinematic_viscosity=case.fluid.kinematic_viscosity,
+        grain_density=case.grains.density,
+        top=c.top,
+        bottom=c.bottom,
+        inflow_velocity=c.inflow_velocity,
+        sides=c.sides,
+        porosity=c.porosity,
+        smoothing_width=c.smoothing_width if c.smoothing_width is not None else c.cell_size,
+        drag=c.drag,
+        slab_thickness=case.grains.diameter * (1.0 + case.grains.polydispersity),
+        min_porosity=c.min_porosity,
+        pressure_tolerance=c.pressure_tolerance,
+        max_pressure_iterations=c.max_pressure_iterations,
+        relaxation=c.relaxation,
+    )
+    wave = linear_wave(case, bed_surface) if c.top == "waves" else None
+    return FluidModel(settings, wave, device=case.device)
+
+
+def coupled_model(case: Case, granular: GranularModel, bed_surface: float):
+    """Grains and fluid together when ``coupling.mode = "two_way"``, else the grains alone."""
+    if case.coupling.mode == "none":
+        return granular
+    from wavebed.fluid.model import CoupledModel
+
+    return CoupledModel(granular, fluid_model(case, bed_surface), fluid_every=case.coupling.fluid_every)

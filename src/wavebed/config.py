@@ -18,6 +18,8 @@ from wavebed import units
 from wavebed.errors import CaseFileError
 from wavebed.output import output_writers
 from wavebed.physics.contact import damping_models, normal_models, tangential_models
+from wavebed.physics.drag import drag_laws
+from wavebed.physics.porosity import porosity_schemes
 
 
 class SIUnit(str):
@@ -164,10 +166,38 @@ class WavesConfig(Section):
 
 
 class CouplingConfig(Section):
-    """How grains and fluid act on each other."""
+    """How grains and fluid act on each other, and the fluid solver in the bed (MODEL.md §1–§4)."""
 
-    mode: Literal["none"] = "none"
-    """"none": grains alone, under the buoyant weight (the coupled fluid is not in this version)."""
+    mode: Literal["none", "two_way"] = "two_way"
+    """"two_way": the volume-averaged fluid in the bed and the grains exchange drag and pressure forces, wave theory above; "none": grains alone under their buoyant weight."""
+    drag: Annotated[str, _registered(drag_laws), drag_laws] = "oda1995"
+    """Drag law β(ε, |u_f − u_p|)."""
+    porosity: Annotated[str, _registered(porosity_schemes), porosity_schemes] = "area"
+    """How grains make the porosity ε of a cell ("area" is the paper's)."""
+    smoothing_width: Length | None = None
+    """Half-width of the "smoothed" porosity kernel (default: one cell)."""
+    cell_size: Length = 5.0e-3
+    """Fluid cell size Δx = Δz (the paper's 5 mm; Δx is adjusted to divide the domain length)."""
+    computed_height: Length | None = None
+    """Top of the computed fluid region; default: the whole cells below the bed surface of the bed file, so the surface layer feels the imposed wave (MODEL.md §1)."""
+    fluid_every: int = Field(default=1, ge=1)
+    """The fluid steps once every this many grain steps (1 reproduces the paper); limited by the fluid CFL, diffusion and drag-relaxation numbers."""
+    top: Literal["waves", "open"] = "waves"
+    """Top of the computed region: wave-theory pressure and velocity, or p' = 0 with zero-gradient velocity."""
+    bottom: Literal["wall", "inflow"] = "wall"
+    """Bottom: impermeable no-slip wall, or a uniform upward inflow."""
+    inflow_velocity: Annotated[float, _quantity(units.VELOCITY), SIUnit("m/s")] = 0.0
+    """Superficial velocity through the bottom when bottom = "inflow"."""
+    sides: Literal["open", "periodic"] = "open"
+    """Fluid side boundaries: zero normal gradient of u, w, p' ("open", the paper's plain reading) or periodic."""
+    min_porosity: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    """Floor on a cell's porosity (overlapping grains can fill a cell)."""
+    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0), SIUnit("Pa")] = 1.0e-6
+    """The pressure iteration stops when no cell changes by more than this."""
+    max_pressure_iterations: int = Field(default=20000, gt=0)
+    """More sweeps than this stops the run as a diverging pressure solve."""
+    relaxation: Annotated[float, Field(gt=0, lt=2)] = 1.7
+    """Over-relaxation factor of the pressure iteration (SOR)."""
 
 
 class TimeConfig(Section):

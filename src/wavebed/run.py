@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from wavebed.bed import load_bed, model_from_bed
-from wavebed.build import buoyant_gravity
+from wavebed.build import buoyant_gravity, coupled_model
 from wavebed.config import Case
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, latest_checkpoint, read_checkpoint
@@ -19,8 +19,8 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
     """The simulation of ``case`` writing into ``output``; from a checkpoint when ``restart``."""
     output.mkdir(parents=True, exist_ok=True)
     bed = load_bed(case.bed_path(), case)
-    # With no fluid the grains feel their weight in still water (buoyancy as a reduced gravity).
-    model = model_from_bed(case, bed, gravity=buoyant_gravity(case))
+    # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
+    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
     attributes = {"case_name": case.name, "case": render_case(case)}
     writers = {
         name: output_writers[name](output, TimeInterval(case.output.interval), attributes=attributes)

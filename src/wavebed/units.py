@@ -24,6 +24,7 @@ STIFFNESS: Dimension = (0, 1, -2)  # N/m
 DAMPING: Dimension = (0, 1, -1)  # kg/s = N s/m
 RATE: Dimension = (0, 0, -1)
 KINEMATIC_VISCOSITY: Dimension = (2, 0, -1)
+PRESSURE: Dimension = (-1, 1, -2)
 
 DIMENSION_NAMES = {
     DIMENSIONLESS: "a pure number",
@@ -37,6 +38,7 @@ DIMENSION_NAMES = {
     DAMPING: "a damping coefficient (kg/s, N s/m, g/s)",
     RATE: "a rate (1/s, Hz)",
     KINEMATIC_VISCOSITY: "a kinematic viscosity (m^2/s, cm^2/s, St)",
+    PRESSURE: "a pressure (Pa, kPa)",
 }
 
 _PREFIXES = {"": 1.0, "k": 1e3, "c": 1e-2, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "n": 1e-9}

@@ -67,3 +67,33 @@ def surface_elevation(x, t, height: float, depth: float, period: float, gravity:
     """η = (H/2) cos(kx − ωt) [m]: a crest passes x = 0 at t = 0 (the paper's phase)."""
     k = wavenumber(depth, period, gravity)
     return 0.5 * height * np.cos(k * np.asarray(x) - 2.0 * math.pi * np.asarray(t) / period)
+
+
+def orbital_velocity(x, z_above_bed, t, height: float, depth: float, period: float, gravity: float = GRAVITY):
+    """(u, w) [m/s] of linear theory at height z_above_bed = z′ + h above the bed (MODEL.md §2):
+    u = (πH/T) cosh(k(z′+h))/sinh(kh) cos(kx − ωt), w = (πH/T) sinh(k(z′+h))/sinh(kh) sin(kx − ωt)."""
+    k = wavenumber(depth, period, gravity)
+    amplitude = math.pi * height / (period * math.sinh(k * depth))
+    phase = k * np.asarray(x) - 2.0 * math.pi * np.asarray(t) / period
+    s = k * np.asarray(z_above_bed)
+    return amplitude * np.cosh(s) * np.cos(phase), amplitude * np.sinh(s) * np.sin(phase)
+
+
+def dynamic_pressure(x, z_above_bed, t, height: float, depth: float, period: float, gravity: float = GRAVITY, density: float = 1000.0):
+    """p_d = ρ g (H/2) cosh(k(z′+h))/cosh(kh) cos(kx − ωt) [Pa], on top of the hydrostatic part."""
+    k = wavenumber(depth, period, gravity)
+    phase = k * np.asarray(x) - 2.0 * math.pi * np.asarray(t) / period
+    return density * gravity * 0.5 * height * np.cosh(k * np.asarray(z_above_bed)) / math.cosh(k * depth) * np.cos(phase)
+
+
+def group_velocity(depth: float, period: float, gravity: float = GRAVITY) -> float:
+    """c_g = (c/2)(1 + 2kh/sinh 2kh) [m/s]."""
+    k = wavenumber(depth, period, gravity)
+    c = 2.0 * math.pi / (period * k)
+    kh = k * depth
+    return 0.5 * c * (1.0 + (2.0 * kh / math.sinh(2.0 * kh) if kh < 350 else 0.0))
+
+
+def shoaling_coefficient(depth: float, period: float, gravity: float = GRAVITY) -> float:
+    """K_s = H/H₀ = √(c_g0/c_g) from energy-flux conservation, c_g0 = gT/4π (deep water)."""
+    return math.sqrt(gravity * period / (4.0 * math.pi) / group_velocity(depth, period, gravity))

@@ -1,0 +1,670 @@
+"""Warp kernels of the volume-averaged fluid on a staggered (MAC) grid, and of its coupling to the
+grains. Equations (9)–(10) of the paper (MODEL.md §3), for the superficial velocity q = ε u:
+
+    ∂ε/∂t + ∇·(ε u) = 0,
+    ∂(ε u)/∂t + ∇·(ε u u) = −(ε/ρ) ∇p' + f/ρ + ν ∇²u,   f = −K u + S,
+
+p' is the pressure less its hydrostatic part (the grains' buoyancy enters as a reduced gravity),
+f = −K u + S the drag of the grains on the fluid, taken implicitly (see the coupling kernels). Layout: cell (i, k) has centre ((i+½)Δx, (k+½)Δz); u lives on x-faces
+(i Δx, (k+½)Δz), i = 0..nx; w on z-faces ((i+½)Δx, k Δz), k = 0..nz. Arrays are flat:
+cell i + nx k, u-face i + (nx+1) k, w-face i + nx k.
+
+Boundaries: the top face z = nz Δz takes the wave-theory pressure (or p' = 0) and velocity;
+the bottom is a no-slip wall (or a uniform inflow); the sides are periodic or "open"
+(zero normal gradient of u, w and p').
+"""
+
+from __future__ import annotations
+
+import math
+
+import warp as wp
+
+from wavebed.dem.kernels import MODULE_OPTIONS
+
+f64 = wp.float64
+vec3 = wp.vec3d
+
+wp.set_module_options(MODULE_OPTIONS)
+
+TOP_WAVES, TOP_OPEN = 0, 1
+BOTTOM_WALL, BOTTOM_INFLOW = 0, 1
+
+
+@wp.struct
+class Grid:
+    nx: wp.int32
+    nz: wp.int32
+    dx: wp.float64
+    dz: wp.float64
+    periodic: wp.int32  # sides periodic (1) or open (0)
+    top: wp.int32  # TOP_WAVES or TOP_OPEN
+    bottom: wp.int32  # BOTTOM_WALL or BOTTOM_INFLOW
+    inflow: wp.float64  # superficial velocity through the bottom [m/s] when BOTTOM_INFLOW
+    slab: wp.float64  # thickness t of the slice [m] (cell volume Δx Δz t)
+    density: wp.float64  # ρ_f [kg/m³]
+    viscosity: wp.float64  # ν [m²/s]
+    grain_density: wp.float64  # ρ_s [kg/m³]
+    min_porosity: wp.float64
+
+
+@wp.struct
+class Wave:
+    """Linear wave: η = (H/2) cos(kx − ωt) over a bed whose surface is at z = bed_level."""
+
+    k: wp.float64
+    omega: wp.float64
+    velocity_amplitude: wp.float64  # πH / (T sinh kh)
+    pressure_amplitude: wp.float64  # ρ g H / (2 cosh kh)
+    bed_level: wp.float64
+    time: wp.float64
+
+
+@wp.func
+def wave_velocity(wave: Wave, x: f64, z: f64) -> vec3:
+    """Orbital velocity (u, 0, w) of linear theory [m/s] (MODEL.md §2)."""
+    s = wave.k * (z - wave.bed_level)
+    phase = wave.k * x - wave.omega * wave.time
+    return vec3(
+        wave.velocity_amplitude * wp.cosh(s) * wp.cos(phase),
+        f64(0.0),
+        wave.velocity_amplitude * wp.sinh(s) * wp.sin(phase),
+    )
+
+
+@wp.func
+def wave_pressure(wave: Wave, x: f64, z: f64) -> f64:
+    """Dynamic pressure of linear theory [Pa]."""
+    return wave.pressure_amplitude * wp.cosh(wave.k * (z - wave.bed_level)) * wp.cos(wave.k * x - wave.omega * wave.time)
+
+
+@wp.func
+def wave_pressure_gradient(wave: Wave, x: f64, z: f64) -> vec3:
+    s = wave.k * (z - wave.bed_level)
+    phase = wave.k * x - wave.omega * wave.time
+    return vec3(
+        -wave.k * wave.pressure_amplitude * wp.cosh(s) * wp.sin(phase),
+        f64(0.0),
+        wave.k * wave.pressure_amplitude * wp.sinh(s) * wp.cos(phase),
+    )
+
+
+@wp.func
+def column(i: wp.int32, grid: Grid) -> wp.int32:
+    """Cell column i, wrapped (periodic) or clamped (open sides: zero normal gradient)."""
+    if grid.periodic != 0:
+        return (i % grid.nx + grid.nx) % grid.nx
+    return wp.clamp(i, 0, grid.nx - 1)
+
+
+@wp.func
+def cell(i: wp.int32, k: wp.int32, grid: Grid) -> wp.int32:
+    return column(i, grid) + grid.nx * wp.clamp(k, 0, grid.nz - 1)
+
+
+@wp.func
+def u_face(i: wp.int32, k: wp.int32, grid: Grid) -> wp.int32:
+    if grid.periodic != 0:
+        i = (i % grid.nx + grid.nx) % grid.nx
+    else:
+        i = wp.clamp(i, 0, grid.nx)
+    return i + (grid.nx + 1) * k
+
+
+@wp.func
+def w_face(i: wp.int32, k: wp.int32, grid: Grid) -> wp.int32:
+    return column(i, grid) + grid.nx * k
+
+
+@wp.func
+def u_face_porosity(eps: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid) -> f64:
+    return f64(0.5) * (eps[cell(i - 1, k, grid)] + eps[cell(i, k, grid)])
+
+
+@wp.func
+def w_face_porosity(eps: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid) -> f64:
+    if k >= grid.nz:
+        # above the computed region the water is free of grains (ε = 1) under waves
+        below = eps[cell(i, grid.nz - 1, grid)]
+        return wp.where(grid.top == TOP_WAVES, f64(0.5) * (below + f64(1.0)), below)
+    if k <= 0:
+        return eps[cell(i, 0, grid)]
+    return f64(0.5) * (eps[cell(i, k - 1, grid)] + eps[cell(i, k, grid)])
+
+
+# --- porosity and mean grain velocity from the grains --------------------------------------------
+
+
+def make_porosity_kernel(measure):
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def deposit_solid(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        fixed: wp.array(dtype=wp.int32),
+        reach: f64,
+        width: f64,
+        length_x: f64,
+        grid: Grid,
+        solid: wp.array(dtype=f64),
+        mobile_solid: wp.array(dtype=f64),
+        solid_momentum: wp.array(dtype=vec3),
+    ):
+        """Add every grain's solid measure (and measure × velocity) to the cells it touches; the
+        mobile grains' part separately."""
+        g = wp.tid()
+        p = x[g]
+        r = radius[g]
+        top = grid.dz * f64(float(grid.nz))
+        if p[2] - reach < top:
+            i0 = int(wp.floor((p[0] - reach) / grid.dx))
+            i1 = int(wp.floor((p[0] + reach) / grid.dx))
+            k0 = wp.max(int(wp.floor((p[2] - reach) / grid.dz)), 0)
+            k1 = wp.min(int(wp.floor((p[2] + reach) / grid.dz)), grid.nz - 1)
+            for i in range(i0, i1 + 1):
+                x0 = grid.dx * f64(float(i)) - p[0]
+                for k in range(k0, k1 + 1):
+                    z0 = grid.dz * f64(float(k)) - p[2]
+                    m = wp.static(measure)(x0, x0 + grid.dx, z0, z0 + grid.dz, -p[2], r, width)
+                    if m > f64(0.0):
+                        # the grain box is periodic in x: a grain across x = L fills the first cells
+                        c = ((i % grid.nx) + grid.nx) % grid.nx + grid.nx * k
+                        wp.atomic_add(solid, c, m)
+                        if fixed[g] == 0:
+                            wp.atomic_add(mobile_solid, c, m)
+                        wp.atomic_add(solid_momentum, c, m * v[g])
+
+    return deposit_solid
+
+
+@wp.kernel
+def finish_porosity(
+    solid: wp.array(dtype=f64),
+    mobile_solid: wp.array(dtype=f64),
+    solid_momentum: wp.array(dtype=vec3),
+    cell_measure: f64,
+    grid: Grid,
+    eps: wp.array(dtype=f64),
+    mobile_fraction: wp.array(dtype=f64),
+    grain_velocity: wp.array(dtype=vec3),
+):
+    """ε = 1 − Σm / cell measure (not below min_porosity); the mobile grains' solid fraction;
+    ū_p = Σ m u_p / Σ m."""
+    c = wp.tid()
+    eps[c] = wp.max(f64(1.0) - solid[c] / cell_measure, grid.min_porosity)
+    mobile_fraction[c] = wp.min(mobile_solid[c] / cell_measure, f64(1.0) - eps[c])
+    if solid[c] > f64(0.0):
+        grain_velocity[c] = solid_momentum[c] / solid[c]
+    else:
+        grain_velocity[c] = vec3(f64(0.0))
+
+
+# --- fluid momentum predictor, pressure and projection ------------------------------------------
+
+
+@wp.func
+def u_at(u: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid, wave: Wave) -> f64:
+    """Interstitial u at face (i, k), with ghost rows: no-slip below, wave theory (or zero gradient) above."""
+    if k < 0:
+        return -u[u_face(i, 0, grid)]
+    if k >= grid.nz:
+        if grid.top == TOP_WAVES:
+            return wave_velocity(wave, grid.dx * f64(float(i)), grid.dz * (f64(float(k)) + f64(0.5)))[0]
+        return u[u_face(i, grid.nz - 1, grid)]
+    return u[u_face(i, k, grid)]
+
+
+@wp.func
+def w_at(w: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid, wave: Wave) -> f64:
+    if k > grid.nz:
+        if grid.top == TOP_WAVES:
+            return wave_velocity(wave, grid.dx * (f64(float(i)) + f64(0.5)), grid.dz * f64(float(k)))[2]
+        return w[w_face(i, grid.nz, grid)]
+    if k < 0:
+        return w[w_face(i, 0, grid)]
+    return w[w_face(i, k, grid)]
+
+
+@wp.kernel
+def predict_u(
+    u: wp.array(dtype=f64),
+    w: wp.array(dtype=f64),
+    eps_old: wp.array(dtype=f64),
+    eps: wp.array(dtype=f64),
+    drag_u: wp.array(dtype=f64),
+    source_u: wp.array(dtype=f64),
+    grid: Grid,
+    wave: Wave,
+    dt: f64,
+    u_star: wp.array(dtype=f64),
+):
+    """(ε^{n+1} + Δt K/ρ) u* = ε^n u^n + Δt [−∇·(ε u u) + S/ρ + ν∇²u] on x-faces (donor-cell
+    advection, drag implicit)."""
+    f = wp.tid()
+    i = f % (grid.nx + 1)
+    k = f / (grid.nx + 1)
+    if grid.periodic == 0 and (i == 0 or i == grid.nx):
+        return  # open sides: set by zero gradient afterwards
+    if grid.periodic != 0 and i == grid.nx:
+        return  # the same face as i = 0
+    uc = u[f]
+    # fluxes of x-momentum through the cell centres either side and the corners above and below
+    q_r = f64(0.5) * (eps_old[cell(i, k, grid)] * (uc + u_at(u, i + 1, k, grid, wave)))
+    q_l = f64(0.5) * (eps_old[cell(i - 1, k, grid)] * (uc + u_at(u, i - 1, k, grid, wave)))
+    flux_r = q_r * wp.where(q_r > f64(0.0), uc, u_at(u, i + 1, k, grid, wave))
+    flux_l = q_l * wp.where(q_l > f64(0.0), u_at(u, i - 1, k, grid, wave), uc)
+    q_t = f64(0.5) * (w_face_porosity(eps_old, i - 1, k + 1, grid) * w_at(w, i - 1, k + 1, grid, wave)
+                      + w_face_porosity(eps_old, i, k + 1, grid) * w_at(w, i, k + 1, grid, wave))
+    q_b = f64(0.5) * (w_face_porosity(eps_old, i - 1, k, grid) * w_at(w, i - 1, k, grid, wave)
+                      + w_face_porosity(eps_old, i, k, grid) * w_at(w, i, k, grid, wave))
+    flux_t = q_t * wp.where(q_t > f64(0.0), uc, u_at(u, i, k + 1, grid, wave))
+    flux_b = q_b * wp.where(q_b > f64(0.0), u_at(u, i, k - 1, grid, wave), uc)
+    advection = -(flux_r - flux_l) / grid.dx - (flux_t - flux_b) / grid.dz
+    laplacian = (u_at(u, i + 1, k, grid, wave) - f64(2.0) * uc + u_at(u, i - 1, k, grid, wave)) / (grid.dx * grid.dx) + (
+        u_at(u, i, k + 1, grid, wave) - f64(2.0) * uc + u_at(u, i, k - 1, grid, wave)
+    ) / (grid.dz * grid.dz)
+    rhs = advection + source_u[f] / grid.density + grid.viscosity * laplacian
+    u_star[f] = (u_face_porosity(eps_old, i, k, grid) * uc + dt * rhs) / (u_face_porosity(eps, i, k, grid) + dt * drag_u[f] / grid.density)
+
+
+@wp.kernel
+def predict_w(
+    u: wp.array(dtype=f64),
+    w: wp.array(dtype=f64),
+    eps_old: wp.array(dtype=f64),
+    eps: wp.array(dtype=f64),
+    drag_w: wp.array(dtype=f64),
+    source_w: wp.array(dtype=f64),
+    grid: Grid,
+    wave: Wave,
+    dt: f64,
+    w_star: wp.array(dtype=f64),
+):
+    """The same for w on z-faces; the bottom face is a wall (w = 0) or the inflow."""
+    f = wp.tid()
+    i = f % grid.nx
+    k = f / grid.nx
+    if k == 0:
+        w_star[f] = wp.where(grid.bottom == BOTTOM_INFLOW, grid.inflow / eps[cell(i, 0, grid)], f64(0.0))
+        return
+    wc = w[f]
+    q_t = f64(0.5) * eps_old[cell(i, k, grid)] * (wc + w_at(w, i, k + 1, grid, wave))
+    q_b = f64(0.5) * eps_old[cell(i, k - 1, grid)] * (wc + w_at(w, i, k - 1, grid, wave))
+    if k >= grid.nz:
+        q_t = wc * w_face_porosity(eps_old, i, k, grid)
+    flux_t = q_t * wp.where(q_t > f64(0.0), wc, w_at(w, i, k + 1, grid, wave))
+    flux_b = q_b * wp.where(q_b > f64(0.0), w_at(w, i, k - 1, grid, wave), wc)
+    q_r = f64(0.5) * (u_face_porosity(eps_old, i + 1, k - 1, grid) * u_at(u, i + 1, k - 1, grid, wave)
+                      + u_face_porosity(eps_old, i + 1, wp.min(k, grid.nz - 1), grid) * u_at(u, i + 1, k, grid, wave))
+    q_l = f64(0.5) * (u_face_porosity(eps_old, i, k - 1, grid) * u_at(u, i, k - 1, grid, wave)
+                      + u_face_porosity(eps_old, i, wp.min(k, grid.nz - 1), grid) * u_at(u, i, k, grid, wave))
+    flux_r = q_r * wp.where(q_r > f64(0.0), wc, w_at(w, i + 1, k, grid, wave))
+    flux_l = q_l * wp.where(q_l > f64(0.0), w_at(w, i - 1, k, grid, wave), wc)
+    advection = -(flux_r - flux_l) / grid.dx - (flux_t - flux_b) / grid.dz
+    laplacian = (w_at(w, i + 1, k, grid, wave) - f64(2.0) * wc + w_at(w, i - 1, k, grid, wave)) / (grid.dx * grid.dx) + (
+        w_at(w, i, k + 1, grid, wave) - f64(2.0) * wc + w_at(w, i, k - 1, grid, wave)
+    ) / (grid.dz * grid.dz)
+    rhs = advection + source_w[f] / grid.density + grid.viscosity * laplacian
+    w_star[f] = (w_face_porosity(eps_old, i, k, grid) * wc + dt * rhs) / (w_face_porosity(eps, i, k, grid) + dt * drag_w[f] / grid.density)
+
+
+@wp.kernel
+def open_sides(u: wp.array(dtype=f64), grid: Grid):
+    """Zero normal gradient at open sides: the boundary faces copy their neighbours."""
+    k = wp.tid()
+    if grid.periodic == 0:
+        u[u_face(0, k, grid)] = u[u_face(1, k, grid)]
+        u[u_face(grid.nx, k, grid)] = u[u_face(grid.nx - 1, k, grid)]
+    else:
+        u[u_face(grid.nx, k, grid)] = u[u_face(0, k, grid)]
+
+
+@wp.func
+def top_pressure(grid: Grid, wave: Wave, i: wp.int32) -> f64:
+    if grid.top == TOP_WAVES:
+        return wave_pressure(wave, grid.dx * (f64(float(i)) + f64(0.5)), grid.dz * f64(float(grid.nz)))
+    return f64(0.0)
+
+
+@wp.func
+def u_mobility(eps: wp.array(dtype=f64), drag_u: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid, dt: f64) -> f64:
+    """b = Δt ε /(ρ ε + Δt K): the velocity change per unit pressure gradient on an x-face,
+    the implicit drag K included."""
+    e = u_face_porosity(eps, i, k, grid)
+    return dt * e / (grid.density * e + dt * drag_u[u_face(i, k, grid)])
+
+
+@wp.func
+def w_mobility(eps: wp.array(dtype=f64), drag_w: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid, dt: f64) -> f64:
+    e = w_face_porosity(eps, i, k, grid)
+    return dt * e / (grid.density * e + dt * drag_w[w_face(i, k, grid)])
+
+
+@wp.func
+def solid_flux_x(eps: wp.array(dtype=f64), grain_velocity: wp.array(dtype=vec3), i: wp.int32, k: wp.int32, grid: Grid) -> f64:
+    """(1 − ε) ū_p,x on an x-face, averaged from the cells either side."""
+    left = cell(i - 1, k, grid)
+    right = cell(i, k, grid)
+    return f64(0.5) * ((f64(1.0) - eps[left]) * grain_velocity[left][0] + (f64(1.0) - eps[right]) * grain_velocity[right][0])
+
+
+@wp.func
+def solid_flux_z(eps: wp.array(dtype=f64), grain_velocity: wp.array(dtype=vec3), i: wp.int32, k: wp.int32, grid: Grid) -> f64:
+    """(1 − ε) ū_p,z on a z-face; none through the floor, half the top row's through the top."""
+    if k <= 0:
+        return f64(0.0)
+    below = cell(i, k - 1, grid)
+    flux = f64(0.5) * (f64(1.0) - eps[below]) * grain_velocity[below][2]
+    if k < grid.nz:
+        above = cell(i, k, grid)
+        flux += f64(0.5) * (f64(1.0) - eps[above]) * grain_velocity[above][2]
+    return flux
+
+
+@wp.func
+def mobile_face_z(mobile_fraction: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid) -> f64:
+    """Mobile solid fraction on a z-face (grain-free above the computed region)."""
+    below = mobile_fraction[cell(i, k - 1, grid)]
+    if k >= grid.nz:
+        return f64(0.5) * below
+    return f64(0.5) * (below + mobile_fraction[cell(i, k, grid)])
+
+
+@wp.kernel
+def solve_pressure(
+    u_star: wp.array(dtype=f64),
+    w_star: wp.array(dtype=f64),
+    eps: wp.array(dtype=f64),
+    grain_velocity: wp.array(dtype=vec3),
+    mobile_fraction: wp.array(dtype=f64),
+    drag_u: wp.array(dtype=f64),
+    drag_w: wp.array(dtype=f64),
+    grid: Grid,
+    wave: Wave,
+    dt: f64,
+    tolerance: f64,
+    max_iterations: wp.int32,
+    relaxation: f64,
+    rhs: wp.array(dtype=f64),
+    p: wp.array(dtype=f64),
+    status: wp.array(dtype=f64),
+):
+    """The pressure of the volume-conserving mixture, by SOR in one launch (grids of a few hundred
+    to a few thousand cells, warm-started from the last pressure):
+
+        ∇·[(ε b + (1−ε) Δt/ρ_s) ∇p'] = ∇·(ε u*) + ∇·((1−ε) ū_p).
+
+    The last term is ∂ε/∂t by the grains' continuity; the (1−ε)Δt/ρ_s part of the operator, with
+    the solid fraction of the mobile grains only, is their own response to −V_p∇p' within the step. Left out, the explicit feedback of ∂ε/∂t on
+    the grains is unstable where pores are narrow (ε ≈ 0.1 of the area scheme): the fluid displaced
+    by a moving grain then weighs several times the grain. Faces with a fixed flux (bottom, open
+    sides) carry no pressure term; the top face is Dirichlet half a cell above the top centres.
+    status = [sweeps, largest change of the last sweep]."""
+    nx = grid.nx
+    nz = grid.nz
+    for k in range(nz):
+        for i in range(nx):
+            c = i + nx * k
+            divergence = (
+                u_face_porosity(eps, i + 1, k, grid) * u_star[u_face(i + 1, k, grid)]
+                - u_face_porosity(eps, i, k, grid) * u_star[u_face(i, k, grid)]
+                + solid_flux_x(eps, grain_velocity, i + 1, k, grid) - solid_flux_x(eps, grain_velocity, i, k, grid)
+            ) / grid.dx + (
+                w_face_porosity(eps, i, k + 1, grid) * w_star[w_face(i, k + 1, grid)]
+                - w_face_porosity(eps, i, k, grid) * w_star[w_face(i, k, grid)]
+                + solid_flux_z(eps, grain_velocity, i, k + 1, grid) - solid_flux_z(eps, grain_velocity, i, k, grid)
+            ) / grid.dz
+            rhs[c] = divergence
+    inv_dx2 = f64(1.0) / (grid.dx * grid.dx)
+    inv_dz2 = f64(1.0) / (grid.dz * grid.dz)
+    grains = dt / grid.grain_density
+    sweeps = int(0)
+    change = f64(0.0)
+    converged = int(0)
+    while sweeps < max_iterations and converged == 0:
+        change = f64(0.0)
+        for k in range(nz):
+            for i in range(nx):
+                c = i + nx * k
+                diagonal = f64(0.0)
+                neighbours = f64(0.0)
+                if grid.periodic != 0 or i > 0:
+                    e = u_face_porosity(eps, i, k, grid)
+                    a = (e * u_mobility(eps, drag_u, i, k, grid, dt) + u_face_porosity(mobile_fraction, i, k, grid) * grains) * inv_dx2
+                    diagonal += a
+                    neighbours += a * p[cell(i - 1, k, grid)]
+                if grid.periodic != 0 or i < nx - 1:
+                    e = u_face_porosity(eps, i + 1, k, grid)
+                    a = (e * u_mobility(eps, drag_u, i + 1, k, grid, dt) + u_face_porosity(mobile_fraction, i + 1, k, grid) * grains) * inv_dx2
+                    diagonal += a
+                    neighbours += a * p[cell(i + 1, k, grid)]
+                if k > 0:
+                    e = w_face_porosity(eps, i, k, grid)
+                    a = (e * w_mobility(eps, drag_w, i, k, grid, dt) + mobile_face_z(mobile_fraction, i, k, grid) * grains) * inv_dz2
+                    diagonal += a
+                    neighbours += a * p[cell(i, k - 1, grid)]
+                e = w_face_porosity(eps, i, k + 1, grid)
+                a = (e * w_mobility(eps, drag_w, i, k + 1, grid, dt) + mobile_face_z(mobile_fraction, i, k + 1, grid) * grains) * inv_dz2
+                if k < nz - 1:
+                    diagonal += a
+                    neighbours += a * p[cell(i, k + 1, grid)]
+                else:
+                    diagonal += f64(2.0) * a
+                    neighbours += f64(2.0) * a * top_pressure(grid, wave, i)
+                delta = relaxation * ((neighbours - rhs[c]) / diagonal - p[c])
+                p[c] = p[c] + delta
+                change = wp.max(change, wp.abs(delta))
+        sweeps += 1
+        if change < tolerance:
+            converged = 1
+    status[0] = f64(float(sweeps))
+    status[1] = change
+
+
+@wp.kernel
+def project_u(
+    u_star: wp.array(dtype=f64), p: wp.array(dtype=f64), eps: wp.array(dtype=f64), drag_u: wp.array(dtype=f64),
+    grid: Grid, dt: f64, u: wp.array(dtype=f64),
+):
+    """u = u* − b ∂p'/∂x on interior (and periodic) faces."""
+    f = wp.tid()
+    i = f % (grid.nx + 1)
+    k = f / (grid.nx + 1)
+    if grid.periodic == 0 and (i == 0 or i == grid.nx):
+        u[f] = u_star[f]
+        return
+    u[f] = u_star[f] - u_mobility(eps, drag_u, i, k, grid, dt) * (p[cell(i, k, grid)] - p[cell(i - 1, k, grid)]) / grid.dx
+
+
+@wp.kernel
+def project_w(
+    w_star: wp.array(dtype=f64), p: wp.array(dtype=f64), eps: wp.array(dtype=f64), drag_w: wp.array(dtype=f64),
+    grid: Grid, wave: Wave, dt: f64, w: wp.array(dtype=f64),
+):
+    f = wp.tid()
+    i = f % grid.nx
+    k = f / grid.nx
+    if k == 0:
+        w[f] = w_star[f]
+        return
+    if k == grid.nz:
+        gradient = (top_pressure(grid, wave, i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
+    else:
+        gradient = (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
+    w[f] = w_star[f] - w_mobility(eps, drag_w, i, k, grid, dt) * gradient
+
+
+# --- grain–fluid forces ---------------------------------------------------------------------
+#
+# The drag is implicit on the fluid side (MODEL.md §3, with the sign fixed): each grain i has a
+# coefficient c_i = β_i V_i /(1 − ε_i), spread onto the faces with the bilinear weights w_if that
+# also interpolate u_f to it: K_f = Σ w_if c_i / V_cell, S_f = Σ w_if c_i u_p,i / V_cell. The fluid
+# solves its momentum with the drag −K_f u_f + S_f at the new time; then every grain gets
+# F_i = c_i (u_f(x_i) − u_p,i) from the new u_f, so Σ F_i is exactly minus the drag on the fluid.
+
+
+@wp.func
+def bilinear_weights(s: f64, t: f64) -> wp.vec4d:
+    return wp.vec4d((f64(1.0) - s) * (f64(1.0) - t), s * (f64(1.0) - t), (f64(1.0) - s) * t, s * t)
+
+
+@wp.func
+def u_stencil(pos: vec3, grid: Grid) -> tuple[wp.vec4i, wp.vec4d]:
+    """The four x-faces (i Δx, (k+½) Δz) around a point and their bilinear weights."""
+    fx = pos[0] / grid.dx
+    i = int(wp.floor(fx))
+    s = fx - f64(float(i))
+    fz = wp.clamp(pos[2] / grid.dz - f64(0.5), f64(0.0), f64(float(grid.nz - 1)))
+    k = wp.min(int(wp.floor(fz)), wp.max(grid.nz - 2, 0))
+    t = wp.min(fz - f64(float(k)), f64(1.0))
+    k1 = wp.min(k + 1, grid.nz - 1)
+    faces = wp.vec4i(u_face(i, k, grid), u_face(i + 1, k, grid), u_face(i, k1, grid), u_face(i + 1, k1, grid))
+    return faces, bilinear_weights(s, t)
+
+
+@wp.func
+def w_stencil(pos: vec3, grid: Grid) -> tuple[wp.vec4i, wp.vec4d]:
+    """The four z-faces ((i+½) Δx, k Δz) around a point and their bilinear weights."""
+    gx = pos[0] / grid.dx - f64(0.5)
+    i = int(wp.floor(gx))
+    s = gx - f64(float(i))
+    gz = wp.clamp(pos[2] / grid.dz, f64(0.0), f64(float(grid.nz)))
+    k = wp.min(int(wp.floor(gz)), grid.nz - 1)
+    t = gz - f64(float(k))
+    faces = wp.vec4i(w_face(i, k, grid), w_face(i + 1, k, grid), w_face(i, k + 1, grid), w_face(i + 1, k + 1, grid))
+    return faces, bilinear_weights(s, t)
+
+
+@wp.func
+def porosity_at(eps: wp.array(dtype=f64), pos: vec3, grid: Grid) -> f64:
+    """ε at a point, bilinear between cell centres (clamped at the bottom and top rows)."""
+    cx = pos[0] / grid.dx - f64(0.5)
+    i = int(wp.floor(cx))
+    s = cx - f64(float(i))
+    cz = wp.clamp(pos[2] / grid.dz - f64(0.5), f64(0.0), f64(float(grid.nz - 1)))
+    k = wp.min(int(wp.floor(cz)), wp.max(grid.nz - 2, 0))
+    t = wp.min(cz - f64(float(k)), f64(1.0))
+    k1 = wp.min(k + 1, grid.nz - 1)
+    c = bilinear_weights(s, t)
+    return (
+        c[0] * eps[cell(i, k, grid)] + c[1] * eps[cell(i + 1, k, grid)]
+        + c[2] * eps[cell(i, k1, grid)] + c[3] * eps[cell(i + 1, k1, grid)]
+    )
+
+
+@wp.func
+def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), pos: vec3, grid: Grid) -> vec3:
+    fu, cu = u_stencil(pos, grid)
+    fw, cw = w_stencil(pos, grid)
+    return vec3(
+        cu[0] * u[fu[0]] + cu[1] * u[fu[1]] + cu[2] * u[fu[2]] + cu[3] * u[fu[3]],
+        f64(0.0),
+        cw[0] * w[fw[0]] + cw[1] * w[fw[1]] + cw[2] * w[fw[2]] + cw[3] * w[fw[3]],
+    )
+
+
+@wp.func
+def pressure_gradient_at(p: wp.array(dtype=f64), pos: vec3, grid: Grid, wave: Wave) -> vec3:
+    """∇p' at a point from the face gradients (zero on faces with a fixed flux)."""
+    fu, cu = u_stencil(pos, grid)
+    fw, cw = w_stencil(pos, grid)
+    dpdx = f64(0.0)
+    dpdz = f64(0.0)
+    for corner in range(4):
+        f = fu[corner]
+        i = f % (grid.nx + 1)
+        k = f / (grid.nx + 1)
+        if grid.periodic != 0 or (i > 0 and i < grid.nx):
+            dpdx += cu[corner] * (p[cell(i, k, grid)] - p[cell(i - 1, k, grid)]) / grid.dx
+        f = fw[corner]
+        i = f % grid.nx
+        k = f / grid.nx
+        if k >= grid.nz:
+            dpdz += cw[corner] * (top_pressure(grid, wave, i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
+        elif k > 0:
+            dpdz += cw[corner] * (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
+    return vec3(dpdx, f64(0.0), dpdz)
+
+
+def make_coupling_kernels(drag_law):
+    """(drag coefficients and their deposit on the fluid, forces on the grains) for one drag law."""
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def drag_coefficients(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        u: wp.array(dtype=f64),
+        w: wp.array(dtype=f64),
+        eps: wp.array(dtype=f64),
+        grid: Grid,
+        wave: Wave,
+        dynamic_viscosity: f64,
+        coefficient: wp.array(dtype=f64),
+        drag_u: wp.array(dtype=f64),
+        source_u: wp.array(dtype=f64),
+        drag_w: wp.array(dtype=f64),
+        source_w: wp.array(dtype=f64),
+    ):
+        """c_i = β V_p /(1 − ε) at the grain (β from its own slip, MODEL.md §4); inside the
+        computed region c_i and c_i u_p are spread onto the faces. Above it the grain feels wave
+        theory at ε = 1."""
+        g = wp.tid()
+        pos = x[g]
+        r = radius[g]
+        volume = f64(4.0 * math.pi / 3.0) * r * r * r
+        inside = pos[2] < grid.dz * f64(float(grid.nz))
+        fluid = wave_velocity(wave, pos[0], pos[2])
+        porosity = f64(1.0)
+        if inside:
+            fluid = fluid_velocity_at(u, w, pos, grid)
+            porosity = porosity_at(eps, pos, grid)
+        porosity = wp.min(porosity, f64(1.0) - f64(1.0e-9))
+        speed = wp.length(fluid - v[g])
+        beta = wp.static(drag_law)(porosity, speed, f64(2.0) * r, grid.density, dynamic_viscosity)
+        c = beta * volume / (f64(1.0) - porosity)
+        coefficient[g] = c
+        if inside:
+            share = c / (grid.dx * grid.dz * grid.slab)
+            fu, cu = u_stencil(pos, grid)
+            fw, cw = w_stencil(pos, grid)
+            vg = v[g]
+            for corner in range(4):
+                wp.atomic_add(drag_u, fu[corner], share * cu[corner])
+                wp.atomic_add(source_u, fu[corner], share * cu[corner] * vg[0])
+                wp.atomic_add(drag_w, fw[corner], share * cw[corner])
+                wp.atomic_add(source_w, fw[corner], share * cw[corner] * vg[2])
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def grain_fluid_forces(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        coefficient: wp.array(dtype=f64),
+        u: wp.array(dtype=f64),
+        w: wp.array(dtype=f64),
+        p: wp.array(dtype=f64),
+        grid: Grid,
+        wave: Wave,
+        external_force: wp.array(dtype=vec3),
+        drag_force: wp.array(dtype=vec3),
+    ):
+        """F_i = c_i (u_f(x_i) − u_p,i) − V_p ∇p' on every grain (fixed ones too: their force is
+        not applied, but it was the fluid's drag on them)."""
+        g = wp.tid()
+        pos = x[g]
+        r = radius[g]
+        volume = f64(4.0 * math.pi / 3.0) * r * r * r
+        if pos[2] < grid.dz * f64(float(grid.nz)):
+            fluid = fluid_velocity_at(u, w, pos, grid)
+            gradient = pressure_gradient_at(p, pos, grid, wave)
+        else:
+            fluid = wave_velocity(wave, pos[0], pos[2])
+            gradient = vec3(f64(0.0))
+            if grid.top == TOP_WAVES:
+                gradient = wave_pressure_gradient(wave, pos[0], pos[2])
+        drag = coefficient[g] * (fluid - v[g])
+        drag_force[g] = drag
+        external_force[g] = drag - volume * gradient
+
+    return drag_coefficients, grain_fluid_forces

@@ -1,0 +1,401 @@
+"""The fluid in the bed: volume-averaged flow on a staggered grid, and its coupling to the grains.
+
+``FluidModel`` holds the fluid state and advances it (``step``); ``CoupledModel`` steps a
+``GranularModel`` and a ``FluidModel`` together, exchanging drag and pressure forces, with the same
+``step(dt, steps)`` interface as the grain model so a ``Simulation`` runs either.
+
+Time step limits of the explicit fluid step Δt_f = n Δt (the fluid steps every n grain steps):
+advection CFL |u| Δt_f/Δx < 1, diffusion ν Δt_f/Δx² < 1/4, and the drag relaxation
+Δt_f β/(ρ_f ε) < 1 (the drag is explicit on the fluid side); ``check_health`` enforces them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from wavebed.errors import InstabilityError
+from wavebed.fluid import kernels
+from wavebed.physics import waves
+from wavebed.physics.drag import drag_laws
+from wavebed.physics.porosity import porosity_schemes
+
+vec3 = wp.vec3d
+TOPS = {"waves": kernels.TOP_WAVES, "open": kernels.TOP_OPEN}
+BOTTOMS = {"wall": kernels.BOTTOM_WALL, "inflow": kernels.BOTTOM_INFLOW}
+
+
+@dataclass(frozen=True)
+class LinearWave:
+    """Linear wave of height H and period T over still-water depth h, whose bed (z′ = −h) is at
+    z = bed_level of the model."""
+
+    height: float
+    period: float
+    depth: float
+    bed_level: float
+    gravity: float = 9.81
+    density: float = 1000.0
+
+    @property
+    def wavenumber(self) -> float:
+        return waves.wavenumber(self.depth, self.period, self.gravity)
+
+    def struct(self, time: float) -> kernels.Wave:
+        k = self.wavenumber
+        wave = kernels.Wave()
+        wave.k = k
+        wave.omega = 2.0 * math.pi / self.period
+        wave.velocity_amplitude = math.pi * self.height / (self.period * math.sinh(k * self.depth))
+        wave.pressure_amplitude = self.density * self.gravity * 0.5 * self.height / math.cosh(k * self.depth)
+        wave.bed_level = self.bed_level
+        wave.time = time
+        return wave
+
+
+@dataclass(frozen=True)
+class FluidSettings:
+    length_x: float
+    computed_height: float
+    cell_size: float  # Δz, and Δx unless cell_size_x is given (Δx is adjusted to divide length_x)
+    density: float = 1000.0
+    kinematic_viscosity: float = 1.0e-6
+    grain_density: float = 2650.0
+    top: str = "waves"
+    bottom: str = "wall"
+    inflow_velocity: float = 0.0
+    sides: str = "open"
+    porosity: str = "area"
+    smoothing_width: float = 0.0
+    drag: str = "oda1995"
+    slab_thickness: float = 2.0e-3
+    min_porosity: float = 0.05
+    pressure_tolerance: float = 1.0e-6
+    max_pressure_iterations: int = 20000
+    relaxation: float = 1.7
+    cell_size_x: float | None = None
+
+
+class FluidModel:
+    """Fluid state on the staggered grid of the computed (in-bed) region, one device."""
+
+    def __init__(self, settings: FluidSettings, wave: LinearWave | None, device: str = "cpu"):
+        if settings.top not in TOPS or settings.bottom not in BOTTOMS or settings.sides not in ("open", "periodic"):
+            raise ValueError(f"fluid boundaries: top in {list(TOPS)}, bottom in {list(BOTTOMS)}, sides in ['open', 'periodic']")
+        if settings.top == "waves" and wave is None:
+            raise ValueError("a wave is needed for the wave-theory top boundary")
+        self.settings = settings
+        self.wave = wave
+        self.device = wp.get_device(device)
+        self.scheme = porosity_schemes[settings.porosity]
+        drag_laws[settings.drag]  # unknown names fail here, listing the known ones
+        nx = max(1, int(round(settings.length_x / (settings.cell_size_x or settings.cell_size))))
+        nz = max(1, int(math.ceil(settings.computed_height / settings.cell_size - 1e-9)))
+        self.nx, self.nz = nx, nz
+        grid = kernels.Grid()
+        grid.nx, grid.nz = nx, nz
+        grid.dx, grid.dz = settings.length_x / nx, settings.cell_size
+        grid.periodic = int(settings.sides == "periodic")
+        grid.top, grid.bottom = TOPS[settings.top], BOTTOMS[settings.bottom]
+        grid.inflow = settings.inflow_velocity
+        grid.slab = settings.slab_thickness * self.scheme.slab_factor
+        grid.density = settings.density
+        grid.viscosity = settings.kinematic_viscosity
+        grid.grain_density = settings.grain_density
+        grid.min_porosity = settings.min_porosity
+        self.grid = grid
+        self.height = nz * grid.dz
+        self.cell_measure = self.scheme.cell_measure(grid.dx, grid.dz, settings.slab_thickness)
+        d = self.device
+        cells, u_faces, w_faces = nx * nz, (nx + 1) * nz, nx * (nz + 1)
+        self.u = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.u_star = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.w_star = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.p = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.rhs = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.eps = wp.ones(cells, dtype=wp.float64, device=d)
+        self.eps_old = wp.ones(cells, dtype=wp.float64, device=d)
+        self.grain_velocity = wp.zeros(cells, dtype=vec3, device=d)
+        self.solid = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.mobile_solid = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.mobile_fraction = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.solid_momentum = wp.zeros(cells, dtype=vec3, device=d)
+        # implicit drag of the grains on the fluid: −K u + S per unit volume, on each face
+        self.drag_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.source_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.drag_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.source_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.status = wp.zeros(2, dtype=wp.float64, device=d)
+        self._porosity_kernel = _porosity_kernel(settings.porosity)
+        self.pressure_sweeps = 0
+
+    # --- coupling inputs ------------------------------------------------------------------------
+
+    def update_porosity(self, x, v, radius, fixed, *, keep_old: bool = True) -> None:
+        """ε and ū_p from the grains; the previous ε is kept for ∂ε/∂t."""
+        if keep_old:
+            wp.copy(self.eps_old, self.eps)
+        self.solid.zero_()
+        self.mobile_solid.zero_()
+        self.solid_momentum.zero_()
+        reach = self.scheme.reach(float(radius.numpy().max()) if radius.shape[0] else 0.0, self.settings.smoothing_width)
+        wp.launch(
+            self._porosity_kernel,
+            dim=x.shape[0],
+            inputs=[x, v, radius, fixed, reach, self.settings.smoothing_width, self.settings.length_x, self.grid],
+            outputs=[self.solid, self.mobile_solid, self.solid_momentum],
+            device=self.device,
+        )
+        wp.launch(
+            kernels.finish_porosity,
+            dim=self.nx * self.nz,
+            inputs=[self.solid, self.mobile_solid, self.solid_momentum, self.cell_measure, self.grid],
+            outputs=[self.eps, self.mobile_fraction, self.grain_velocity],
+            device=self.device,
+        )
+        if not keep_old:
+            wp.copy(self.eps_old, self.eps)
+
+    # --- stepping -------------------------------------------------------------------------------
+
+    def wave_struct(self, time: float) -> kernels.Wave:
+        if self.wave is None:
+            wave = kernels.Wave()
+            wave.bed_level, wave.time = 0.0, time
+            return wave
+        return self.wave.struct(time)
+
+    def step(self, dt: float, time: float) -> None:
+        """Advance the fluid from ``time`` − dt to ``time`` (grains and ε already at ``time``)."""
+        d, grid = self.device, self.grid
+        wave = self.wave_struct(time)
+        common = [self.eps_old, self.eps]
+        u_faces, w_faces = (self.nx + 1) * self.nz, self.nx * (self.nz + 1)
+        wp.launch(kernels.predict_u, dim=u_faces, inputs=[self.u, self.w, *common, self.drag_u, self.source_u, grid, wave, dt], outputs=[self.u_star], device=d)
+        wp.launch(kernels.predict_w, dim=w_faces, inputs=[self.u, self.w, *common, self.drag_w, self.source_w, grid, wave, dt], outputs=[self.w_star], device=d)
+        wp.launch(kernels.open_sides, dim=self.nz, inputs=[self.u_star, grid], device=d)
+        s = self.settings
+        wp.launch(
+            kernels.solve_pressure,
+            dim=1,
+            inputs=[self.u_star, self.w_star, self.eps, self.grain_velocity, self.mobile_fraction, self.drag_u, self.drag_w, grid, wave, dt,
+                    s.pressure_tolerance, s.max_pressure_iterations, s.relaxation],
+            outputs=[self.rhs, self.p, self.status],
+            device=d,
+        )
+        wp.launch(kernels.project_u, dim=u_faces, inputs=[self.u_star, self.p, self.eps, self.drag_u, grid, dt], outputs=[self.u], device=d)
+        wp.launch(kernels.project_w, dim=w_faces, inputs=[self.w_star, self.p, self.eps, self.drag_w, grid, wave, dt], outputs=[self.w], device=d)
+        wp.launch(kernels.open_sides, dim=self.nz, inputs=[self.u, grid], device=d)
+
+    def drag_on_fluid(self) -> np.ndarray:
+        """Total drag force of the grains on the fluid [N]: Σ V_cell (S − K u) over the faces."""
+        volume = self.grid.dx * self.grid.dz * self.grid.slab
+        fx = np.sum(self.source_u.numpy() - self.drag_u.numpy() * self.u.numpy())
+        fz = np.sum(self.source_w.numpy() - self.drag_w.numpy() * self.w.numpy())
+        if self.grid.periodic:
+            # face nx repeats face 0 and holds no deposit of its own
+            fx -= (self.source_u.numpy() - self.drag_u.numpy() * self.u.numpy()).reshape(self.nz, self.nx + 1)[:, -1].sum()
+        return volume * np.array([fx, 0.0, fz])
+
+    # --- checks ---------------------------------------------------------------------------------
+
+    def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
+        """Stop on NaN, an unconverged pressure solve, or a broken CFL, diffusion or drag limit."""
+        sweeps, change = self.status.numpy()
+        u, w, p, eps = self.u.numpy(), self.w.numpy(), self.p.numpy(), self.eps.numpy()
+        g = self.grid
+        for name, values, shape in (("u", u, (self.nz, self.nx + 1)), ("w", w, (self.nz + 1, self.nx)), ("p", p, (self.nz, self.nx))):
+            bad = ~np.isfinite(values)
+            if bad.any():
+                k, i = np.unravel_index(int(np.flatnonzero(bad)[0]), shape)
+                raise InstabilityError(
+                    f"t = {time:.6g} s (step {iteration}): fluid {name} is not finite at cell column {i}, row {k}",
+                    time=time, iteration=iteration, quantity=f"fluid {name}", index=int(i + self.nx * k),
+                )
+        if sweeps >= self.settings.max_pressure_iterations and change > self.settings.pressure_tolerance:
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): the pressure solve did not converge in {int(sweeps)} sweeps "
+                f"(last change {change:.3e} Pa > tolerance {self.settings.pressure_tolerance:.1e} Pa)",
+                time=time, iteration=iteration, quantity="pressure", index=None,
+            )
+        speed = max(np.abs(u).max(), np.abs(w).max())
+        limits = [
+            ("advection CFL |u| dt/dx", speed * dt_fluid / min(g.dx, g.dz), 1.0),
+            ("diffusion number nu dt/dx^2", g.viscosity * dt_fluid / min(g.dx, g.dz) ** 2, 0.25),
+        ]
+        for label, value, limit in limits:
+            if value > limit:
+                raise InstabilityError(
+                    f"t = {time:.6g} s (step {iteration}): fluid {label} = {value:.3g} exceeds {limit}: "
+                    "lower time.dt or fluid.steps_per_fluid_step",
+                    time=time, iteration=iteration, quantity=label, index=None,
+                )
+
+    def drag_relaxation_number(self, dt_fluid: float, diameter: float, slip: float) -> float:
+        """Δt_f β/(ρ ε) at the densest cell: explicit drag on the fluid needs it below 1."""
+        eps = float(self.eps.numpy().min())
+        beta = float(drag_laws[self.settings.drag](wp.float64(eps), wp.float64(slip), wp.float64(diameter),
+                                                  wp.float64(self.settings.density),
+                                                  wp.float64(self.settings.density * self.settings.kinematic_viscosity)))
+        return dt_fluid * beta / (self.settings.density * eps)
+
+    # --- state and output -----------------------------------------------------------------------
+
+    _STATE = ("u", "w", "p", "eps", "eps_old", "mobile_fraction", "grain_velocity", "drag_u", "source_u", "drag_w", "source_w")
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name).numpy().copy() for name in self._STATE}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        for name in self._STATE:
+            target = getattr(self, name)
+            wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        return (np.arange(self.nx) + 0.5) * self.grid.dx, (np.arange(self.nz) + 0.5) * self.grid.dz
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Cell-centred (nz, nx) fields: u, w [m/s] (interstitial), p [Pa] (dynamic), porosity."""
+        u = self.u.numpy().reshape(self.nz, self.nx + 1)
+        w = self.w.numpy().reshape(self.nz + 1, self.nx)
+        return {
+            "u": 0.5 * (u[:, :-1] + u[:, 1:]),
+            "w": 0.5 * (w[:-1, :] + w[1:, :]),
+            "p": self.p.numpy().reshape(self.nz, self.nx).copy(),
+            "porosity": self.eps.numpy().reshape(self.nz, self.nx).copy(),
+        }
+
+
+_POROSITY_KERNELS: dict[str, object] = {}
+_COUPLING_KERNELS: dict[str, tuple] = {}
+
+
+def _porosity_kernel(name: str):
+    if name not in _POROSITY_KERNELS:
+        _POROSITY_KERNELS[name] = kernels.make_porosity_kernel(porosity_schemes[name].measure)
+    return _POROSITY_KERNELS[name]
+
+
+def coupling_kernels(name: str):
+    if name not in _COUPLING_KERNELS:
+        _COUPLING_KERNELS[name] = kernels.make_coupling_kernels(drag_laws[name])
+    return _COUPLING_KERNELS[name]
+
+
+class CoupledModel:
+    """Grains and fluid stepped together (MODEL.md §3–§4).
+
+    Every ``fluid_every`` grain steps: ε and ū_p are rebuilt from the grains, each grain's drag
+    coefficient c_i is spread onto the fluid faces, and the fluid takes one step of
+    fluid_every × Δt with that drag implicit. Every grain step: each grain feels
+    c_i (u_f − u_p) + (−V_p ∇p') from the current fluid. With fluid_every = 1 the momentum the
+    grains receive is exactly what the fluid gives up."""
+
+    def __init__(self, granular, fluid: FluidModel, *, fluid_every: int = 1):
+        self.granular = granular
+        self.fluid = fluid
+        self.fluid_every = int(fluid_every)
+        self.iteration = 0  # grain steps taken; the time is iteration × dt, as in the Simulation
+        self.dt = 0.0
+        self.coefficient = wp.zeros(granular.count, dtype=wp.float64, device=granular.device)
+        self.drag_force = wp.zeros(granular.count, dtype=vec3, device=granular.device)
+        self._coefficients_kernel, self._forces_kernel = coupling_kernels(fluid.settings.drag)
+        self.count = granular.count
+        self.mobile = granular.mobile
+        self.diameter = granular.diameter
+        self.box = granular.box
+        self._started = False
+
+    @property
+    def time(self) -> float:
+        return self.iteration * self.dt
+
+    def _drag_coefficients(self) -> None:
+        f, g = self.fluid, self.granular
+        for array in (f.drag_u, f.source_u, f.drag_w, f.source_w):
+            array.zero_()
+        wp.launch(
+            self._coefficients_kernel,
+            dim=g.count,
+            inputs=[g.x, g.v, g.radius, f.u, f.w, f.eps, f.grid, f.wave_struct(self.time), f.settings.density * f.settings.kinematic_viscosity],
+            outputs=[self.coefficient, f.drag_u, f.source_u, f.drag_w, f.source_w],
+            device=g.device,
+        )
+
+    def _grain_forces(self) -> None:
+        f, g = self.fluid, self.granular
+        wp.launch(
+            self._forces_kernel,
+            dim=g.count,
+            inputs=[g.x, g.v, g.radius, self.coefficient, f.u, f.w, f.p, f.grid, f.wave_struct(self.time)],
+            outputs=[g.external_force, self.drag_force],
+            device=g.device,
+        )
+
+    def compute_forces(self, dt: float) -> None:
+        self.dt = dt
+        if not self._started:
+            g = self.granular
+            self.fluid.update_porosity(g.x, g.v, g.radius, g.fixed, keep_old=False)
+            self._drag_coefficients()
+            self._started = True
+        self._grain_forces()
+        self.granular.compute_forces(dt)
+
+    def step(self, dt: float, steps: int = 1) -> None:
+        if not self._started:
+            self.compute_forces(dt)
+        g, f = self.granular, self.fluid
+        self.dt = dt
+        for _ in range(steps):
+            self._grain_forces()
+            g.step(dt, 1)
+            self.iteration += 1
+            if self.iteration % self.fluid_every == 0:
+                f.update_porosity(g.x, g.v, g.radius, g.fixed)
+                self._drag_coefficients()
+                f.step(self.fluid_every * dt, self.time)
+
+    def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
+        self.granular.check_health(dt, time, iteration, max_overlap)
+        self.fluid.check_health(self.fluid_every * dt, time, iteration)
+
+    def kinetic_energy(self) -> float:
+        return self.granular.kinetic_energy()
+
+    def positions(self):
+        return self.granular.positions()
+
+    def velocities(self):
+        return self.granular.velocities()
+
+    def angular_velocities(self):
+        return self.granular.angular_velocities()
+
+    def momentum_exchange(self) -> tuple[np.ndarray, np.ndarray]:
+        """(total drag of the fluid on the grains inside the computed region, total drag of the
+        grains on the fluid) [N] at the current state; they cancel to round-off. Grains above the
+        region feel the imposed wave, whose reaction is not modelled."""
+        self._grain_forces()
+        inside = self.granular.x.numpy()[:, 2] < self.fluid.height
+        return self.drag_force.numpy()[inside].sum(axis=0), self.fluid.drag_on_fluid()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        state = {f"grains/{k}": v for k, v in self.granular.state_dict().items()}
+        state.update({f"fluid/{k}": v for k, v in self.fluid.state_dict().items()})
+        state["coupling/coefficient"] = self.coefficient.numpy().copy()
+        state["coupling/iteration"] = np.array(self.iteration)
+        state["coupling/dt"] = np.array(self.dt)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        self.granular.load_state_dict({k.removeprefix("grains/"): v for k, v in state.items() if k.startswith("grains/")})
+        self.fluid.load_state_dict({k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")})
+        wp.copy(self.coefficient, wp.array(state["coupling/coefficient"], dtype=wp.float64, device=self.granular.device))
+        self.iteration = int(state["coupling/iteration"])
+        self.dt = float(state["coupling/dt"])
+        self._started = True

@@ -1,0 +1,135 @@
+"""Verification of the fluid and its coupling against analytic and empirical answers."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from conftest import DIAMETER, PAPER_LAW
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.fluid.model import CoupledModel, FluidModel, FluidSettings, LinearWave
+from wavebed.physics import waves
+from wavebed.physics.drag import terminal_velocity
+from wavebed.physics.porosity import porosity_schemes
+
+RHO, NU, RHO_S, G = 1000.0, 1e-6, 2650.0, 9.81
+G_BUOYANT = G * (1 - RHO / RHO_S)
+
+
+def hex_bed(columns, rows, spacing, fixed=True):
+    """A hexagonal lattice of grains, periodic in x over columns × spacing."""
+    xs, zs = [], []
+    for r in range(rows):
+        for c in range(columns):
+            xs.append((c + 0.5 * (r % 2) + 0.25) * spacing)
+            zs.append((r + 0.5) * spacing * math.sqrt(3) / 2)
+    n = len(xs)
+    position = np.stack([xs, np.zeros(n), zs], axis=1)
+    return ParticleSet(position=position, diameter=np.full(n, DIAMETER), density=RHO_S, fixed=np.full(n, fixed))
+
+
+def coupled(particles, length, settings, *, wave=None, gravity=0.0, height=math.inf):
+    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))], height=height), gravity=(0, 0, -gravity), skin=0.2 * DIAMETER)
+    return CoupledModel(grains, FluidModel(settings, wave))
+
+
+def test_single_grain_settles_at_the_schiller_naumann_velocity_along_the_ode():
+    # Expected: m dw/dt = (m − m_f) g − ½ ρ C_D (πd²/4) |w| w, C_D of Schiller & Naumann (1933),
+    # integrated by scipy; terminal 0.284 m/s for 2 mm quartz (issue "coupled fluid"). 1 %.
+    particles = ParticleSet(position=[[0.01, 0, 0.25]], diameter=[DIAMETER], density=RHO_S, fixed=[False])
+    settings = FluidSettings(length_x=0.02, computed_height=0.01, cell_size=5e-3, top="open", sides="periodic", drag="oda1995")
+    model = coupled(particles, 0.02, settings, gravity=G_BUOYANT, height=0.3)
+    dt = 1e-5
+    model.compute_forces(dt)
+    times, speeds = [], []
+    for _ in range(12):
+        model.step(dt, 2500)
+        times.append(model.time)
+        speeds.append(-model.velocities()[0, 2])
+    mass = RHO_S * math.pi * DIAMETER**3 / 6
+    area = math.pi * DIAMETER**2 / 4
+
+    def rhs(t, w):
+        re = max(RHO * abs(w[0]) * DIAMETER / (RHO * NU), 1e-12)
+        cd = 24 / re * (1 + 0.15 * re**0.687)
+        return [G_BUOYANT - 0.5 * RHO * cd * area * w[0] * abs(w[0]) / mass]
+
+    ode = solve_ivp(rhs, (0, times[-1]), [0.0], t_eval=times, rtol=1e-10, atol=1e-12).y[0]
+    assert np.allclose(speeds, ode, rtol=0.01)
+    assert speeds[-1] == pytest.approx(terminal_velocity(DIAMETER, RHO_S, RHO, RHO * NU), rel=0.01)
+    assert speeds[-1] == pytest.approx(0.284, rel=0.01)
+
+
+@pytest.mark.parametrize("scheme", porosity_schemes.names())
+@pytest.mark.parametrize("superficial", [0.002, 0.01, 0.05])
+def test_fixed_bed_pressure_drop_is_ergun(scheme, superficial):
+    # Ergun (1952): Δp/H = 150 μ U (1−ε)²/(ε³ d²) + 1.75 ρ U² (1−ε)/(ε³ d), ε the bed's porosity
+    # as the scheme measures it; gidaspow drag; 2 % (measured: 1e-7).
+    spacing = 1.2 * DIAMETER
+    dz = spacing * math.sqrt(3)  # cells tile the lattice: every bed cell has the same ε
+    particles = hex_bed(4, 16, spacing)
+    length = 4 * spacing
+    settings = FluidSettings(
+        length_x=length, computed_height=8 * dz + 2 * dz, cell_size=dz, top="open", bottom="inflow",
+        inflow_velocity=superficial, sides="periodic", drag="gidaspow", porosity=scheme,
+        slab_thickness=DIAMETER, smoothing_width=dz,
+    )
+    model = coupled(particles, length, settings)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 2000)
+    fields = model.fluid.fields()
+    eps, p = fields["porosity"][:, 0], fields["p"][:, 0]
+    low, high = 2, 5
+    e = eps[low : high + 1].mean()
+    assert np.ptp(eps[low : high + 1]) < 1e-9
+    mu = RHO * NU
+    ergun = (150 * mu * superficial * (1 - e) ** 2 / (e**3 * DIAMETER**2) + 1.75 * RHO * superficial**2 * (1 - e) / (e**3 * DIAMETER)) * (high - low) * dz
+    assert p[low] - p[high] == pytest.approx(ergun, rel=0.02)
+
+
+def test_drag_on_the_fluid_is_minus_the_drag_on_the_grains(tmp_path):
+    particles = hex_bed(20, 6, 1.1 * DIAMETER, fixed=False)
+    particles.position[:, 2] += 0.3 * DIAMETER  # loose: let it move
+    length = 20 * 1.1 * DIAMETER
+    wave = LinearWave(0.02, 2.0, 0.05, 0.008)
+    settings = FluidSettings(length_x=length, computed_height=0.008, cell_size=2.2e-3, top="waves", sides="periodic")
+    model = coupled(particles, length, settings, wave=wave, gravity=G_BUOYANT, height=0.1)
+    model.compute_forces(1e-5)
+    for _ in range(3):
+        model.step(1e-5, 200)
+        on_grains, on_fluid = model.momentum_exchange()
+        scale = np.abs(model.drag_force.numpy()).sum()
+        assert scale > 0
+        assert np.abs(on_grains + on_fluid).max() < 1e-12 * scale
+
+
+def test_rigid_porous_bed_under_a_wave_follows_the_darcy_pore_pressure():
+    # A rigid bed of depth D on an impermeable base under a wave of pressure p0 cos(kx − ωt) at its
+    # surface: Darcy flow makes p' harmonic, p' = p0 cosh(kz)/cosh(kD) cos(kx − ωt) (e.g. Sleath
+    # 1970, J. Hydraul. Div. 96; Liu 1973). Periodic sides one wavelength apart; 3 %.
+    spacing = 1.1 * DIAMETER
+    columns, rows = 180, 32
+    length = columns * spacing
+    depth = rows * spacing * math.sqrt(3) / 2
+    h = 0.1
+    k = 2 * math.pi / length
+    period = 2 * math.pi / math.sqrt(G * k * math.tanh(k * h))
+    assert waves.wavelength(h, period) == pytest.approx(length, rel=1e-9)
+    wave = LinearWave(0.01, period, h, depth)
+    dz = spacing * math.sqrt(3)
+    settings = FluidSettings(length_x=length, computed_height=depth, cell_size=dz, cell_size_x=2 * spacing, top="waves", sides="periodic", porosity="area")
+    model = coupled(hex_bed(columns, rows, spacing), length, settings, wave=wave)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 300)
+    fluid = model.fluid
+    assert fluid.grid.dx == pytest.approx(2 * spacing)
+    x, z = fluid.cell_centres()
+    p = fluid.fields()["p"]
+    phase = k * x - 2 * math.pi * model.time / period
+    basis = np.stack([np.cos(phase), np.sin(phase)], axis=1)
+    amplitude = np.array([np.hypot(*np.linalg.lstsq(basis, row, rcond=None)[0]) for row in p])
+    surface = RHO * G * 0.5 * wave.height / math.cosh(k * h)
+    expected = surface * np.cosh(k * z) / math.cosh(k * depth)
+    assert expected[0] / expected[-1] < 0.75  # the test is not trivial: the pressure decays 25 %+
+    assert np.allclose(amplitude, expected, rtol=0.03)
