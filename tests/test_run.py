@@ -10,7 +10,7 @@ from conftest import small_case
 from wavebed.bed import make_bed
 from wavebed.errors import InstabilityError
 from wavebed.output.checkpoint import latest_checkpoint, read_checkpoint
-from wavebed.output.netcdf import open_particles
+from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.run import build_simulation, run_case
 from wavebed.schedules import IterationInterval
 from wavebed.simulation import Callback
@@ -39,8 +39,23 @@ def test_output_is_cf_netcdf_readable_with_xarray(case, tmp_path):
     assert np.all(ds.y.values == 0.0)  # centres stay in the x–z plane
 
 
+def test_fluid_output_is_cf_netcdf_on_cell_centres(case, tmp_path):
+    run_case(case, tmp_path)
+    ds = open_fluid(tmp_path)
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert ds.p.dims == ("time", "z", "x") and ds.sizes["time"] == 7
+    for name, unit in [("u", "m s-1"), ("w", "m s-1"), ("p", "Pa"), ("porosity", "1"), ("x", "m"), ("z", "m")]:
+        assert ds[name].attrs["units"] == unit and ds[name].attrs["long_name"]
+    porosity = ds.porosity.values
+    assert 0.05 <= porosity.min() and porosity.max() <= 1.0 and porosity.min() < 0.5  # a bed is there
+    assert np.isfinite(ds.p.values).all()
+
+
 def test_vtk_output_lists_every_snapshot(case, tmp_path):
     run_case(case, tmp_path)
+    fluid = list(ET.parse(tmp_path / "fluid.pvd").getroot().iter("DataSet"))
+    grid = ET.parse(tmp_path / fluid[-1].get("file")).getroot().find("RectilinearGrid/Piece")
+    assert {a.get("Name") for a in grid.iter("DataArray")} >= {"velocity", "p", "porosity", "x", "z"}
     entries = list(ET.parse(tmp_path / "particles.pvd").getroot().iter("DataSet"))
     assert [float(e.get("timestep")) for e in entries] == pytest.approx(list(np.arange(0.0, 0.0301, 0.005)))
     piece = ET.parse(tmp_path / entries[-1].get("file")).getroot().find("PolyData/Piece")
@@ -65,10 +80,13 @@ def test_a_split_run_equals_an_unsplit_one_bit_for_bit(case, tmp_path):
     assert a.keys() == b.keys()
     for key in a:
         assert np.array_equal(a[key], b[key]), key
-    assert whole.model.rebuilds > 2
+    assert whole.model.granular.rebuilds > 2
+    assert any(key.startswith("fluid/") for key in a)  # the fluid restarts bit-for-bit too
     with open_particles(tmp_path / "whole") as x, open_particles(tmp_path / "split") as y:
         assert np.array_equal(x.time.values, y.time.values)
         assert np.array_equal(x.x.values, y.x.values) and np.array_equal(x.omega_y.values, y.omega_y.values)
+    with open_fluid(tmp_path / "whole") as x, open_fluid(tmp_path / "split") as y:
+        assert np.array_equal(x.p.values, y.p.values) and np.array_equal(x.porosity.values, y.porosity.values)
 
 
 def test_ctrl_c_writes_a_checkpoint_to_continue_from(case, tmp_path):
@@ -92,9 +110,10 @@ def test_an_unstable_run_stops_naming_the_grain_and_keeps_the_last_good_checkpoi
 
     def poison(sim):
         if sim.iteration == 1500:
-            v = sim.model.velocities()
+            grains = sim.model.granular
+            v = grains.velocities()
             v[42, 2] = np.nan
-            sim.model.v.assign(v)
+            grains.v.assign(v)
 
     simulation.callbacks["poison"] = Callback(poison, IterationInterval(1500))
     with pytest.raises(InstabilityError, match="grain 42 has a non-finite state") as error:

@@ -101,6 +101,10 @@ def build_neighbor_list(
                         history[i * capacity + n] = carried
                     n += 1
         count[i] = n
+        # unused slots are cleared, so a list's content is a function of the positions alone
+        for k in range(wp.min(n, capacity), capacity):
+            neighbors[i * capacity + k] = 0
+            history[i * capacity + k] = vec3(f64(0.0))
         wp.atomic_max(most_neighbors, 0, n)
 
 

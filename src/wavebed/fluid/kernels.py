@@ -149,30 +149,32 @@ def make_porosity_kernel(measure):
         solid: wp.array(dtype=f64),
         mobile_solid: wp.array(dtype=f64),
         solid_momentum: wp.array(dtype=vec3),
+        per_thread: wp.int32,
     ):
         """Add every grain's solid measure (and measure × velocity) to the cells it touches; the
         mobile grains' part separately."""
-        g = wp.tid()
-        p = x[g]
-        r = radius[g]
         top = grid.dz * f64(float(grid.nz))
-        if p[2] - reach < top:
-            i0 = int(wp.floor((p[0] - reach) / grid.dx))
-            i1 = int(wp.floor((p[0] + reach) / grid.dx))
-            k0 = wp.max(int(wp.floor((p[2] - reach) / grid.dz)), 0)
-            k1 = wp.min(int(wp.floor((p[2] + reach) / grid.dz)), grid.nz - 1)
-            for i in range(i0, i1 + 1):
-                x0 = grid.dx * f64(float(i)) - p[0]
-                for k in range(k0, k1 + 1):
-                    z0 = grid.dz * f64(float(k)) - p[2]
-                    m = wp.static(measure)(x0, x0 + grid.dx, z0, z0 + grid.dz, -p[2], r, width)
-                    if m > f64(0.0):
-                        # the grain box is periodic in x: a grain across x = L fills the first cells
-                        c = ((i % grid.nx) + grid.nx) % grid.nx + grid.nx * k
-                        wp.atomic_add(solid, c, m)
-                        if fixed[g] == 0:
-                            wp.atomic_add(mobile_solid, c, m)
-                        wp.atomic_add(solid_momentum, c, m * v[g])
+        first = wp.tid() * per_thread
+        for g in range(first, wp.min(first + per_thread, x.shape[0])):
+            p = x[g]
+            r = radius[g]
+            if p[2] - reach < top:
+                i0 = int(wp.floor((p[0] - reach) / grid.dx))
+                i1 = int(wp.floor((p[0] + reach) / grid.dx))
+                k0 = wp.max(int(wp.floor((p[2] - reach) / grid.dz)), 0)
+                k1 = wp.min(int(wp.floor((p[2] + reach) / grid.dz)), grid.nz - 1)
+                for i in range(i0, i1 + 1):
+                    x0 = grid.dx * f64(float(i)) - p[0]
+                    for k in range(k0, k1 + 1):
+                        z0 = grid.dz * f64(float(k)) - p[2]
+                        m = wp.static(measure)(x0, x0 + grid.dx, z0, z0 + grid.dz, -p[2], r, width)
+                        if m > f64(0.0):
+                            # the grain box is periodic in x: a grain across x = L fills the first cells
+                            c = ((i % grid.nx) + grid.nx) % grid.nx + grid.nx * k
+                            wp.atomic_add(solid, c, m)
+                            if fixed[g] == 0:
+                                wp.atomic_add(mobile_solid, c, m)
+                            wp.atomic_add(solid_momentum, c, m * v[g])
 
     return deposit_solid
 
@@ -184,19 +186,26 @@ def finish_porosity(
     solid_momentum: wp.array(dtype=vec3),
     cell_measure: f64,
     grid: Grid,
+    keep_old: wp.int32,
+    eps_old: wp.array(dtype=f64),
     eps: wp.array(dtype=f64),
     mobile_fraction: wp.array(dtype=f64),
     grain_velocity: wp.array(dtype=vec3),
 ):
-    """ε = 1 − Σm / cell measure (not below min_porosity); the mobile grains' solid fraction;
-    ū_p = Σ m u_p / Σ m."""
+    """ε = 1 − Σm / cell measure (not below min_porosity), the previous ε kept; the mobile
+    grains' solid fraction; ū_p = Σ m u_p / Σ m. Clears the sums for the next deposit."""
     c = wp.tid()
-    eps[c] = wp.max(f64(1.0) - solid[c] / cell_measure, grid.min_porosity)
-    mobile_fraction[c] = wp.min(mobile_solid[c] / cell_measure, f64(1.0) - eps[c])
+    e = wp.max(f64(1.0) - solid[c] / cell_measure, grid.min_porosity)
+    eps_old[c] = wp.where(keep_old != 0, eps[c], e)
+    eps[c] = e
+    mobile_fraction[c] = wp.min(mobile_solid[c] / cell_measure, f64(1.0) - e)
     if solid[c] > f64(0.0):
         grain_velocity[c] = solid_momentum[c] / solid[c]
     else:
         grain_velocity[c] = vec3(f64(0.0))
+    solid[c] = f64(0.0)
+    mobile_solid[c] = f64(0.0)
+    solid_momentum[c] = vec3(f64(0.0))
 
 
 # --- fluid momentum predictor, pressure and projection ------------------------------------------
@@ -225,8 +234,10 @@ def w_at(w: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid, wave: Wav
     return w[w_face(i, k, grid)]
 
 
-@wp.kernel
-def predict_u(
+@wp.func
+def predict_u_face(
+    i: wp.int32,
+    k: wp.int32,
     u: wp.array(dtype=f64),
     w: wp.array(dtype=f64),
     eps_old: wp.array(dtype=f64),
@@ -236,17 +247,10 @@ def predict_u(
     grid: Grid,
     wave: Wave,
     dt: f64,
-    u_star: wp.array(dtype=f64),
-):
-    """(ε^{n+1} + Δt K/ρ) u* = ε^n u^n + Δt [−∇·(ε u u) + S/ρ + ν∇²u] on x-faces (donor-cell
-    advection, drag implicit)."""
-    f = wp.tid()
-    i = f % (grid.nx + 1)
-    k = f / (grid.nx + 1)
-    if grid.periodic == 0 and (i == 0 or i == grid.nx):
-        return  # open sides: set by zero gradient afterwards
-    if grid.periodic != 0 and i == grid.nx:
-        return  # the same face as i = 0
+) -> f64:
+    """(ε^{n+1} + Δt K/ρ) u* = ε^n u^n + Δt [−∇·(ε u u) + S/ρ + ν∇²u] on an interior x-face
+    (donor-cell advection, drag implicit)."""
+    f = u_face(i, k, grid)
     uc = u[f]
     # fluxes of x-momentum through the cell centres either side and the corners above and below
     q_r = f64(0.5) * (eps_old[cell(i, k, grid)] * (uc + u_at(u, i + 1, k, grid, wave)))
@@ -264,11 +268,13 @@ def predict_u(
         u_at(u, i, k + 1, grid, wave) - f64(2.0) * uc + u_at(u, i, k - 1, grid, wave)
     ) / (grid.dz * grid.dz)
     rhs = advection + source_u[f] / grid.density + grid.viscosity * laplacian
-    u_star[f] = (u_face_porosity(eps_old, i, k, grid) * uc + dt * rhs) / (u_face_porosity(eps, i, k, grid) + dt * drag_u[f] / grid.density)
+    return (u_face_porosity(eps_old, i, k, grid) * uc + dt * rhs) / (u_face_porosity(eps, i, k, grid) + dt * drag_u[f] / grid.density)
 
 
-@wp.kernel
-def predict_w(
+@wp.func
+def predict_w_face(
+    i: wp.int32,
+    k: wp.int32,
     u: wp.array(dtype=f64),
     w: wp.array(dtype=f64),
     eps_old: wp.array(dtype=f64),
@@ -278,15 +284,11 @@ def predict_w(
     grid: Grid,
     wave: Wave,
     dt: f64,
-    w_star: wp.array(dtype=f64),
-):
-    """The same for w on z-faces; the bottom face is a wall (w = 0) or the inflow."""
-    f = wp.tid()
-    i = f % grid.nx
-    k = f / grid.nx
+) -> f64:
+    """The same for w on a z-face; the bottom face is a wall (w = 0) or the inflow."""
+    f = w_face(i, k, grid)
     if k == 0:
-        w_star[f] = wp.where(grid.bottom == BOTTOM_INFLOW, grid.inflow / eps[cell(i, 0, grid)], f64(0.0))
-        return
+        return wp.where(grid.bottom == BOTTOM_INFLOW, grid.inflow / eps[cell(i, 0, grid)], f64(0.0))
     wc = w[f]
     q_t = f64(0.5) * eps_old[cell(i, k, grid)] * (wc + w_at(w, i, k + 1, grid, wave))
     q_b = f64(0.5) * eps_old[cell(i, k - 1, grid)] * (wc + w_at(w, i, k - 1, grid, wave))
@@ -305,18 +307,71 @@ def predict_w(
         w_at(w, i, k + 1, grid, wave) - f64(2.0) * wc + w_at(w, i, k - 1, grid, wave)
     ) / (grid.dz * grid.dz)
     rhs = advection + source_w[f] / grid.density + grid.viscosity * laplacian
-    w_star[f] = (w_face_porosity(eps_old, i, k, grid) * wc + dt * rhs) / (w_face_porosity(eps, i, k, grid) + dt * drag_w[f] / grid.density)
+    return (w_face_porosity(eps_old, i, k, grid) * wc + dt * rhs) / (w_face_porosity(eps, i, k, grid) + dt * drag_w[f] / grid.density)
+
+
+@wp.func
+def interior_column(i: wp.int32, grid: Grid) -> wp.int32:
+    """The x-face whose value a boundary face takes: open sides copy their neighbour (zero
+    normal gradient), the periodic face nx is face 0."""
+    if grid.periodic != 0:
+        return wp.where(i == grid.nx, 0, i)
+    return wp.clamp(i, 1, grid.nx - 1)
+
+
+@wp.func
+def wave_at(wave: Wave, clock: wp.array(dtype=f64)) -> Wave:
+    """The wave at the time held in clock[0] (so recorded launches follow the clock)."""
+    now = wave
+    now.time = clock[0]
+    return now
 
 
 @wp.kernel
-def open_sides(u: wp.array(dtype=f64), grid: Grid):
-    """Zero normal gradient at open sides: the boundary faces copy their neighbours."""
-    k = wp.tid()
-    if grid.periodic == 0:
-        u[u_face(0, k, grid)] = u[u_face(1, k, grid)]
-        u[u_face(grid.nx, k, grid)] = u[u_face(grid.nx - 1, k, grid)]
+def predict(
+    u: wp.array(dtype=f64),
+    w: wp.array(dtype=f64),
+    eps_old: wp.array(dtype=f64),
+    eps: wp.array(dtype=f64),
+    mobile_fraction: wp.array(dtype=f64),
+    drag_u: wp.array(dtype=f64),
+    source_u: wp.array(dtype=f64),
+    drag_w: wp.array(dtype=f64),
+    source_w: wp.array(dtype=f64),
+    grid: Grid,
+    wave_shape: Wave,
+    clock: wp.array(dtype=f64),
+    dt: f64,
+    u_star: wp.array(dtype=f64),
+    w_star: wp.array(dtype=f64),
+    mobility_u: wp.array(dtype=f64),
+    mobility_w: wp.array(dtype=f64),
+    coefficient_u: wp.array(dtype=f64),
+    coefficient_w: wp.array(dtype=f64),
+):
+    """Predictor on every x- and z-face, and the face coefficients of the pressure equation:
+    the velocity's mobility b = Δt ε/(ρ ε + Δt K) and (ε b + φ_mobile Δt/ρ_s)/h²."""
+    t = wp.tid()
+    wave = wave_at(wave_shape, clock)
+    grains = dt / grid.grain_density
+    u_faces = (grid.nx + 1) * grid.nz
+    if t < u_faces:
+        i = t % (grid.nx + 1)
+        k = t / (grid.nx + 1)
+        source = interior_column(i, grid)
+        u_star[t] = predict_u_face(source, k, u, w, eps_old, eps, drag_u, source_u, grid, wave, dt)
+        b = u_mobility(eps, drag_u, source, k, grid, dt)
+        mobility_u[t] = b
+        coefficient_u[t] = (u_face_porosity(eps, source, k, grid) * b + u_face_porosity(mobile_fraction, source, k, grid) * grains) / (grid.dx * grid.dx)
     else:
-        u[u_face(grid.nx, k, grid)] = u[u_face(0, k, grid)]
+        f = t - u_faces
+        i = f % grid.nx
+        k = f / grid.nx
+        w_star[f] = predict_w_face(i, k, u, w, eps_old, eps, drag_w, source_w, grid, wave, dt)
+        if k > 0:
+            b = w_mobility(eps, drag_w, i, k, grid, dt)
+            mobility_w[f] = b
+            coefficient_w[f] = (w_face_porosity(eps, i, k, grid) * b + mobile_face_z(mobile_fraction, i, k, grid) * grains) / (grid.dz * grid.dz)
 
 
 @wp.func
@@ -376,12 +431,11 @@ def solve_pressure(
     w_star: wp.array(dtype=f64),
     eps: wp.array(dtype=f64),
     grain_velocity: wp.array(dtype=vec3),
-    mobile_fraction: wp.array(dtype=f64),
-    drag_u: wp.array(dtype=f64),
-    drag_w: wp.array(dtype=f64),
+    coefficient_u: wp.array(dtype=f64),
+    coefficient_w: wp.array(dtype=f64),
     grid: Grid,
-    wave: Wave,
-    dt: f64,
+    wave_shape: Wave,
+    clock: wp.array(dtype=f64),
     tolerance: f64,
     max_iterations: wp.int32,
     relaxation: f64,
@@ -392,14 +446,15 @@ def solve_pressure(
     """The pressure of the volume-conserving mixture, by SOR in one launch (grids of a few hundred
     to a few thousand cells, warm-started from the last pressure):
 
-        ∇·[(ε b + (1−ε) Δt/ρ_s) ∇p'] = ∇·(ε u*) + ∇·((1−ε) ū_p).
+        ∇·[(ε b + φ_m Δt/ρ_s) ∇p'] = ∇·(ε u*) + ∇·((1−ε) ū_p).
 
-    The last term is ∂ε/∂t by the grains' continuity; the (1−ε)Δt/ρ_s part of the operator, with
-    the solid fraction of the mobile grains only, is their own response to −V_p∇p' within the step. Left out, the explicit feedback of ∂ε/∂t on
-    the grains is unstable where pores are narrow (ε ≈ 0.1 of the area scheme): the fluid displaced
-    by a moving grain then weighs several times the grain. Faces with a fixed flux (bottom, open
-    sides) carry no pressure term; the top face is Dirichlet half a cell above the top centres.
-    status = [sweeps, largest change of the last sweep]."""
+    The last term is ∂ε/∂t by the grains' continuity; the φ_m Δt/ρ_s part of the operator, φ_m the
+    solid fraction of the mobile grains, is their own response to −V_p∇p' within the step. Left
+    out, the explicit feedback of ∂ε/∂t on the grains is unstable where pores are narrow (ε ≈ 0.1
+    of the area scheme): the fluid displaced by a moving grain then weighs several times the grain.
+    Faces with a fixed flux (bottom, open sides) carry no pressure term; the top face is Dirichlet
+    half a cell above the top centres. status = [sweeps, largest change of the last sweep]."""
+    wave = wave_at(wave_shape, clock)
     nx = grid.nx
     nz = grid.nz
     for k in range(nz):
@@ -415,9 +470,6 @@ def solve_pressure(
                 + solid_flux_z(eps, grain_velocity, i, k + 1, grid) - solid_flux_z(eps, grain_velocity, i, k, grid)
             ) / grid.dz
             rhs[c] = divergence
-    inv_dx2 = f64(1.0) / (grid.dx * grid.dx)
-    inv_dz2 = f64(1.0) / (grid.dz * grid.dz)
-    grains = dt / grid.grain_density
     sweeps = int(0)
     change = f64(0.0)
     converged = int(0)
@@ -429,22 +481,18 @@ def solve_pressure(
                 diagonal = f64(0.0)
                 neighbours = f64(0.0)
                 if grid.periodic != 0 or i > 0:
-                    e = u_face_porosity(eps, i, k, grid)
-                    a = (e * u_mobility(eps, drag_u, i, k, grid, dt) + u_face_porosity(mobile_fraction, i, k, grid) * grains) * inv_dx2
+                    a = coefficient_u[u_face(i, k, grid)]
                     diagonal += a
                     neighbours += a * p[cell(i - 1, k, grid)]
                 if grid.periodic != 0 or i < nx - 1:
-                    e = u_face_porosity(eps, i + 1, k, grid)
-                    a = (e * u_mobility(eps, drag_u, i + 1, k, grid, dt) + u_face_porosity(mobile_fraction, i + 1, k, grid) * grains) * inv_dx2
+                    a = coefficient_u[u_face(i + 1, k, grid)]
                     diagonal += a
                     neighbours += a * p[cell(i + 1, k, grid)]
                 if k > 0:
-                    e = w_face_porosity(eps, i, k, grid)
-                    a = (e * w_mobility(eps, drag_w, i, k, grid, dt) + mobile_face_z(mobile_fraction, i, k, grid) * grains) * inv_dz2
+                    a = coefficient_w[w_face(i, k, grid)]
                     diagonal += a
                     neighbours += a * p[cell(i, k - 1, grid)]
-                e = w_face_porosity(eps, i, k + 1, grid)
-                a = (e * w_mobility(eps, drag_w, i, k + 1, grid, dt) + mobile_face_z(mobile_fraction, i, k + 1, grid) * grains) * inv_dz2
+                a = coefficient_w[w_face(i, k + 1, grid)]
                 if k < nz - 1:
                     diagonal += a
                     neighbours += a * p[cell(i, k + 1, grid)]
@@ -462,36 +510,52 @@ def solve_pressure(
 
 
 @wp.kernel
-def project_u(
-    u_star: wp.array(dtype=f64), p: wp.array(dtype=f64), eps: wp.array(dtype=f64), drag_u: wp.array(dtype=f64),
-    grid: Grid, dt: f64, u: wp.array(dtype=f64),
+def project(
+    u_star: wp.array(dtype=f64),
+    w_star: wp.array(dtype=f64),
+    p: wp.array(dtype=f64),
+    mobility_u: wp.array(dtype=f64),
+    mobility_w: wp.array(dtype=f64),
+    grid: Grid,
+    wave_shape: Wave,
+    clock: wp.array(dtype=f64),
+    u: wp.array(dtype=f64),
+    w: wp.array(dtype=f64),
 ):
-    """u = u* − b ∂p'/∂x on interior (and periodic) faces."""
-    f = wp.tid()
-    i = f % (grid.nx + 1)
-    k = f / (grid.nx + 1)
-    if grid.periodic == 0 and (i == 0 or i == grid.nx):
-        u[f] = u_star[f]
-        return
-    u[f] = u_star[f] - u_mobility(eps, drag_u, i, k, grid, dt) * (p[cell(i, k, grid)] - p[cell(i - 1, k, grid)]) / grid.dx
+    """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u*."""
+    t = wp.tid()
+    u_faces = (grid.nx + 1) * grid.nz
+    if t < u_faces:
+        i = t % (grid.nx + 1)
+        k = t / (grid.nx + 1)
+        if grid.periodic == 0 and (i == 0 or i == grid.nx):
+            u[t] = u_star[t]
+        else:
+            ii = wp.where(i == grid.nx, 0, i)
+            u[t] = u_star[t] - mobility_u[u_face(ii, k, grid)] * (p[cell(ii, k, grid)] - p[cell(ii - 1, k, grid)]) / grid.dx
+    else:
+        f = t - u_faces
+        i = f % grid.nx
+        k = f / grid.nx
+        if k == 0:
+            w[f] = w_star[f]
+        else:
+            if k == grid.nz:
+                gradient = (top_pressure(grid, wave_at(wave_shape, clock), i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
+            else:
+                gradient = (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
+            w[f] = w_star[f] - mobility_w[f] * gradient
 
 
 @wp.kernel
-def project_w(
-    w_star: wp.array(dtype=f64), p: wp.array(dtype=f64), eps: wp.array(dtype=f64), drag_w: wp.array(dtype=f64),
-    grid: Grid, wave: Wave, dt: f64, w: wp.array(dtype=f64),
-):
-    f = wp.tid()
-    i = f % grid.nx
-    k = f / grid.nx
-    if k == 0:
-        w[f] = w_star[f]
-        return
-    if k == grid.nz:
-        gradient = (top_pressure(grid, wave, i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
-    else:
-        gradient = (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
-    w[f] = w_star[f] - w_mobility(eps, drag_w, i, k, grid, dt) * gradient
+def clear_drag(drag_u: wp.array(dtype=f64), source_u: wp.array(dtype=f64), drag_w: wp.array(dtype=f64), source_w: wp.array(dtype=f64)):
+    t = wp.tid()
+    if t < drag_u.shape[0]:
+        drag_u[t] = f64(0.0)
+        source_u[t] = f64(0.0)
+    if t < drag_w.shape[0]:
+        drag_w[t] = f64(0.0)
+        source_w[t] = f64(0.0)
 
 
 # --- grain–fluid forces ---------------------------------------------------------------------
@@ -553,9 +617,7 @@ def porosity_at(eps: wp.array(dtype=f64), pos: vec3, grid: Grid) -> f64:
 
 
 @wp.func
-def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), pos: vec3, grid: Grid) -> vec3:
-    fu, cu = u_stencil(pos, grid)
-    fw, cw = w_stencil(pos, grid)
+def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d) -> vec3:
     return vec3(
         cu[0] * u[fu[0]] + cu[1] * u[fu[1]] + cu[2] * u[fu[2]] + cu[3] * u[fu[3]],
         f64(0.0),
@@ -564,10 +626,10 @@ def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), pos: vec3,
 
 
 @wp.func
-def pressure_gradient_at(p: wp.array(dtype=f64), pos: vec3, grid: Grid, wave: Wave) -> vec3:
-    """∇p' at a point from the face gradients (zero on faces with a fixed flux)."""
-    fu, cu = u_stencil(pos, grid)
-    fw, cw = w_stencil(pos, grid)
+def pressure_gradient_at(
+    p: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d, grid: Grid, wave: Wave
+) -> vec3:
+    """∇p' at a point from the gradients on its stencil faces (zero on faces of fixed flux)."""
     dpdx = f64(0.0)
     dpdz = f64(0.0)
     for corner in range(4):
@@ -598,42 +660,46 @@ def make_coupling_kernels(drag_law):
         w: wp.array(dtype=f64),
         eps: wp.array(dtype=f64),
         grid: Grid,
-        wave: Wave,
+        wave_shape: Wave,
+        clock: wp.array(dtype=f64),
         dynamic_viscosity: f64,
         coefficient: wp.array(dtype=f64),
         drag_u: wp.array(dtype=f64),
         source_u: wp.array(dtype=f64),
         drag_w: wp.array(dtype=f64),
         source_w: wp.array(dtype=f64),
+        per_thread: wp.int32,
     ):
         """c_i = β V_p /(1 − ε) at the grain (β from its own slip, MODEL.md §4); inside the
         computed region c_i and c_i u_p are spread onto the faces. Above it the grain feels wave
         theory at ε = 1."""
-        g = wp.tid()
-        pos = x[g]
-        r = radius[g]
-        volume = f64(4.0 * math.pi / 3.0) * r * r * r
-        inside = pos[2] < grid.dz * f64(float(grid.nz))
-        fluid = wave_velocity(wave, pos[0], pos[2])
-        porosity = f64(1.0)
-        if inside:
-            fluid = fluid_velocity_at(u, w, pos, grid)
-            porosity = porosity_at(eps, pos, grid)
-        porosity = wp.min(porosity, f64(1.0) - f64(1.0e-9))
-        speed = wp.length(fluid - v[g])
-        beta = wp.static(drag_law)(porosity, speed, f64(2.0) * r, grid.density, dynamic_viscosity)
-        c = beta * volume / (f64(1.0) - porosity)
-        coefficient[g] = c
-        if inside:
-            share = c / (grid.dx * grid.dz * grid.slab)
+        wave = wave_at(wave_shape, clock)
+        first = wp.tid() * per_thread
+        for g in range(first, wp.min(first + per_thread, x.shape[0])):
+            pos = x[g]
+            r = radius[g]
+            volume = f64(4.0 * math.pi / 3.0) * r * r * r
+            inside = pos[2] < grid.dz * f64(float(grid.nz))
+            fluid = wave_velocity(wave, pos[0], pos[2])
+            porosity = f64(1.0)
             fu, cu = u_stencil(pos, grid)
             fw, cw = w_stencil(pos, grid)
-            vg = v[g]
-            for corner in range(4):
-                wp.atomic_add(drag_u, fu[corner], share * cu[corner])
-                wp.atomic_add(source_u, fu[corner], share * cu[corner] * vg[0])
-                wp.atomic_add(drag_w, fw[corner], share * cw[corner])
-                wp.atomic_add(source_w, fw[corner], share * cw[corner] * vg[2])
+            if inside:
+                fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
+                porosity = porosity_at(eps, pos, grid)
+            porosity = wp.min(porosity, f64(1.0) - f64(1.0e-9))
+            speed = wp.length(fluid - v[g])
+            beta = wp.static(drag_law)(porosity, speed, f64(2.0) * r, grid.density, dynamic_viscosity)
+            c = beta * volume / (f64(1.0) - porosity)
+            coefficient[g] = c
+            if inside:
+                share = c / (grid.dx * grid.dz * grid.slab)
+                vg = v[g]
+                for corner in range(4):
+                    wp.atomic_add(drag_u, fu[corner], share * cu[corner])
+                    wp.atomic_add(source_u, fu[corner], share * cu[corner] * vg[0])
+                    wp.atomic_add(drag_w, fw[corner], share * cw[corner])
+                    wp.atomic_add(source_w, fw[corner], share * cw[corner] * vg[2])
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
     def grain_fluid_forces(
@@ -645,26 +711,32 @@ def make_coupling_kernels(drag_law):
         w: wp.array(dtype=f64),
         p: wp.array(dtype=f64),
         grid: Grid,
-        wave: Wave,
+        wave_shape: Wave,
+        clock: wp.array(dtype=f64),
         external_force: wp.array(dtype=vec3),
         drag_force: wp.array(dtype=vec3),
+        per_thread: wp.int32,
     ):
         """F_i = c_i (u_f(x_i) − u_p,i) − V_p ∇p' on every grain (fixed ones too: their force is
         not applied, but it was the fluid's drag on them)."""
-        g = wp.tid()
-        pos = x[g]
-        r = radius[g]
-        volume = f64(4.0 * math.pi / 3.0) * r * r * r
-        if pos[2] < grid.dz * f64(float(grid.nz)):
-            fluid = fluid_velocity_at(u, w, pos, grid)
-            gradient = pressure_gradient_at(p, pos, grid, wave)
-        else:
-            fluid = wave_velocity(wave, pos[0], pos[2])
-            gradient = vec3(f64(0.0))
-            if grid.top == TOP_WAVES:
-                gradient = wave_pressure_gradient(wave, pos[0], pos[2])
-        drag = coefficient[g] * (fluid - v[g])
-        drag_force[g] = drag
-        external_force[g] = drag - volume * gradient
+        wave = wave_at(wave_shape, clock)
+        first = wp.tid() * per_thread
+        for g in range(first, wp.min(first + per_thread, x.shape[0])):
+            pos = x[g]
+            r = radius[g]
+            volume = f64(4.0 * math.pi / 3.0) * r * r * r
+            if pos[2] < grid.dz * f64(float(grid.nz)):
+                fu, cu = u_stencil(pos, grid)
+                fw, cw = w_stencil(pos, grid)
+                fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
+                gradient = pressure_gradient_at(p, fu, cu, fw, cw, grid, wave)
+            else:
+                fluid = wave_velocity(wave, pos[0], pos[2])
+                gradient = vec3(f64(0.0))
+                if grid.top == TOP_WAVES:
+                    gradient = wave_pressure_gradient(wave, pos[0], pos[2])
+            drag = coefficient[g] * (fluid - v[g])
+            drag_force[g] = drag
+            external_force[g] = drag - volume * gradient
 
     return drag_coefficients, grain_fluid_forces

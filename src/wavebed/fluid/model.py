@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from wavebed.dem.model import CPU_GRAINS_PER_THREAD
 from wavebed.errors import InstabilityError
 from wavebed.fluid import kernels
 from wavebed.physics import waves
@@ -130,35 +131,86 @@ class FluidModel:
         self.drag_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.source_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.status = wp.zeros(2, dtype=wp.float64, device=d)
+        self.mobility_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.mobility_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.coefficient_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
+        self.coefficient_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        # the time the wave is at, read by every kernel so that recorded launches follow it
+        self.clock = wp.zeros(1, dtype=wp.float64, device=d)
+        self._clock_host = self.clock.numpy() if d.is_cpu else None
+        self.wave_shape = wave.struct(0.0) if wave is not None else kernels.Wave()
         self._porosity_kernel = _porosity_kernel(settings.porosity)
-        self.pressure_sweeps = 0
+        self._launches: dict[str, object] = {}
+        self._recorded_dt: float | None = None
+        self._grains = None
 
-    # --- coupling inputs ------------------------------------------------------------------------
+    def set_time(self, time: float) -> None:
+        if self._clock_host is not None:
+            self._clock_host[0] = time
+        else:
+            self.clock.assign(np.array([time]))
 
-    def update_porosity(self, x, v, radius, fixed, *, keep_old: bool = True) -> None:
-        """ε and ū_p from the grains; the previous ε is kept for ∂ε/∂t."""
-        if keep_old:
-            wp.copy(self.eps_old, self.eps)
-        self.solid.zero_()
-        self.mobile_solid.zero_()
-        self.solid_momentum.zero_()
-        reach = self.scheme.reach(float(radius.numpy().max()) if radius.shape[0] else 0.0, self.settings.smoothing_width)
-        wp.launch(
-            self._porosity_kernel,
-            dim=x.shape[0],
-            inputs=[x, v, radius, fixed, reach, self.settings.smoothing_width, self.settings.length_x, self.grid],
-            outputs=[self.solid, self.mobile_solid, self.solid_momentum],
-            device=self.device,
+    def attach(self, x, v, radius, fixed) -> None:
+        """The grain arrays the porosity is made from (those of a GranularModel)."""
+        self._grains = (x, v, radius, fixed)
+        self._per_thread = 1 if self.device.is_cuda else CPU_GRAINS_PER_THREAD
+        self._reach = self.scheme.reach(float(radius.numpy().max()) if radius.shape[0] else 0.0, self.settings.smoothing_width)
+        self._record_porosity()
+
+    def _record_porosity(self) -> None:
+        d, (x, v, radius, fixed) = self.device, self._grains
+        self._launches["deposit"] = wp.launch(
+            self._porosity_kernel, dim=-(-x.shape[0] // self._per_thread),
+            inputs=[x, v, radius, fixed, self._reach, self.settings.smoothing_width, self.settings.length_x, self.grid],
+            outputs=[self.solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d, record_cmd=True,
         )
-        wp.launch(
-            kernels.finish_porosity,
-            dim=self.nx * self.nz,
-            inputs=[self.solid, self.mobile_solid, self.solid_momentum, self.cell_measure, self.grid],
-            outputs=[self.eps, self.mobile_fraction, self.grain_velocity],
-            device=self.device,
+        self._launches["finish"] = wp.launch(
+            kernels.finish_porosity, dim=self.nx * self.nz,
+            inputs=[self.solid, self.mobile_solid, self.solid_momentum, self.cell_measure, self.grid, 1],
+            outputs=[self.eps_old, self.eps, self.mobile_fraction, self.grain_velocity], device=d, record_cmd=True,
         )
+
+    def update_porosity(self, *, keep_old: bool = True) -> None:
+        """ε and ū_p from the attached grains; the previous ε is kept for ∂ε/∂t."""
+        self._launches["deposit"].launch()
+        finish = self._launches["finish"]
         if not keep_old:
-            wp.copy(self.eps_old, self.eps)
+            finish.set_param_by_name("keep_old", 0)
+        finish.launch()
+        if not keep_old:
+            finish.set_param_by_name("keep_old", 1)
+
+    def _record(self, dt: float) -> None:
+        d, grid, s = self.device, self.grid, self.settings
+        faces = (self.nx + 1) * self.nz + self.nx * (self.nz + 1)
+        self._launches["predict"] = wp.launch(
+            kernels.predict, dim=faces,
+            inputs=[self.u, self.w, self.eps_old, self.eps, self.mobile_fraction, self.drag_u, self.source_u,
+                    self.drag_w, self.source_w, grid, self.wave_shape, self.clock, dt],
+            outputs=[self.u_star, self.w_star, self.mobility_u, self.mobility_w, self.coefficient_u, self.coefficient_w],
+            device=d, record_cmd=True,
+        )
+        self._launches["pressure"] = wp.launch(
+            kernels.solve_pressure, dim=1,
+            inputs=[self.u_star, self.w_star, self.eps, self.grain_velocity, self.coefficient_u, self.coefficient_w,
+                    grid, self.wave_shape, self.clock, s.pressure_tolerance, s.max_pressure_iterations, s.relaxation],
+            outputs=[self.rhs, self.p, self.status], device=d, record_cmd=True,
+        )
+        self._launches["project"] = wp.launch(
+            kernels.project, dim=faces,
+            inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.wave_shape, self.clock],
+            outputs=[self.u, self.w], device=d, record_cmd=True,
+        )
+        self._launches["clear"] = wp.launch(
+            kernels.clear_drag, dim=max((self.nx + 1) * self.nz, self.nx * (self.nz + 1)),
+            inputs=[self.drag_u, self.source_u, self.drag_w, self.source_w], device=d, record_cmd=True,
+        )
+        self._recorded_dt = dt
+
+    def clear_drag(self) -> None:
+        if "clear" not in self._launches:
+            self._record(0.0)
+        self._launches["clear"].launch()
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -170,26 +222,13 @@ class FluidModel:
         return self.wave.struct(time)
 
     def step(self, dt: float, time: float) -> None:
-        """Advance the fluid from ``time`` − dt to ``time`` (grains and ε already at ``time``)."""
-        d, grid = self.device, self.grid
-        wave = self.wave_struct(time)
-        common = [self.eps_old, self.eps]
-        u_faces, w_faces = (self.nx + 1) * self.nz, self.nx * (self.nz + 1)
-        wp.launch(kernels.predict_u, dim=u_faces, inputs=[self.u, self.w, *common, self.drag_u, self.source_u, grid, wave, dt], outputs=[self.u_star], device=d)
-        wp.launch(kernels.predict_w, dim=w_faces, inputs=[self.u, self.w, *common, self.drag_w, self.source_w, grid, wave, dt], outputs=[self.w_star], device=d)
-        wp.launch(kernels.open_sides, dim=self.nz, inputs=[self.u_star, grid], device=d)
-        s = self.settings
-        wp.launch(
-            kernels.solve_pressure,
-            dim=1,
-            inputs=[self.u_star, self.w_star, self.eps, self.grain_velocity, self.mobile_fraction, self.drag_u, self.drag_w, grid, wave, dt,
-                    s.pressure_tolerance, s.max_pressure_iterations, s.relaxation],
-            outputs=[self.rhs, self.p, self.status],
-            device=d,
-        )
-        wp.launch(kernels.project_u, dim=u_faces, inputs=[self.u_star, self.p, self.eps, self.drag_u, grid, dt], outputs=[self.u], device=d)
-        wp.launch(kernels.project_w, dim=w_faces, inputs=[self.w_star, self.p, self.eps, self.drag_w, grid, wave, dt], outputs=[self.w], device=d)
-        wp.launch(kernels.open_sides, dim=self.nz, inputs=[self.u, grid], device=d)
+        """Advance the fluid to ``time`` over dt (grains, ε and the drag coefficients at ``time``)."""
+        if self._recorded_dt != dt:
+            self._record(dt)
+        self.set_time(time)
+        self._launches["predict"].launch()
+        self._launches["pressure"].launch()
+        self._launches["project"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:
         """Total drag force of the grains on the fluid [N]: Σ V_cell (S − K u) over the faces."""
@@ -314,33 +353,37 @@ class CoupledModel:
     def time(self) -> float:
         return self.iteration * self.dt
 
-    def _drag_coefficients(self) -> None:
+    def _record(self) -> None:
         f, g = self.fluid, self.granular
-        for array in (f.drag_u, f.source_u, f.drag_w, f.source_w):
-            array.zero_()
-        wp.launch(
-            self._coefficients_kernel,
-            dim=g.count,
-            inputs=[g.x, g.v, g.radius, f.u, f.w, f.eps, f.grid, f.wave_struct(self.time), f.settings.density * f.settings.kinematic_viscosity],
-            outputs=[self.coefficient, f.drag_u, f.source_u, f.drag_w, f.source_w],
-            device=g.device,
+        f.attach(g.x, g.v, g.radius, g.fixed)
+        threads = -(-g.count // g.per_thread)
+        self._coefficients_launch = wp.launch(
+            self._coefficients_kernel, dim=threads,
+            inputs=[g.x, g.v, g.radius, f.u, f.w, f.eps, f.grid, f.wave_shape, f.clock,
+                    f.settings.density * f.settings.kinematic_viscosity],
+            outputs=[self.coefficient, f.drag_u, f.source_u, f.drag_w, f.source_w, g.per_thread],
+            device=g.device, record_cmd=True,
+        )
+        self._forces_launch = wp.launch(
+            self._forces_kernel, dim=threads,
+            inputs=[g.x, g.v, g.radius, self.coefficient, f.u, f.w, f.p, f.grid, f.wave_shape, f.clock],
+            outputs=[g.external_force, self.drag_force, g.per_thread], device=g.device, record_cmd=True,
         )
 
+    def _drag_coefficients(self) -> None:
+        self.fluid.clear_drag()
+        self._coefficients_launch.launch()
+
     def _grain_forces(self) -> None:
-        f, g = self.fluid, self.granular
-        wp.launch(
-            self._forces_kernel,
-            dim=g.count,
-            inputs=[g.x, g.v, g.radius, self.coefficient, f.u, f.w, f.p, f.grid, f.wave_struct(self.time)],
-            outputs=[g.external_force, self.drag_force],
-            device=g.device,
-        )
+        self.fluid.set_time(self.time)
+        self._forces_launch.launch()
 
     def compute_forces(self, dt: float) -> None:
         self.dt = dt
         if not self._started:
-            g = self.granular
-            self.fluid.update_porosity(g.x, g.v, g.radius, g.fixed, keep_old=False)
+            self._record()
+            self.fluid.set_time(self.time)
+            self.fluid.update_porosity(keep_old=False)
             self._drag_coefficients()
             self._started = True
         self._grain_forces()
@@ -351,14 +394,16 @@ class CoupledModel:
             self.compute_forces(dt)
         g, f = self.granular, self.fluid
         self.dt = dt
+        fluid_dt = self.fluid_every * dt
         for _ in range(steps):
             self._grain_forces()
             g.step(dt, 1)
             self.iteration += 1
             if self.iteration % self.fluid_every == 0:
-                f.update_porosity(g.x, g.v, g.radius, g.fixed)
+                f.set_time(self.time)
+                f.update_porosity()
                 self._drag_coefficients()
-                f.step(self.fluid_every * dt, self.time)
+                f.step(fluid_dt, self.time)
 
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         self.granular.check_health(dt, time, iteration, max_overlap)
@@ -398,4 +443,6 @@ class CoupledModel:
         wp.copy(self.coefficient, wp.array(state["coupling/coefficient"], dtype=wp.float64, device=self.granular.device))
         self.iteration = int(state["coupling/iteration"])
         self.dt = float(state["coupling/dt"])
+        if not self._started:
+            self._record()
         self._started = True

@@ -1,4 +1,5 @@
-"""Particle output as NetCDF (CF-1.10 style): dims time × particle, read back with xarray.
+"""Particle output as NetCDF (CF-1.10 style): dims time × particle, read back with xarray; and,
+for a coupled run, the fluid fields (time × z × x, cell centres) in fluid.nc.
 
 Snapshots are appended to an unlimited time dimension and synced to disk after each one, so
 everything written survives a crash or Ctrl-C.
@@ -19,15 +20,18 @@ from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
 
 @output_writers.register("netcdf")
 class NetCDFParticleWriter:
-    """Writes ``particles.nc`` in the output folder."""
+    """Writes ``particles.nc`` (and ``fluid.nc`` when the model has a fluid) in the output folder."""
 
     filename = "particles.nc"
+    fluid_filename = "fluid.nc"
 
     def __init__(self, directory: Path, schedule, *, attributes: dict[str, str] | None = None):
         self.path = Path(directory) / self.filename
+        self.fluid_path = Path(directory) / self.fluid_filename
         self.schedule = schedule
         self.attributes = attributes or {}
         self._dataset: netCDF4.Dataset | None = None
+        self._fluid_dataset: netCDF4.Dataset | None = None
 
     def _create(self, model) -> None:
         ds = netCDF4.Dataset(self.path, "w", format="NETCDF4")
@@ -63,22 +67,47 @@ class NetCDFParticleWriter:
         ds.sync()
         self._dataset = ds
 
-    def open(self, model, restart_time: float | None) -> None:
-        """Start a new file, or on restart keep the records up to ``restart_time`` and append."""
-        if restart_time is None or not self.path.exists():
-            self._create(model)
-            return
-        with xr.open_dataset(self.path) as old:
-            kept = old.isel(time=np.flatnonzero(old.time.values <= restart_time + 1e-12)).load()
-        self._create(model)
-        ds = self._dataset
-        n = kept.sizes["time"]
-        if n:
-            ds["time"][:n] = kept.time.values
-            for field in PARTICLE_FIELDS:
-                for name in field.components:
-                    ds[name][:n, :] = kept[name].values
+    def _create_fluid(self, model) -> None:
+        fluid = model.fluid
+        ds = netCDF4.Dataset(self.fluid_path, "w", format="NETCDF4")
+        ds.Conventions = "CF-1.10"
+        ds.title = "wavebed fluid output (computed in-bed region, cell centres)"
+        ds.source = f"wavebed {wavebed.__version__}"
+        for key, value in self.attributes.items():
+            ds.setncattr(key, value)
+        x, z = fluid.cell_centres()
+        ds.createDimension("time", None)
+        ds.createDimension("z", len(z))
+        ds.createDimension("x", len(x))
+        time = ds.createVariable("time", "f8", ("time",))
+        time.units, time.standard_name, time.long_name, time.axis = "s", "time", "simulated time", "T"
+        for name, values, long_name, axis in (("x", x, "cell centre, along the wave", "X"), ("z", z, "cell centre, height above the bottom", "Z")):
+            var = ds.createVariable(name, "f8", (name,))
+            var.units, var.long_name, var.axis = "m", long_name, axis
+            var[:] = values
+        for name, (units, long_name) in FLUID_FIELDS.items():
+            var = ds.createVariable(name, "f8", ("time", "z", "x"), zlib=True, complevel=1)
+            var.units, var.long_name = units, long_name
         ds.sync()
+        self._fluid_dataset = ds
+
+    def open(self, model, restart_time: float | None) -> None:
+        """Start new files, or on restart keep the records up to ``restart_time`` and append."""
+        coupled = hasattr(model, "fluid")
+        kept = _records_until(self.path, restart_time)
+        kept_fluid = _records_until(self.fluid_path, restart_time) if coupled else None
+        self._create(model)
+        if coupled:
+            self._create_fluid(model)
+        for ds, old, names in ((self._dataset, kept, [n for f in PARTICLE_FIELDS for n in f.components]),
+                               (self._fluid_dataset, kept_fluid, list(FLUID_FIELDS))):
+            if ds is None or old is None or not old.sizes["time"]:
+                continue
+            n = old.sizes["time"]
+            ds["time"][:n] = old.time.values
+            for name in names:
+                ds[name][:n] = old[name].values
+            ds.sync()
 
     def write(self, clock, model) -> None:
         ds = self._dataset
@@ -90,11 +119,34 @@ class NetCDFParticleWriter:
             for axis, name in enumerate(field.components):
                 ds[name][index, :] = values[:, axis]
         ds.sync()
+        if self._fluid_dataset is not None:
+            fds = self._fluid_dataset
+            fds["time"][index] = clock.time
+            for name, values in model.fluid.fields().items():
+                fds[name][index, :, :] = values
+            fds.sync()
 
     def close(self) -> None:
-        if self._dataset is not None and self._dataset.isopen():
-            self._dataset.close()
-        self._dataset = None
+        for ds in (self._dataset, self._fluid_dataset):
+            if ds is not None and ds.isopen():
+                ds.close()
+        self._dataset = self._fluid_dataset = None
+
+
+FLUID_FIELDS = {
+    "u": ("m s-1", "interstitial fluid velocity, x component"),
+    "w": ("m s-1", "interstitial fluid velocity, z component"),
+    "p": ("Pa", "dynamic pressure (pressure less hydrostatic)"),
+    "porosity": ("1", "porosity (fluid volume fraction)"),
+}
+
+
+def _records_until(path: Path, restart_time: float | None):
+    """The records of an existing output file up to ``restart_time`` (None for a fresh run)."""
+    if restart_time is None or not path.exists():
+        return None
+    with xr.open_dataset(path) as old:
+        return old.isel(time=np.flatnonzero(old.time.values <= restart_time + 1e-12)).load()
 
 
 def open_particles(path: str | Path) -> xr.Dataset:
@@ -102,4 +154,12 @@ def open_particles(path: str | Path) -> xr.Dataset:
     path = Path(path)
     if path.is_dir():
         path = path / NetCDFParticleWriter.filename
+    return xr.open_dataset(path)
+
+
+def open_fluid(path: str | Path) -> xr.Dataset:
+    """Open a coupled run's fluid output (the folder or the file) as an xarray Dataset."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / NetCDFParticleWriter.fluid_filename
     return xr.open_dataset(path)

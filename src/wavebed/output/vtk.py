@@ -1,5 +1,6 @@
-"""Particle output for ParaView: one ``.vtp`` (VTK XML PolyData) per snapshot and a ``.pvd``
-collection that lists them with their times. Binary data, base64-encoded inline."""
+"""Output for ParaView: one ``.vtp`` (VTK XML PolyData) of the grains per snapshot, and for a
+coupled run one ``.vtr`` (RectilinearGrid) of the fluid cells, each listed with its time in a
+``.pvd`` collection. Binary data, base64-encoded inline."""
 
 from __future__ import annotations
 
@@ -47,6 +48,26 @@ def write_vtp(path: Path, points: np.ndarray, point_data: dict[str, np.ndarray])
     path.write_text(text)
 
 
+def write_vtr(path: Path, x_edges: np.ndarray, z_edges: np.ndarray, cell_data: dict[str, np.ndarray]) -> None:
+    """A VTK XML RectilinearGrid (the x–z plane at y = 0) with cell data of shape (nz, nx) or,
+    for vectors, (nz, nx, 3)."""
+    nx, nz = len(x_edges) - 1, len(z_edges) - 1
+    arrays = ""
+    for name, values in cell_data.items():
+        values = np.asarray(values, dtype=np.float64)
+        components = 3 if values.ndim == 3 else 1
+        arrays += _data_array(name, np.ascontiguousarray(values.reshape(nz * nx, components) if components == 3 else values.ravel()), components)
+    text = (
+        '<?xml version="1.0"?>\n'
+        '<VTKFile type="RectilinearGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n'
+        f'<RectilinearGrid WholeExtent="0 {nx} 0 0 0 {nz}"><Piece Extent="0 {nx} 0 0 0 {nz}">\n'
+        f"<CellData>{arrays}</CellData>\n"
+        f"<Coordinates>{_data_array('x', x_edges.astype(np.float64))}{_data_array('y', np.zeros(1))}{_data_array('z', z_edges.astype(np.float64))}</Coordinates>\n"
+        "</Piece></RectilinearGrid>\n</VTKFile>\n"
+    )
+    path.write_text(text)
+
+
 def write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
     """A ParaView collection: each (time, file) is one time step."""
     lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="1.0">', "<Collection>"]
@@ -62,6 +83,12 @@ def read_pvd(path: Path) -> list[tuple[float, str]]:
     return [(float(e.get("timestep")), e.get("file")) for e in root.iter("DataSet")]
 
 
+def _entries_until(pvd: Path, restart_time: float | None) -> list[tuple[float, str]]:
+    if restart_time is None or not pvd.exists():
+        return []
+    return [(t, f) for t, f in read_pvd(pvd) if t <= restart_time + 1e-12]
+
+
 @output_writers.register("vtk")
 class VTKParticleWriter:
     """Writes ``vtk/particles_NNNNNN.vtp`` and ``particles.pvd`` in the output folder."""
@@ -70,17 +97,17 @@ class VTKParticleWriter:
         self.directory = Path(directory)
         self.folder = self.directory / "vtk"
         self.pvd = self.directory / "particles.pvd"
+        self.fluid_pvd = self.directory / "fluid.pvd"
         self.schedule = schedule
         self.entries: list[tuple[float, str]] = []
+        self.fluid_entries: list[tuple[float, str]] = []
 
     def open(self, model, restart_time: float | None) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         self._diameter = model.diameter.copy()
         self._fixed = (~model.mobile).astype(np.uint8)
-        if restart_time is not None and self.pvd.exists():
-            self.entries = [(t, f) for t, f in read_pvd(self.pvd) if t <= restart_time + 1e-12]
-        else:
-            self.entries = []
+        self.entries = _entries_until(self.pvd, restart_time)
+        self.fluid_entries = _entries_until(self.fluid_pvd, restart_time)
 
     def write(self, clock, model) -> None:
         snapshot = particle_snapshot(model)
@@ -97,6 +124,16 @@ class VTKParticleWriter:
         )
         self.entries.append((clock.time, name))
         write_pvd(self.pvd, self.entries)
+        if hasattr(model, "fluid"):
+            fluid = model.fluid
+            name = f"vtk/fluid_{len(self.fluid_entries):06d}.vtr"
+            x_edges = np.arange(fluid.nx + 1) * fluid.grid.dx
+            z_edges = np.arange(fluid.nz + 1) * fluid.grid.dz
+            fields = fluid.fields()
+            velocity = np.stack([fields["u"], np.zeros_like(fields["u"]), fields["w"]], axis=-1)
+            write_vtr(self.directory / name, x_edges, z_edges, {"velocity": velocity, "p": fields["p"], "porosity": fields["porosity"]})
+            self.fluid_entries.append((clock.time, name))
+            write_pvd(self.fluid_pvd, self.fluid_entries)
 
     def close(self) -> None:
         pass

@@ -79,6 +79,13 @@ def area_measure(a0: f64, a1: f64, b0: f64, b1: f64, bottom: f64, r: f64, width:
     b0 = wp.max(b0, bottom)
     if a1 <= a0 or b1 <= b0:
         return f64(0.0)
+    # most cells cut a grain by one line at most: those need one strip, not four corners
+    whole_x = a0 <= -r and a1 >= r
+    whole_z = b0 <= -r and b1 >= r
+    if whole_x:
+        return _disc_strip(r, b0, b1)
+    if whole_z:
+        return _disc_strip(r, a0, a1)
     return (
         _disc_below_left(a1, b1, r) - _disc_below_left(a0, b1, r)
         - _disc_below_left(a1, b0, r) + _disc_below_left(a0, b0, r)
@@ -101,6 +108,9 @@ def sphere_measure(a0: f64, a1: f64, b0: f64, b1: f64, bottom: f64, r: f64, widt
     hi = wp.min(b1, r)
     if hi <= lo or a1 <= a0:
         return f64(0.0)
+    if a0 <= -r and a1 >= r:
+        # the column holds the whole x extent: a spherical zone, exactly
+        return f64(math.pi) * (r * r * (hi - lo) - (hi * hi * hi - lo * lo * lo) / f64(3.0))
     half = f64(0.5) * (hi - lo)
     mid = f64(0.5) * (hi + lo)
     nodes = wp.vector(
