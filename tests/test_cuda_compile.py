@@ -8,6 +8,8 @@ import warp as wp
 from wavebed.dem import kernels
 from wavebed.dem.model import ContactLaw, force_kernel
 from wavebed.physics.contact import damping_models, normal_models, tangential_models
+from wavebed.physics.drag import drag_laws
+from wavebed.physics.porosity import porosity_schemes
 
 ARCH = 80  # A100/H100 class; PTX from it runs on newer GPUs too
 
@@ -28,3 +30,25 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
     kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential))
     compile_for_cuda(kernel.module, tmp_path)
+
+
+def test_fluid_kernels_compile_for_cuda(tmp_path):
+    from wavebed.fluid import kernels as fluid_kernels
+
+    compile_for_cuda(fluid_kernels.predict.module, tmp_path)
+
+
+@pytest.mark.parametrize("name", drag_laws.names())
+def test_coupling_kernels_of_every_drag_law_compile_for_cuda(tmp_path, name):
+    from wavebed.fluid.model import coupling_kernels
+
+    coefficients, forces = coupling_kernels(name)
+    compile_for_cuda(coefficients.module, tmp_path)
+    compile_for_cuda(forces.module, tmp_path)
+
+
+@pytest.mark.parametrize("name", porosity_schemes.names())
+def test_porosity_kernel_of_every_scheme_compiles_for_cuda(tmp_path, name):
+    from wavebed.fluid.model import _porosity_kernel
+
+    compile_for_cuda(_porosity_kernel(name).module, tmp_path)

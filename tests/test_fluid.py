@@ -133,3 +133,122 @@ def test_rigid_porous_bed_under_a_wave_follows_the_darcy_pore_pressure():
     expected = surface * np.cosh(k * z) / math.cosh(k * depth)
     assert expected[0] / expected[-1] < 0.75  # the test is not trivial: the pressure decays 25 %+
     assert np.allclose(amplitude, expected, rtol=0.03)
+
+
+def small_coupled(**settings):
+    particles = hex_bed(10, 4, 1.1 * DIAMETER, fixed=False)
+    particles.position[:, 2] += 0.2 * DIAMETER
+    length = 10 * 1.1 * DIAMETER
+    wave = LinearWave(0.02, 2.0, 0.05, 0.006)
+    base = dict(length_x=length, computed_height=0.006, cell_size=2.2e-3, top="waves", sides="periodic")
+    return coupled(particles, length, FluidSettings(**{**base, **settings}), wave=wave, gravity=G_BUOYANT, height=0.1)
+
+
+def test_a_pressure_solve_that_does_not_converge_stops_the_run():
+    from wavebed.errors import InstabilityError
+
+    model = small_coupled(max_pressure_iterations=2, pressure_tolerance=1e-12)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 3)
+    with pytest.raises(InstabilityError, match="pressure solve did not converge in 2 sweeps") as error:
+        model.check_health(1e-5, model.time, 3, 0.25)
+    assert error.value.quantity == "pressure"
+
+
+def test_a_nan_in_the_fluid_names_the_cell_and_the_quantity():
+    from wavebed.errors import InstabilityError
+
+    model = small_coupled()
+    model.compute_forces(1e-5)
+    model.step(1e-5, 3)
+    p = model.fluid.p.numpy()
+    p[model.fluid.nx + 2] = np.nan
+    model.fluid.p.assign(p)
+    with pytest.raises(InstabilityError, match="fluid p is not finite at cell column 2, row 1"):
+        model.check_health(1e-5, model.time, 3, 0.25)
+
+
+def test_a_fluid_step_past_the_cfl_limit_is_refused():
+    from wavebed.errors import InstabilityError
+
+    model = small_coupled()
+    model.compute_forces(1e-5)
+    model.step(1e-5, 3)
+    model.fluid.u.zero_()
+    model.fluid.w.zero_()
+    with pytest.raises(InstabilityError, match="diffusion number"):
+        model.fluid.check_health(10.0, model.time, 3)  # ν Δt/Δx² = 2
+    model.fluid.u.fill_(1.0)
+    with pytest.raises(InstabilityError, match="advection CFL"):
+        model.fluid.check_health(0.01, model.time, 3)  # |u| Δt/Δx = 4.5
+
+
+@pytest.fixture(scope="module")
+def column_bed(tmp_path_factory):
+    """A settled bed of 150 grains in a 10 d periodic column (sphere-in-slab porosity)."""
+    from conftest import small_case
+    from wavebed.bed import make_bed
+
+    tmp = tmp_path_factory.mktemp("column")
+    case = small_case(
+        tmp, domain={"length": 0.02, "height": 0.2}, grains={"count": 150},
+        coupling={"porosity": "sphere_in_slab", "drag": "gidaspow", "top": "open", "bottom": "inflow",
+                  "sides": "periodic", "computed_height": 0.06},
+    )
+    make_bed(case)
+    return case
+
+
+def run_column(case, superficial, seconds):
+    """Steady upward flow through the bed; returns (Δp over the bed / its buoyant weight per
+    area, averaged over the second half, bed surface rise [m], porosity by row at the start)."""
+    from wavebed.bed import bed_surface_height, load_bed, model_from_bed
+    from wavebed.build import buoyant_gravity, fluid_model
+    from wavebed.config import set_value
+
+    case = set_value(case, "coupling.inflow_velocity", superficial)
+    bed = load_bed(case.bed_path())
+    model = CoupledModel(model_from_bed(case, bed, gravity=buoyant_gravity(case)), fluid_model(case, bed.surface_height))
+    model.compute_forces(case.time.dt)
+    rows = model.fluid.fields()["porosity"].mean(axis=1)
+    mobile = model.mobile
+    weight = np.sum((RHO_S - RHO) * math.pi * model.diameter[mobile] ** 3 / 6 * G) / (case.domain.length * model.fluid.settings.slab_thickness)
+    drops = []
+    for chunk in range(10):
+        model.step(case.time.dt, int(round(seconds / case.time.dt / 10)))
+        if chunk >= 5:
+            p = model.fluid.fields()["p"].mean(axis=1)
+            drops.append(1.5 * p[0] - 0.5 * p[1])  # at the floor; p' = 0 at the open top
+    rise = bed_surface_height(model.positions(), model.diameter, mobile, case.domain.length) - bed.surface_height
+    return np.mean(drops) / weight, rise, rows, weight, model.fluid.grid.dz
+
+
+def ergun_drop(rows, dz, superficial):
+    mu = RHO * NU
+    e = rows[rows < 0.99]
+    return np.sum(150 * mu * superficial * (1 - e) ** 2 / (e**3 * DIAMETER**2) + 1.75 * RHO * superficial**2 * (1 - e) / (e**3 * DIAMETER)) * dz
+
+
+def test_bed_fluidises_where_ergun_meets_its_weight_and_then_carries_it(column_bed):
+    # Minimum fluidisation: the fixed-bed (Ergun) pressure drop reaches the buoyant weight per
+    # area, U_mf from Ergun(ε of this bed) = W; fluidised, Δp = W (issue: onset within 15 %,
+    # Δp within 3 %). The empirical Wen & Yu (1966) U_mf = 0.023 m/s assumes ε_mf ≈ 0.41; this
+    # random 2D bed has ε ≈ 0.45 in the sphere-in-slab measure, so its U_mf is ~1.3× larger.
+    mu = RHO * NU
+    archimedes = DIAMETER**3 * RHO * (RHO_S - RHO) * G / mu**2
+    wen_yu = (math.sqrt(33.7**2 + 0.0408 * archimedes) - 33.7) * mu / (RHO * DIAMETER)
+    assert wen_yu == pytest.approx(0.023, rel=0.03)
+    below, rise_below, rows, weight, dz = run_column(column_bed, 0.0, 0.01)
+    lo, hi = 1e-4, 0.2
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ergun_drop(rows, dz, mid) < weight else (lo, mid)
+    u_mf = 0.5 * (lo + hi)
+    assert 0.40 < rows[rows < 0.99].mean() < 0.5  # sphere-in-slab: 3D-like porosity
+    assert u_mf / wen_yu == pytest.approx(1.3, abs=0.2)
+    fixed, rise_fixed, *_ = run_column(column_bed, 0.85 * u_mf, 0.3)
+    assert fixed == pytest.approx(ergun_drop(rows, dz, 0.85 * u_mf) / weight, rel=0.1)  # ε averaged by row
+    assert fixed < 0.97 and abs(rise_fixed) < 0.2 * DIAMETER
+    fluidised, rise_fluidised, *_ = run_column(column_bed, 1.15 * u_mf, 0.6)
+    assert fluidised == pytest.approx(1.0, abs=0.03)
+    assert rise_fluidised > 0.3 * DIAMETER

@@ -236,7 +236,7 @@ def load_bed(path: Path, case: Case | None = None) -> Bed:
 
 def model_from_bed(case: Case, bed: Bed, *, gravity: float) -> GranularModel:
     """A model starting from a saved bed, its contact springs included."""
-    model = granular_model(case, bed.particles, gravity=gravity)
+    model = granular_model(case, bed.particles, gravity=gravity, settled=True)
     model.set_contacts(bed.contact_i, bed.contact_j, bed.contact_spring)
     if bed.wall_spring.shape == (model.count, len(model.box.walls), 3):
         model.wall_history.assign(bed.wall_spring.reshape(-1, 3))

@@ -43,8 +43,12 @@ def buoyant_gravity(case: Case) -> float:
     return case.fluid.gravity * (1.0 - case.fluid.density / case.grains.density)
 
 
-def granular_model(case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0) -> GranularModel:
-    """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards."""
+def granular_model(
+    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, settled: bool = False
+) -> GranularModel:
+    """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
+    ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
+    extra = {"initial_overlap_tolerance": case.time.max_overlap} if settled else {}
     model = GranularModel(
         particles,
         contact_law(case),
@@ -53,6 +57,7 @@ def granular_model(case: Case, particles: ParticleSet, *, gravity: float, backgr
         background_damping=background_damping,
         skin=case.time.neighbor_skin * float(particles.diameter.max()),
         device=case.device,
+        **extra,
     )
     model.check_time_step(case.time.dt, case.time.steps_per_contact)
     return model

@@ -38,8 +38,9 @@ vec3 = wp.vec3d
 CPU_GRAINS_PER_THREAD = 64
 
 INITIAL_OVERLAP_TOLERANCE = 0.01
-"""Largest overlap, as a fraction of the smaller diameter, accepted in an initial state: a settled
-bed carries contact overlaps of order m g' × layers / k_n (0.2 % of d in the paper's bed)."""
+"""Largest overlap, as a fraction of the smaller diameter, accepted in a user's initial state. A
+settled bed carries contact overlaps of order m g' × layers / k_n (0.2 % of d in the paper's bed,
+more in deep beds); beds made by settling are checked against the run's `time.max_overlap`."""
 
 
 @dataclass
@@ -155,6 +156,7 @@ class GranularModel:
         skin: float,
         device: str = "cpu",
         neighbor_capacity: int = 8,
+        initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE,
     ):
         wall_contact = wall_contact or contact
         if (wall_contact.normal, wall_contact.damping, wall_contact.tangential) != (
@@ -178,7 +180,7 @@ class GranularModel:
                 f"periodic length {box.length_x} m must exceed twice the neighbour cut-off "
                 f"({self.search_radius} m)"
             )
-        self._check_initial_state(particles)
+        self._check_initial_state(particles, initial_overlap_tolerance)
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
@@ -236,7 +238,7 @@ class GranularModel:
 
     # --- set-up -------------------------------------------------------------------------------
 
-    def _check_initial_state(self, particles: ParticleSet) -> None:
+    def _check_initial_state(self, particles: ParticleSet, overlap_tolerance: float) -> None:
         """Refuse grains that start overlapping (beyond round-off) or outside the box."""
         position, radius = particles.position, 0.5 * particles.diameter
         if not np.all(np.isfinite(position)):
@@ -253,7 +255,7 @@ class GranularModel:
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
             gap = _pair_distance(position, i, j, self.box) - radius[i] - radius[j]
-            tolerance = INITIAL_OVERLAP_TOLERANCE * 2.0 * np.minimum(radius[i], radius[j])
+            tolerance = overlap_tolerance * 2.0 * np.minimum(radius[i], radius[j])
             worst = int(np.argmin(gap))
             moving = self.mobile[i] | self.mobile[j]
             if moving[worst] and gap[worst] < -tolerance[worst]:
@@ -266,7 +268,7 @@ class GranularModel:
             normal = np.asarray(w.normal) / np.linalg.norm(w.normal)
             depth = radius - (position - np.asarray(w.point)) @ normal
             depth[~self.mobile] = -np.inf
-            if depth.max() > INITIAL_OVERLAP_TOLERANCE * 2.0 * radius.min():
+            if depth.max() > overlap_tolerance * 2.0 * radius.min():
                 bad = int(np.argmax(depth))
                 raise InitialStateError(
                     f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"

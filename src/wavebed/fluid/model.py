@@ -4,9 +4,11 @@
 ``GranularModel`` and a ``FluidModel`` together, exchanging drag and pressure forces, with the same
 ``step(dt, steps)`` interface as the grain model so a ``Simulation`` runs either.
 
-Time step limits of the explicit fluid step Δt_f = n Δt (the fluid steps every n grain steps):
-advection CFL |u| Δt_f/Δx < 1, diffusion ν Δt_f/Δx² < 1/4, and the drag relaxation
-Δt_f β/(ρ_f ε) < 1 (the drag is explicit on the fluid side); ``check_health`` enforces them.
+Time step limits of the fluid step Δt_f = n Δt (the fluid steps every n grain steps): advection
+CFL |u| Δt_f/Δx < 1 and diffusion ν Δt_f/Δx² < 1/4 (both explicit), enforced by ``check_health``.
+The drag is implicit on the fluid side and the grains' response to the pressure is in the
+pressure equation, so neither limits Δt_f; the grains themselves see the fluid frozen over the n
+steps, which is accurate while n Δt is short against their drag relaxation time ρ_s(1−ε)/β.
 """
 
 from __future__ import annotations
@@ -243,7 +245,7 @@ class FluidModel:
     # --- checks ---------------------------------------------------------------------------------
 
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
-        """Stop on NaN, an unconverged pressure solve, or a broken CFL, diffusion or drag limit."""
+        """Stop on NaN, an unconverged pressure solve, or a broken CFL or diffusion limit."""
         sweeps, change = self.status.numpy()
         u, w, p, eps = self.u.numpy(), self.w.numpy(), self.p.numpy(), self.eps.numpy()
         g = self.grid
@@ -270,17 +272,9 @@ class FluidModel:
             if value > limit:
                 raise InstabilityError(
                     f"t = {time:.6g} s (step {iteration}): fluid {label} = {value:.3g} exceeds {limit}: "
-                    "lower time.dt or fluid.steps_per_fluid_step",
+                    "lower time.dt or coupling.fluid_every",
                     time=time, iteration=iteration, quantity=label, index=None,
                 )
-
-    def drag_relaxation_number(self, dt_fluid: float, diameter: float, slip: float) -> float:
-        """Δt_f β/(ρ ε) at the densest cell: explicit drag on the fluid needs it below 1."""
-        eps = float(self.eps.numpy().min())
-        beta = float(drag_laws[self.settings.drag](wp.float64(eps), wp.float64(slip), wp.float64(diameter),
-                                                  wp.float64(self.settings.density),
-                                                  wp.float64(self.settings.density * self.settings.kinematic_viscosity)))
-        return dt_fluid * beta / (self.settings.density * eps)
 
     # --- state and output -----------------------------------------------------------------------
 

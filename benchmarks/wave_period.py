@@ -1,0 +1,58 @@
+"""Benchmark: one wave period of the paper's case A (h = 5 cm, T = 2 s, H/L = 1/20), coupled
+(fluid every step, as the paper, and every 10 steps), against the same run with the fluid off.
+Prints wall time per period, µs per step and the coupled/grains-only ratio.
+
+    python benchmarks/wave_period.py            # one full period, 2·10⁵ steps per variant
+    python benchmarks/wave_period.py --short    # 2,000 steps per variant
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+from wavebed.bed import load_bed, make_bed, model_from_bed
+from wavebed.build import buoyant_gravity, coupled_model
+from wavebed.config import set_value
+from wavebed.presets import preset_case
+
+
+def timed(case, bed, steps: int) -> float:
+    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    dt = case.time.dt
+    model.compute_forces(dt)
+    model.step(dt, 10)  # compile and warm up outside the timing
+    start = time.perf_counter()
+    model.step(dt, steps)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--short", action="store_true")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    case = preset_case("oda1995-a", steepness=1 / 20)
+    case.device = args.device
+    steps = 2000 if args.short else int(round(case.waves.period / case.time.dt))
+    with tempfile.TemporaryDirectory() as folder:
+        case.bed.file = str(Path(folder) / "bed.nc")
+        make_bed(case)
+        bed = load_bed(case.bed_path(), case)
+        variants = [("grains only (fluid off)", set_value(case, "coupling.mode", "none"))]
+        variants += [(f"coupled, fluid every {n}", set_value(case, "coupling.fluid_every", n)) for n in (1, 10)]
+        baseline = None
+        print(f"{'variant':28s} {'steps':>7s} {'wall [s]':>9s} {'us/step':>8s} {'ratio':>6s}")
+        for label, variant in variants:
+            variant.bed.file = case.bed.file
+            seconds = timed(variant, bed, steps)
+            baseline = baseline or seconds
+            print(f"{label:28s} {steps:7d} {seconds:9.2f} {seconds / steps * 1e6:8.1f} {seconds / baseline:6.2f}")
+
+
+if __name__ == "__main__":
+    main()

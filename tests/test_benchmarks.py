@@ -1,0 +1,17 @@
+"""The benchmark scripts stay runnable (short mode); their figures are not checked here."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = sorted((Path(__file__).parent.parent / "benchmarks").glob("*.py"))
+
+
+@pytest.mark.parametrize("path", BENCHMARKS, ids=[p.stem for p in BENCHMARKS])
+def test_benchmark_runs_short(path):
+    result = subprocess.run([sys.executable, str(path), "--short", "--repeats", "1"] if "lammps" in path.stem else [sys.executable, str(path), "--short"],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "ratio" in result.stdout
