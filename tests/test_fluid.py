@@ -150,7 +150,7 @@ def test_a_pressure_solve_that_does_not_converge_stops_the_run():
     model = small_coupled(max_pressure_iterations=2, pressure_tolerance=1e-12)
     model.compute_forces(1e-5)
     model.step(1e-5, 3)
-    with pytest.raises(InstabilityError, match="pressure solve did not converge in 2 sweeps") as error:
+    with pytest.raises(InstabilityError, match=r"pressure solve did not converge in 2 sweeps .* at cell column \d+, row \d+") as error:
         model.check_health(1e-5, model.time, 3, 0.25)
     assert error.value.quantity == "pressure"
 

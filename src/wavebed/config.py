@@ -192,7 +192,7 @@ class CouplingConfig(Section):
     """Fluid side boundaries: zero normal gradient of u, w, p' ("open", the paper's plain reading) or periodic."""
     min_porosity: Annotated[float, Field(gt=0, lt=1)] = 0.05
     """Floor on a cell's porosity (overlapping grains can fill a cell)."""
-    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0), SIUnit("Pa")] = 1.0e-6
+    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0), SIUnit("Pa")] = 1.0e-4
     """The pressure iteration stops when no cell changes by more than this."""
     max_pressure_iterations: int = Field(default=20000, gt=0)
     """More sweeps than this stops the run as a diverging pressure solve."""

@@ -453,7 +453,7 @@ def solve_pressure(
     out, the explicit feedback of ∂ε/∂t on the grains is unstable where pores are narrow (ε ≈ 0.1
     of the area scheme): the fluid displaced by a moving grain then weighs several times the grain.
     Faces with a fixed flux (bottom, open sides) carry no pressure term; the top face is Dirichlet
-    half a cell above the top centres. status = [sweeps, largest change of the last sweep]."""
+    half a cell above the top centres. status = [sweeps, largest change of the last sweep, its cell]."""
     wave = wave_at(wave_shape, clock)
     nx = grid.nx
     nz = grid.nz
@@ -472,6 +472,7 @@ def solve_pressure(
             rhs[c] = divergence
     sweeps = int(0)
     change = f64(0.0)
+    worst = int(0)
     converged = int(0)
     while sweeps < max_iterations and converged == 0:
         change = f64(0.0)
@@ -501,12 +502,15 @@ def solve_pressure(
                     neighbours += f64(2.0) * a * top_pressure(grid, wave, i)
                 delta = relaxation * ((neighbours - rhs[c]) / diagonal - p[c])
                 p[c] = p[c] + delta
-                change = wp.max(change, wp.abs(delta))
+                if wp.abs(delta) > change:
+                    change = wp.abs(delta)
+                    worst = c
         sweeps += 1
         if change < tolerance:
             converged = 1
     status[0] = f64(float(sweeps))
     status[1] = change
+    status[2] = f64(float(worst))
 
 
 @wp.kernel

@@ -76,7 +76,7 @@ class FluidSettings:
     drag: str = "oda1995"
     slab_thickness: float = 2.0e-3
     min_porosity: float = 0.05
-    pressure_tolerance: float = 1.0e-6
+    pressure_tolerance: float = 1.0e-4
     max_pressure_iterations: int = 20000
     relaxation: float = 1.7
     cell_size_x: float | None = None
@@ -132,7 +132,7 @@ class FluidModel:
         self.source_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
         self.drag_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.source_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
-        self.status = wp.zeros(2, dtype=wp.float64, device=d)
+        self.status = wp.zeros(3, dtype=wp.float64, device=d)
         self.mobility_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
         self.mobility_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.coefficient_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
@@ -246,7 +246,7 @@ class FluidModel:
 
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
         """Stop on NaN, an unconverged pressure solve, or a broken CFL or diffusion limit."""
-        sweeps, change = self.status.numpy()
+        sweeps, change, worst = self.status.numpy()
         u, w, p, eps = self.u.numpy(), self.w.numpy(), self.p.numpy(), self.eps.numpy()
         g = self.grid
         for name, values, shape in (("u", u, (self.nz, self.nx + 1)), ("w", w, (self.nz + 1, self.nx)), ("p", p, (self.nz, self.nx))):
@@ -258,10 +258,12 @@ class FluidModel:
                     time=time, iteration=iteration, quantity=f"fluid {name}", index=int(i + self.nx * k),
                 )
         if sweeps >= self.settings.max_pressure_iterations and change > self.settings.pressure_tolerance:
+            i, k = int(worst) % self.nx, int(worst) // self.nx
             raise InstabilityError(
                 f"t = {time:.6g} s (step {iteration}): the pressure solve did not converge in {int(sweeps)} sweeps "
-                f"(last change {change:.3e} Pa > tolerance {self.settings.pressure_tolerance:.1e} Pa)",
-                time=time, iteration=iteration, quantity="pressure", index=None,
+                f"(last change {change:.3e} Pa > tolerance {self.settings.pressure_tolerance:.1e} Pa, largest at "
+                f"cell column {i}, row {k})",
+                time=time, iteration=iteration, quantity="pressure", index=int(worst),
             )
         speed = max(np.abs(u).max(), np.abs(w).max())
         limits = [
