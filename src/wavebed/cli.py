@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from wavebed import units
@@ -107,7 +108,12 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
+    warnings.showwarning = _show_warning
     parser = argparse.ArgumentParser(prog="wavebed", description="Sand grains moved by water waves, grain by grain.")
     commands = parser.add_subparsers(dest="command", required=True)
 

@@ -33,20 +33,22 @@ class NetCDFParticleWriter:
         self._dataset: netCDF4.Dataset | None = None
         self._fluid_dataset: netCDF4.Dataset | None = None
 
-    def _create(self, model) -> None:
-        ds = netCDF4.Dataset(self.path, "w", format="NETCDF4")
+    def _new_file(self, path: Path, title: str) -> netCDF4.Dataset:
+        """A CF file with the run's attributes and an unlimited time axis."""
+        ds = netCDF4.Dataset(path, "w", format="NETCDF4")
         ds.Conventions = "CF-1.10"
-        ds.title = "wavebed particle output"
+        ds.title = title
         ds.source = f"wavebed {wavebed.__version__}"
         for key, value in self.attributes.items():
             ds.setncattr(key, value)
         ds.createDimension("time", None)
-        ds.createDimension("particle", model.count)
         time = ds.createVariable("time", "f8", ("time",))
-        time.units = "s"
-        time.standard_name = "time"
-        time.long_name = "simulated time"
-        time.axis = "T"
+        time.units, time.standard_name, time.long_name, time.axis = "s", "time", "simulated time", "T"
+        return ds
+
+    def _create(self, model) -> None:
+        ds = self._new_file(self.path, "wavebed particle output")
+        ds.createDimension("particle", model.count)
         particle = ds.createVariable("particle", "i4", ("particle",))
         particle.long_name = "particle index"
         particle[:] = np.arange(model.count)
@@ -69,18 +71,10 @@ class NetCDFParticleWriter:
 
     def _create_fluid(self, model) -> None:
         fluid = model.fluid
-        ds = netCDF4.Dataset(self.fluid_path, "w", format="NETCDF4")
-        ds.Conventions = "CF-1.10"
-        ds.title = "wavebed fluid output (computed in-bed region, cell centres)"
-        ds.source = f"wavebed {wavebed.__version__}"
-        for key, value in self.attributes.items():
-            ds.setncattr(key, value)
+        ds = self._new_file(self.fluid_path, "wavebed fluid output (computed in-bed region, cell centres)")
         x, z = fluid.cell_centres()
-        ds.createDimension("time", None)
         ds.createDimension("z", len(z))
         ds.createDimension("x", len(x))
-        time = ds.createVariable("time", "f8", ("time",))
-        time.units, time.standard_name, time.long_name, time.axis = "s", "time", "simulated time", "T"
         for name, values, long_name, axis in (("x", x, "cell centre, along the wave", "X"), ("z", z, "cell centre, height above the bottom", "Z")):
             var = ds.createVariable(name, "f8", (name,))
             var.units, var.long_name, var.axis = "m", long_name, axis
