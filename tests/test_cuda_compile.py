@@ -39,12 +39,10 @@ def test_fluid_kernels_compile_for_cuda(tmp_path):
 
 
 @pytest.mark.parametrize("name", drag_laws.names())
-def test_coupling_kernels_of_every_drag_law_compile_for_cuda(tmp_path, name):
-    from wavebed.fluid.model import coupling_kernels
+def test_exchange_kernel_of_every_drag_law_compiles_for_cuda(tmp_path, name):
+    from wavebed.fluid.model import exchange_kernel
 
-    coefficients, forces = coupling_kernels(name)
-    compile_for_cuda(coefficients.module, tmp_path)
-    compile_for_cuda(forces.module, tmp_path)
+    compile_for_cuda(exchange_kernel(name).module, tmp_path)
 
 
 @pytest.mark.parametrize("name", porosity_schemes.names())

@@ -99,7 +99,8 @@ def test_drag_on_the_fluid_is_minus_the_drag_on_the_grains(tmp_path):
     for _ in range(3):
         model.step(1e-5, 200)
         on_grains, on_fluid = model.momentum_exchange()
-        scale = np.abs(model.drag_force.numpy()).sum()
+        g = model.granular
+        scale = np.abs(g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())).sum()
         assert scale > 0
         assert np.abs(on_grains + on_fluid).max() < 1e-12 * scale
 

@@ -121,6 +121,8 @@ def make_force_kernel(contact_law):
         mass: wp.array(dtype=f64),
         fixed: wp.array(dtype=wp.int32),
         external_force: wp.array(dtype=vec3),
+        drag_coefficient: wp.array(dtype=f64),
+        fluid_velocity: wp.array(dtype=vec3),
         count: wp.array(dtype=wp.int32),
         neighbors: wp.array(dtype=wp.int32),
         history: wp.array(dtype=vec3),
@@ -183,7 +185,10 @@ def make_force_kernel(contact_law):
                         worst = wp.max(worst, delta * inverse_diameter[i])
                     else:
                         wall_history[slot] = vec3(f64(0.0))
+                # drag c (u_f − u_p) with the grain's own current velocity, u_f and c held
+                # from the last fluid step, plus any other external force (pressure gradient)
                 fi += mass[i] * (domain.gravity - domain.background_damping * vi) + external_force[i]
+                fi += drag_coefficient[i] * (fluid_velocity[i] - vi)
             wp.atomic_add(force, i, fi)
             wp.atomic_add(torque, i, ti)
             overlap_ratio[i] = worst

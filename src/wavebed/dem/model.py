@@ -200,6 +200,9 @@ class GranularModel:
         self.force = wp.zeros(self.count, dtype=vec3, device=d)
         self.torque = wp.zeros(self.count, dtype=vec3, device=d)
         self.external_force = wp.zeros(self.count, dtype=vec3, device=d)
+        # a fluid's drag on each grain, c_i (u_f,i − u_p,i), with c_i and u_f,i set by the fluid
+        self.drag_coefficient = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self.fluid_velocity = wp.zeros(self.count, dtype=vec3, device=d)
         self.radius = wp.array(0.5 * self.diameter, dtype=wp.float64, device=d)
         self.inverse_diameter = wp.array(1.0 / self.diameter, dtype=wp.float64, device=d)
         self.mass_array = wp.array(self.mass, dtype=wp.float64, device=d)
@@ -349,7 +352,8 @@ class GranularModel:
             dim=self.threads,
             inputs=[
                 self.x, self.v, self.omega, self.radius, self.inverse_diameter, self.mass_array, self.fixed,
-                self.external_force, self.neighbor_count, self.neighbors, self.history,
+                self.external_force, self.drag_coefficient, self.fluid_velocity,
+                self.neighbor_count, self.neighbors, self.history,
                 self.capacity, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
             ],
@@ -515,7 +519,10 @@ class GranularModel:
             device=self.device,
         )
 
-    _STATE = ("x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history")
+    _STATE = (
+        "x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history",
+        "external_force", "drag_coefficient", "fluid_velocity",
+    )
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Everything a bit-for-bit restart needs, as host arrays."""

@@ -525,11 +525,18 @@ def project(
     clock: wp.array(dtype=f64),
     u: wp.array(dtype=f64),
     w: wp.array(dtype=f64),
+    drag_u: wp.array(dtype=f64),
+    source_u: wp.array(dtype=f64),
+    drag_w: wp.array(dtype=f64),
+    source_w: wp.array(dtype=f64),
 ):
-    """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u*."""
+    """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u*. The drag
+    K, S the predictor used are cleared for the next exchange to fill."""
     t = wp.tid()
     u_faces = (grid.nx + 1) * grid.nz
     if t < u_faces:
+        drag_u[t] = f64(0.0)
+        source_u[t] = f64(0.0)
         i = t % (grid.nx + 1)
         k = t / (grid.nx + 1)
         if grid.periodic == 0 and (i == 0 or i == grid.nx):
@@ -539,6 +546,8 @@ def project(
             u[t] = u_star[t] - mobility_u[u_face(ii, k, grid)] * (p[cell(ii, k, grid)] - p[cell(ii - 1, k, grid)]) / grid.dx
     else:
         f = t - u_faces
+        drag_w[f] = f64(0.0)
+        source_w[f] = f64(0.0)
         i = f % grid.nx
         k = f / grid.nx
         if k == 0:
@@ -551,24 +560,13 @@ def project(
             w[f] = w_star[f] - mobility_w[f] * gradient
 
 
-@wp.kernel
-def clear_drag(drag_u: wp.array(dtype=f64), source_u: wp.array(dtype=f64), drag_w: wp.array(dtype=f64), source_w: wp.array(dtype=f64)):
-    t = wp.tid()
-    if t < drag_u.shape[0]:
-        drag_u[t] = f64(0.0)
-        source_u[t] = f64(0.0)
-    if t < drag_w.shape[0]:
-        drag_w[t] = f64(0.0)
-        source_w[t] = f64(0.0)
-
-
 # --- grain–fluid forces ---------------------------------------------------------------------
 #
 # The drag is implicit on the fluid side (MODEL.md §3, with the sign fixed): each grain i has a
 # coefficient c_i = β_i V_i /(1 − ε_i), spread onto the faces with the bilinear weights w_if that
-# also interpolate u_f to it: K_f = Σ w_if c_i / V_cell, S_f = Σ w_if c_i u_p,i / V_cell. The fluid
-# solves its momentum with the drag −K_f u_f + S_f at the new time; then every grain gets
-# F_i = c_i (u_f(x_i) − u_p,i) from the new u_f, so Σ F_i is exactly minus the drag on the fluid.
+# also interpolate u_f to it: K_f = Σ w_if c_i / V_cell, S_f = Σ w_if c_i u_p,i / V_cell. After a
+# fluid step the exchange kernel samples u_f at every grain and deposits K, S for the next step
+# from the same state, so at that instant Σ c_i (u_f(x_i) − u_p,i) is exactly Σ V (K u − S).
 
 
 @wp.func
@@ -652,31 +650,36 @@ def pressure_gradient_at(
     return vec3(dpdx, f64(0.0), dpdz)
 
 
-def make_coupling_kernels(drag_law):
-    """(drag coefficients and their deposit on the fluid, forces on the grains) for one drag law."""
+def make_exchange_kernel(drag_law):
+    """The grain–fluid exchange of one drag law, run after each fluid step."""
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def drag_coefficients(
+    def exchange(
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
         u: wp.array(dtype=f64),
         w: wp.array(dtype=f64),
+        p: wp.array(dtype=f64),
         eps: wp.array(dtype=f64),
         grid: Grid,
         wave_shape: Wave,
         clock: wp.array(dtype=f64),
         dynamic_viscosity: f64,
-        coefficient: wp.array(dtype=f64),
+        drag_coefficient: wp.array(dtype=f64),
+        fluid_velocity: wp.array(dtype=vec3),
+        pressure_force: wp.array(dtype=vec3),
         drag_u: wp.array(dtype=f64),
         source_u: wp.array(dtype=f64),
         drag_w: wp.array(dtype=f64),
         source_w: wp.array(dtype=f64),
         per_thread: wp.int32,
     ):
-        """c_i = β V_p /(1 − ε) at the grain (β from its own slip, MODEL.md §4); inside the
-        computed region c_i and c_i u_p are spread onto the faces. Above it the grain feels wave
-        theory at ε = 1."""
+        """For every grain: the fluid velocity u_f and −V_p ∇p' at it, and its drag coefficient
+        c_i = β V_p /(1 − ε), β from the grain's own slip (MODEL.md §4); the grains then feel
+        c_i (u_f − u_p) − V_p ∇p' until the next fluid step. Inside the computed region c_i and
+        c_i u_p are spread onto the faces for the fluid's implicit drag, with the same weights
+        that gave u_f. Above it the grain feels wave theory at ε = 1 (MODEL.md §1)."""
         wave = wave_at(wave_shape, clock)
         first = wp.tid() * per_thread
         for g in range(first, wp.min(first + per_thread, x.shape[0])):
@@ -684,63 +687,31 @@ def make_coupling_kernels(drag_law):
             r = radius[g]
             volume = f64(4.0 * math.pi / 3.0) * r * r * r
             inside = pos[2] < grid.dz * f64(float(grid.nz))
-            fluid = wave_velocity(wave, pos[0], pos[2])
-            porosity = f64(1.0)
             fu, cu = u_stencil(pos, grid)
             fw, cw = w_stencil(pos, grid)
             if inside:
                 fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
+                gradient = pressure_gradient_at(p, fu, cu, fw, cw, grid, wave)
                 porosity = porosity_at(eps, pos, grid)
+            else:
+                fluid = wave_velocity(wave, pos[0], pos[2])
+                gradient = vec3(f64(0.0))
+                if grid.top == TOP_WAVES:
+                    gradient = wave_pressure_gradient(wave, pos[0], pos[2])
+                porosity = f64(1.0)
             porosity = wp.min(porosity, f64(1.0) - f64(1.0e-9))
-            speed = wp.length(fluid - v[g])
-            beta = wp.static(drag_law)(porosity, speed, f64(2.0) * r, grid.density, dynamic_viscosity)
+            vg = v[g]
+            beta = wp.static(drag_law)(porosity, wp.length(fluid - vg), f64(2.0) * r, grid.density, dynamic_viscosity)
             c = beta * volume / (f64(1.0) - porosity)
-            coefficient[g] = c
+            drag_coefficient[g] = c
+            fluid_velocity[g] = fluid
+            pressure_force[g] = -volume * gradient
             if inside:
                 share = c / (grid.dx * grid.dz * grid.slab)
-                vg = v[g]
                 for corner in range(4):
                     wp.atomic_add(drag_u, fu[corner], share * cu[corner])
                     wp.atomic_add(source_u, fu[corner], share * cu[corner] * vg[0])
                     wp.atomic_add(drag_w, fw[corner], share * cw[corner])
                     wp.atomic_add(source_w, fw[corner], share * cw[corner] * vg[2])
 
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def grain_fluid_forces(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        coefficient: wp.array(dtype=f64),
-        u: wp.array(dtype=f64),
-        w: wp.array(dtype=f64),
-        p: wp.array(dtype=f64),
-        grid: Grid,
-        wave_shape: Wave,
-        clock: wp.array(dtype=f64),
-        external_force: wp.array(dtype=vec3),
-        drag_force: wp.array(dtype=vec3),
-        per_thread: wp.int32,
-    ):
-        """F_i = c_i (u_f(x_i) − u_p,i) − V_p ∇p' on every grain (fixed ones too: their force is
-        not applied, but it was the fluid's drag on them)."""
-        wave = wave_at(wave_shape, clock)
-        first = wp.tid() * per_thread
-        for g in range(first, wp.min(first + per_thread, x.shape[0])):
-            pos = x[g]
-            r = radius[g]
-            volume = f64(4.0 * math.pi / 3.0) * r * r * r
-            if pos[2] < grid.dz * f64(float(grid.nz)):
-                fu, cu = u_stencil(pos, grid)
-                fw, cw = w_stencil(pos, grid)
-                fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
-                gradient = pressure_gradient_at(p, fu, cu, fw, cw, grid, wave)
-            else:
-                fluid = wave_velocity(wave, pos[0], pos[2])
-                gradient = vec3(f64(0.0))
-                if grid.top == TOP_WAVES:
-                    gradient = wave_pressure_gradient(wave, pos[0], pos[2])
-            drag = coefficient[g] * (fluid - v[g])
-            drag_force[g] = drag
-            external_force[g] = drag - volume * gradient
-
-    return drag_coefficients, grain_fluid_forces
+    return exchange

@@ -140,6 +140,7 @@ class FluidModel:
         # the time the wave is at, read by every kernel so that recorded launches follow it
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
+        # the wave's constants; its time comes from the clock
         self.wave_shape = wave.struct(0.0) if wave is not None else kernels.Wave()
         self._porosity_kernel = _porosity_kernel(settings.porosity)
         self._launches: dict[str, object] = {}
@@ -201,27 +202,11 @@ class FluidModel:
         self._launches["project"] = wp.launch(
             kernels.project, dim=faces,
             inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.wave_shape, self.clock],
-            outputs=[self.u, self.w], device=d, record_cmd=True,
-        )
-        self._launches["clear"] = wp.launch(
-            kernels.clear_drag, dim=max((self.nx + 1) * self.nz, self.nx * (self.nz + 1)),
-            inputs=[self.drag_u, self.source_u, self.drag_w, self.source_w], device=d, record_cmd=True,
+            outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w], device=d, record_cmd=True,
         )
         self._recorded_dt = dt
 
-    def clear_drag(self) -> None:
-        if "clear" not in self._launches:
-            self._record(0.0)
-        self._launches["clear"].launch()
-
     # --- stepping -------------------------------------------------------------------------------
-
-    def wave_struct(self, time: float) -> kernels.Wave:
-        if self.wave is None:
-            wave = kernels.Wave()
-            wave.bed_level, wave.time = 0.0, time
-            return wave
-        return self.wave.struct(time)
 
     def step(self, dt: float, time: float) -> None:
         """Advance the fluid to ``time`` over dt (grains, ε and the drag coefficients at ``time``)."""
@@ -306,7 +291,7 @@ class FluidModel:
 
 
 _POROSITY_KERNELS: dict[str, object] = {}
-_COUPLING_KERNELS: dict[str, tuple] = {}
+_EXCHANGE_KERNELS: dict[str, object] = {}
 
 
 def _porosity_kernel(name: str):
@@ -315,20 +300,21 @@ def _porosity_kernel(name: str):
     return _POROSITY_KERNELS[name]
 
 
-def coupling_kernels(name: str):
-    if name not in _COUPLING_KERNELS:
-        _COUPLING_KERNELS[name] = kernels.make_coupling_kernels(drag_laws[name])
-    return _COUPLING_KERNELS[name]
+def exchange_kernel(name: str):
+    if name not in _EXCHANGE_KERNELS:
+        _EXCHANGE_KERNELS[name] = kernels.make_exchange_kernel(drag_laws[name])
+    return _EXCHANGE_KERNELS[name]
 
 
 class CoupledModel:
     """Grains and fluid stepped together (MODEL.md §3–§4).
 
-    Every ``fluid_every`` grain steps: ε and ū_p are rebuilt from the grains, each grain's drag
-    coefficient c_i is spread onto the fluid faces, and the fluid takes one step of
-    fluid_every × Δt with that drag implicit. Every grain step: each grain feels
-    c_i (u_f − u_p) + (−V_p ∇p') from the current fluid. With fluid_every = 1 the momentum the
-    grains receive is exactly what the fluid gives up."""
+    Every ``fluid_every`` grain steps: ε and ū_p are rebuilt from the grains, the fluid takes one
+    step of fluid_every × Δt with the grains' drag implicit, and the exchange samples the new
+    fluid at every grain: u_f, −V_p ∇p' and the drag coefficient c_i, whose reaction it spreads
+    onto the fluid for its next step. Every grain step, each grain feels c_i (u_f − u_p) with its
+    own current velocity, inside the grain force kernel. At each exchange the momentum the grains
+    receive is exactly what the fluid gives up."""
 
     def __init__(self, granular, fluid: FluidModel, *, fluid_every: int = 1):
         self.granular = granular
@@ -336,9 +322,7 @@ class CoupledModel:
         self.fluid_every = int(fluid_every)
         self.iteration = 0  # grain steps taken; the time is iteration × dt, as in the Simulation
         self.dt = 0.0
-        self.coefficient = wp.zeros(granular.count, dtype=wp.float64, device=granular.device)
-        self.drag_force = wp.zeros(granular.count, dtype=vec3, device=granular.device)
-        self._coefficients_kernel, self._forces_kernel = coupling_kernels(fluid.settings.drag)
+        self._exchange_kernel = exchange_kernel(fluid.settings.drag)
         self.count = granular.count
         self.mobile = granular.mobile
         self.diameter = granular.diameter
@@ -352,27 +336,18 @@ class CoupledModel:
     def _record(self) -> None:
         f, g = self.fluid, self.granular
         f.attach(g.x, g.v, g.radius, g.fixed)
-        threads = -(-g.count // g.per_thread)
-        self._coefficients_launch = wp.launch(
-            self._coefficients_kernel, dim=threads,
-            inputs=[g.x, g.v, g.radius, f.u, f.w, f.eps, f.grid, f.wave_shape, f.clock,
+        self._exchange_launch = wp.launch(
+            self._exchange_kernel, dim=-(-g.count // g.per_thread),
+            inputs=[g.x, g.v, g.radius, f.u, f.w, f.p, f.eps, f.grid, f.wave_shape, f.clock,
                     f.settings.density * f.settings.kinematic_viscosity],
-            outputs=[self.coefficient, f.drag_u, f.source_u, f.drag_w, f.source_w, g.per_thread],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force,
+                     f.drag_u, f.source_u, f.drag_w, f.source_w, g.per_thread],
             device=g.device, record_cmd=True,
         )
-        self._forces_launch = wp.launch(
-            self._forces_kernel, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.coefficient, f.u, f.w, f.p, f.grid, f.wave_shape, f.clock],
-            outputs=[g.external_force, self.drag_force, g.per_thread], device=g.device, record_cmd=True,
-        )
 
-    def _drag_coefficients(self) -> None:
-        self.fluid.clear_drag()
-        self._coefficients_launch.launch()
-
-    def _grain_forces(self) -> None:
+    def _exchange(self) -> None:
         self.fluid.set_time(self.time)
-        self._forces_launch.launch()
+        self._exchange_launch.launch()
 
     def compute_forces(self, dt: float) -> None:
         self.dt = dt
@@ -380,9 +355,8 @@ class CoupledModel:
             self._record()
             self.fluid.set_time(self.time)
             self.fluid.update_porosity(keep_old=False)
-            self._drag_coefficients()
+            self._exchange()
             self._started = True
-        self._grain_forces()
         self.granular.compute_forces(dt)
 
     def step(self, dt: float, steps: int = 1) -> None:
@@ -392,14 +366,22 @@ class CoupledModel:
         self.dt = dt
         fluid_dt = self.fluid_every * dt
         for _ in range(steps):
-            self._grain_forces()
             g.step(dt, 1)
             self.iteration += 1
             if self.iteration % self.fluid_every == 0:
                 f.set_time(self.time)
                 f.update_porosity()
-                self._drag_coefficients()
                 f.step(fluid_dt, self.time)
+                self._exchange()
+
+    def momentum_exchange(self) -> tuple[np.ndarray, np.ndarray]:
+        """(total drag of the fluid on the grains inside the computed region, total drag of the
+        grains on the fluid) [N], both at the last exchange; they cancel to round-off. Grains
+        above the region feel the imposed wave, whose reaction is not modelled."""
+        g = self.granular
+        inside = g.x.numpy()[:, 2] < self.fluid.height
+        drag = g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())
+        return drag[inside].sum(axis=0), self.fluid.drag_on_fluid()
 
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         self.granular.check_health(dt, time, iteration, max_overlap)
@@ -417,18 +399,9 @@ class CoupledModel:
     def angular_velocities(self):
         return self.granular.angular_velocities()
 
-    def momentum_exchange(self) -> tuple[np.ndarray, np.ndarray]:
-        """(total drag of the fluid on the grains inside the computed region, total drag of the
-        grains on the fluid) [N] at the current state; they cancel to round-off. Grains above the
-        region feel the imposed wave, whose reaction is not modelled."""
-        self._grain_forces()
-        inside = self.granular.x.numpy()[:, 2] < self.fluid.height
-        return self.drag_force.numpy()[inside].sum(axis=0), self.fluid.drag_on_fluid()
-
     def state_dict(self) -> dict[str, np.ndarray]:
         state = {f"grains/{k}": v for k, v in self.granular.state_dict().items()}
         state.update({f"fluid/{k}": v for k, v in self.fluid.state_dict().items()})
-        state["coupling/coefficient"] = self.coefficient.numpy().copy()
         state["coupling/iteration"] = np.array(self.iteration)
         state["coupling/dt"] = np.array(self.dt)
         return state
@@ -436,7 +409,6 @@ class CoupledModel:
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         self.granular.load_state_dict({k.removeprefix("grains/"): v for k, v in state.items() if k.startswith("grains/")})
         self.fluid.load_state_dict({k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")})
-        wp.copy(self.coefficient, wp.array(state["coupling/coefficient"], dtype=wp.float64, device=self.granular.device))
         self.iteration = int(state["coupling/iteration"])
         self.dt = float(state["coupling/dt"])
         if not self._started:
