@@ -89,7 +89,11 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     have first started to fall (E_k rose above the threshold).
     """
     gravity = buoyant_gravity(case) if case.bed.buoyancy else case.fluid.gravity
-    model = granular_model(case, particles, gravity=gravity, background_damping=case.bed.settling_damping)
+    settling = case
+    if case.bed.settling_friction is not None:
+        settling = case.model_copy(deep=True)
+        settling.contact.friction = case.bed.settling_friction
+    model = granular_model(settling, particles, gravity=gravity, background_damping=case.bed.settling_damping)
     dt = case.time.dt
     mobile = ~particles.fixed
     scale = float(np.sum(particles.mass[mobile]) * gravity * case.grains.diameter)

@@ -112,6 +112,8 @@ class BedConfig(Section):
     """Settle under the buoyant weight, gravity × (1 − ρ_f/ρ_s), as in still water."""
     settling_damping: Rate = 20.0
     """Rate c of a drag −c m v that acts only while settling; stands in for the water (gravity × (1 − ρ_f/ρ_s) / w_s ≈ 21 1/s for 2 mm quartz)."""
+    settling_friction: Annotated[float, Field(ge=0)] | None = None
+    """Coulomb friction while settling (default: contact.friction); lower values pack denser, 0 gives frictionless deposition."""
     kinetic_energy_tolerance: Annotated[float, Field(gt=0)] = 1.0e-10
     """Static equilibrium is reached when the total kinetic energy < tolerance × N m g' d."""
     max_settling_time: Time = 5.0
