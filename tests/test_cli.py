@@ -61,3 +61,14 @@ def test_unresolved_contact_time_is_an_error(tmp_path, capsys):
     case = write_small_case(tmp_path, dt="1e-4 s")
     assert main(["bed", str(case)]) == EXIT_INPUT
     assert "at least 20 are needed" in capsys.readouterr().err
+
+
+def test_threshold_prints_equation_1_and_the_shields_numbers(tmp_path, capsys):
+    assert main(["threshold", "--depth", "5 cm", "--period", "2 s", "--steepness", "1/60"]) == 0
+    out = capsys.readouterr().out
+    assert "initial        H =   3.258 cm" in out and "1/42.6" in out
+    assert "f_w laminar  f_w u^2 (paper): 0.0175" in out
+    case = write_small_case(tmp_path)
+    assert main(["threshold", str(case)]) == 0
+    assert "L = 1.3890 m" in capsys.readouterr().out
+    assert main(["threshold"]) == EXIT_INPUT

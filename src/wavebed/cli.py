@@ -1,4 +1,4 @@
-"""The ``wavebed`` command: init, check, bed, run."""
+"""The ``wavebed`` command: init, check, bed, run, threshold."""
 
 from __future__ import annotations
 
@@ -112,6 +112,42 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"warning: {message}", file=sys.stderr)
 
 
+def cmd_threshold(args) -> int:
+    from wavebed.physics import thresholds, waves
+
+    if args.case:
+        case = _load(args)
+        depth, period, steepness = case.waves.depth, case.waves.period, case.waves.steepness
+        diameter, relative_density = case.grains.diameter, case.grains.density / case.fluid.density
+        viscosity, gravity = case.fluid.kinematic_viscosity, case.fluid.gravity
+    else:
+        if args.depth is None or args.period is None:
+            print("error: give a case file, or --depth and --period", file=sys.stderr)
+            return EXIT_INPUT
+        depth, period = units.to_si(args.depth, units.LENGTH), units.to_si(args.period, units.TIME)
+        steepness = units.to_si(args.steepness, units.DIMENSIONLESS) if args.steepness else None
+        diameter = units.to_si(args.diameter, units.LENGTH)
+        relative_density, viscosity, gravity = args.relative_density, 1.0e-6, 9.81
+    length = waves.wavelength(depth, period, gravity)
+    print(f"h = {depth:g} m, T = {period:g} s: L = {length:.4f} m; d = {diameter * 1e3:g} mm, s = {relative_density:g}")
+    print("equation (1), table 1 (the paper's threshold criteria):")
+    stages = sorted(thresholds.motion_stages, key=lambda name: thresholds.critical_wave_height(name, depth, period, diameter, gravity))
+    for stage in stages:
+        h = thresholds.critical_wave_height(stage, depth, period, diameter, gravity)
+        print(f"  {stage:14s} H = {h * 100:7.3f} cm  H/L = {h / length:.5f} = 1/{length / h:.1f}")
+    theta_cr = thresholds.soulsby_whitehouse_critical_shields(diameter, relative_density, viscosity, gravity)
+    print(f"Soulsby-Whitehouse critical Shields number (1/2 f_w convention): {theta_cr:.4f}")
+    print(f"Komar-Miller threshold velocity: {thresholds.komar_miller_threshold_velocity(diameter, period, relative_density, gravity):.3f} m/s")
+    if steepness is not None:
+        height = steepness * length
+        u_b = waves.near_bed_velocity_amplitude(height, depth, period, gravity)
+        print(f"wave H/L = {steepness:.5f}: H = {height * 100:.3f} cm, u_b = {u_b:.4f} m/s; Shields number:")
+        for law in thresholds.friction_factors:
+            paper = thresholds.shields_number(u_b, period, diameter, relative_density, viscosity, law, "paper", gravity)
+            print(f"  f_w {law:8s} f_w u^2 (paper): {paper:.4f}   1/2 f_w u^2: {paper / 2:.4f}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
     parser = argparse.ArgumentParser(prog="wavebed", description="Sand grains moved by water waves, grain by grain.")
@@ -145,6 +181,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_run)
+
+    p = commands.add_parser("threshold", help="threshold-of-motion criteria for a wave and a sand (equation (1), Shields, ...)")
+    p.add_argument("case", nargs="?", help="take the wave and the grains from a case file")
+    p.add_argument("--depth", help="still-water depth, e.g. '5 cm'")
+    p.add_argument("--period", help="wave period, e.g. '2 s'")
+    p.add_argument("--steepness", help="wave steepness H/L, e.g. 1/60 (for the Shields number)")
+    p.add_argument("--diameter", default="2 mm", help="grain diameter (default 2 mm)")
+    p.add_argument("--relative-density", type=float, default=2.65, help="s = rho_s/rho (default 2.65)")
+    p.set_defaults(handler=cmd_threshold)
 
     args = parser.parse_args(argv)
     try:
