@@ -1,4 +1,4 @@
-"""The ``wavebed`` command: init, check, bed, run, threshold."""
+"""The ``wavebed`` command: init, check, bed, run, sweep, reproduce, analyze, threshold."""
 
 from __future__ import annotations
 
@@ -148,6 +148,54 @@ def cmd_threshold(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from wavebed.sweep import parse_sets, run_sweep
+
+    case = _load(args)
+    rows = run_sweep(case, parse_sets(args.set), Path(args.output), scheduler=args.scheduler, workers=args.workers)
+    for row in rows:
+        print(f"{row['run']}: {row['regime']}, moving layer {row['moving_layer_d']:.1f} d, net transport {row['net_transport']:.3e} m^2")
+    print(f"table: {Path(args.output) / 'summary.csv'} and summary.nc")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from wavebed.reproduce import Settings, reproduce
+
+    if args.study != "oda1995":
+        print(f"error: unknown study {args.study!r}; known: oda1995", file=sys.stderr)
+        return EXIT_INPUT
+    settings = Settings.quick() if args.quick else Settings()
+    if args.fluid_every:
+        settings = Settings(settings.length, settings.periods, args.fluid_every, settings.snapshots_per_period)
+    report = reproduce(Path(args.output), settings=settings, scheduler=args.scheduler, workers=args.workers)
+    print(f"report: {report}")
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from wavebed.analysis import figures
+    from wavebed.analysis.runs import summarize
+    from wavebed.output.netcdf import open_particles
+
+    folder = Path(args.output)
+    with open_particles(folder) as ds:
+        ds = ds.load()
+    summary = summarize(ds)
+    for key, value in summary.__dict__.items():
+        print(f"{key}: {value}")
+    plots = folder / "figures"
+    plots.mkdir(exist_ok=True)
+    end = float(ds.time.values[-1])
+    figures.snapshot_figure(plots / "snapshots.png", ds, [q * end for q in (0, 0.25, 0.5, 0.75, 1.0)])
+    figures.trajectory_figure(plots / "trajectory.png", {folder.name: ds})
+    figures.profile_figure(plots / "profile.png", {folder.name: ds})
+    if args.animation:
+        figures.animation(plots / "animation.gif", ds, title=folder.name)
+    print(f"figures in {plots}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
     parser = argparse.ArgumentParser(prog="wavebed", description="Sand grains moved by water waves, grain by grain.")
@@ -181,6 +229,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_run)
+
+    p = commands.add_parser("sweep", help="run one case at many parameter values on Dask, from one bed")
+    p.add_argument("case")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2", help="e.g. waves.steepness=1/100,1/60 (repeatable)")
+    p.add_argument("-o", "--output", required=True, help="sweep folder (one subfolder per run, summary.csv)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core, up to 2)")
+    p.add_argument("--device")
+    p.set_defaults(handler=cmd_sweep)
+
+    p = commands.add_parser("reproduce", help="run the source paper's study and write a report")
+    p.add_argument("study", help="oda1995")
+    p.add_argument("-o", "--output", default="oda1995", help="output folder (default: oda1995)")
+    p.add_argument("--quick", action="store_true", help="short domain and half a period: minutes, for checking the pipeline")
+    p.add_argument("--fluid-every", type=int, help="fluid step every N grain steps (default 10; the paper: 1)")
+    p.add_argument("--scheduler")
+    p.add_argument("--workers", type=int)
+    p.set_defaults(handler=cmd_reproduce)
+
+    p = commands.add_parser("analyze", help="summarise a run's output and draw its figures")
+    p.add_argument("output", help="a run's output folder")
+    p.add_argument("--animation", action="store_true", help="also write an animated GIF")
+    p.set_defaults(handler=cmd_analyze)
 
     p = commands.add_parser("threshold", help="threshold-of-motion criteria for a wave and a sand (equation (1), Shields, ...)")
     p.add_argument("case", nargs="?", help="take the wave and the grains from a case file")

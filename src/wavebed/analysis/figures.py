@@ -31,3 +31,119 @@ def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.
     figure.savefig(path, dpi=120)
     plt.close(figure)
     return Path(path)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _snapshot_axes(axes, ds, time_index: int, d: float, title: str, scale: float = 0.5):
+    """Grains as discs (fixed ones grey) with velocity arrows, in cm."""
+    from matplotlib.collections import EllipseCollection
+
+    x, z = ds.x.values[time_index] * 100, ds.z.values[time_index] * 100
+    u, w = ds.u.values[time_index], ds.w.values[time_index]
+    fixed = ds.fixed.values == 1
+    sizes = ds.diameter.values * 100
+    colours = np.where(fixed, "0.6", "tab:orange")
+    axes.add_collection(EllipseCollection(sizes, sizes, 0, units="xy", offsets=np.column_stack([x, z]),
+                                          transOffset=axes.transData, facecolors=colours, edgecolors="0.2", linewidths=0.2))
+    moving = ~fixed
+    # an arrow of 1 cm per `scale` m/s: quiver draws u / scale data units (cm)
+    axes.quiver(x[moving], z[moving], u[moving], w[moving], angles="xy", scale_units="xy", scale=scale,
+                width=0.002, color="tab:blue")
+    axes.set_aspect("equal")
+    axes.set_xlim(0, x.max() + sizes.max())
+    axes.set_ylim(-0.2, max(3.0, z.max() + 2 * sizes.max()))
+    axes.set_title(title, fontsize=9)
+    axes.set_xlabel("x [cm]")
+    axes.set_ylabel("z [cm]")
+
+
+def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = None):
+    """Grain positions with velocity vectors at the given times [s] (the paper's Figs. 4 and 5).
+    Arrows: 1 cm of arrow per 0.5 m/s."""
+    plt = _pyplot()
+    d = float(np.median(ds.diameter.values))
+    figure, axes = plt.subplots(len(times), 1, figsize=(7.5, 1.7 * len(times) + 0.5), constrained_layout=True, squeeze=False)
+    for ax, t in zip(axes[:, 0], times):
+        index = int(np.argmin(np.abs(ds.time.values - t)))
+        label = f"t = {ds.time.values[index]:.3f} s" + (f" = {ds.time.values[index] / period:.2f} T" if period else "")
+        _snapshot_axes(ax, ds, index, d, f"{title}  {label}".strip())
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return Path(path)
+
+
+def runs_snapshot_figure(path, runs: dict[str, object], phase: float, period: float):
+    """Several runs side by side at one phase t = phase × T (the paper's Fig. 5)."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(len(runs), 1, figsize=(7.5, 1.7 * len(runs) + 0.5), constrained_layout=True, squeeze=False)
+    for ax, (label, ds) in zip(axes[:, 0], runs.items()):
+        index = int(np.argmin(np.abs(ds.time.values - phase * period)))
+        _snapshot_axes(ax, ds, index, float(np.median(ds.diameter.values)), f"{label}, t = {ds.time.values[index] / period:.2f} T")
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return Path(path)
+
+
+def trajectory_figure(path, runs: dict[str, object]):
+    """Trajectory (η_x, η_z) of the surface grain nearest mid-domain, one curve per run (Fig. 6)."""
+    from wavebed.analysis.runs import trajectory
+
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
+    for label, ds in runs.items():
+        _, ex, ez = trajectory(ds)
+        axes.plot(ex * 100, ez * 100, label=label)
+    axes.set_xlabel("η_x [cm]")
+    axes.set_ylabel("η_z [cm]")
+    axes.set_title("trajectory of a surface grain from mid-domain")
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return Path(path)
+
+
+def profile_figure(path, runs: dict[str, object]):
+    """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7)."""
+    from wavebed.analysis.runs import velocity_profile
+
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(4.8, 4.2), constrained_layout=True)
+    for label, ds in runs.items():
+        z, u = velocity_profile(ds)
+        axes.plot(u * 100, z, marker=".", label=label)
+    axes.axvline(0, color="0.5", lw=0.5)
+    axes.set_xlabel("mean horizontal grain velocity [cm/s]")
+    axes.set_ylabel("height z/d [–]")
+    axes.set_title("grain velocity profile (time average)")
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return Path(path)
+
+
+def animation(path, ds, *, fps: int = 10, title: str = ""):
+    """An animated GIF of a run's grains and velocity vectors."""
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    d = float(np.median(ds.diameter.values))
+    figure, axes = plt.subplots(figsize=(7.5, 2.4), constrained_layout=True)
+
+    def draw(index):
+        axes.clear()
+        _snapshot_axes(axes, ds, index, d, f"{title}  t = {ds.time.values[index]:.3f} s".strip())
+
+    movie = FuncAnimation(figure, draw, frames=ds.sizes["time"])
+    movie.save(path, writer=PillowWriter(fps=fps))
+    plt.close(figure)
+    return Path(path)

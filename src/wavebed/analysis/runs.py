@@ -1,0 +1,177 @@
+"""Analysis of a run's particle output: trajectories, velocity profiles, transport, the moving
+layer and an objective regime label (the quantities of the paper's Figs. 4–7).
+
+Every function takes the particle Dataset of a run (``wavebed.output.netcdf.open_particles``).
+Lengths are returned in metres unless the name says ``_d`` (in grain diameters).
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+MOVING_SPEED = 0.01
+"""A grain moves when its speed exceeds this [m/s] (1 cm/s, about 5 d per second)."""
+
+
+def domain_length(ds: xr.Dataset) -> float:
+    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+    return float(case.get("domain", {}).get("length", 0.2))
+
+
+def mobile(ds: xr.Dataset) -> xr.Dataset:
+    """The mobile grains only."""
+    return ds.isel(particle=np.flatnonzero(ds.fixed.values == 0))
+
+
+def unwrapped_x(ds: xr.Dataset) -> np.ndarray:
+    """x (time, particle) with the periodic jumps removed, so displacements are continuous."""
+    length = domain_length(ds)
+    return np.unwrap(ds.x.values, axis=0, period=length)
+
+
+def bed_surface(ds: xr.Dataset, time_index: int = 0) -> float:
+    """Mean over grain-wide x-bins of the highest grain top [m] at a snapshot (as the bed file)."""
+    from wavebed.bed import bed_surface_height
+
+    m = ds.fixed.values == 0
+    position = np.stack([ds.x.values[time_index], ds.y.values[time_index], ds.z.values[time_index]], axis=1)
+    return bed_surface_height(position, ds.diameter.values, m, domain_length(ds))
+
+
+def surface_grain(ds: xr.Dataset) -> int:
+    """Index (in ``ds``) of the default grain of Fig. 6: the highest mobile grain within 2 d of
+    the middle of the domain at the first snapshot."""
+    length, d = domain_length(ds), float(np.median(ds.diameter.values))
+    m = np.flatnonzero((ds.fixed.values == 0) & (np.abs(ds.x.values[0] - 0.5 * length) < 2 * d))
+    return int(m[np.argmax(ds.z.values[0, m])])
+
+
+def trajectory(ds: xr.Dataset, index: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, η_x, η_z) [s, m, m]: a grain's displacement from its first position (Fig. 6)."""
+    index = surface_grain(ds) if index is None else index
+    x = unwrapped_x(ds)[:, index]
+    z = ds.z.values[:, index]
+    return ds.time.values, x - x[0], z - z[0]
+
+
+def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(z/d at bin centres, mean horizontal grain velocity [m/s]) of the mobile grains, binned in
+    z/d and averaged over the snapshots in ``times`` (default all but the first): Fig. 7."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    sel = m.isel(time=times if times is not None else slice(1, None))
+    z = sel.z.values.ravel() / d
+    u = sel.u.values.ravel()
+    edges = np.arange(0.0, z.max() + bin_d, bin_d)
+    index = np.digitize(z, edges) - 1
+    sums = np.bincount(index, weights=u, minlength=len(edges))[: len(edges) - 1]
+    counts = np.bincount(index, minlength=len(edges))[: len(edges) - 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+    return 0.5 * (edges[:-1] + edges[1:]), mean
+
+
+def transport(ds: xr.Dataset, section: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Volumetric transport through the vertical section x = ``section`` (default mid-domain):
+    (interval mid-times [s], rate per unit width [m²/s] in each snapshot interval, net volume per
+    unit width over the whole record [m²]). Unit width: the slice's thickness, one diameter."""
+    m = mobile(ds)
+    length = domain_length(ds)
+    section = 0.5 * length if section is None else section
+    x = unwrapped_x(m)
+    laps = np.floor((x - section) / length)
+    crossings = np.diff(laps, axis=0)  # +1 per forward crossing of the section, −1 backward
+    volume = np.pi * m.diameter.values**3 / 6.0
+    width = float(np.median(m.diameter.values))
+    t = m.time.values
+    per_interval = (crossings * volume[None, :]).sum(axis=1) / width
+    return 0.5 * (t[1:] + t[:-1]), per_interval / np.diff(t), float(per_interval.sum())
+
+
+def moving_layer_thickness(ds: xr.Dataset, *, speed: float = MOVING_SPEED, bin_d: float = 0.5) -> np.ndarray:
+    """Per snapshot, the thickness [d] of the layer of z/d bins whose mean grain speed exceeds
+    ``speed``: from the lowest to the highest such bin (0 where none moves)."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    thickness = np.zeros(m.sizes["time"])
+    for t in range(m.sizes["time"]):
+        z = m.z.values[t] / d
+        moving = np.hypot(m.u.values[t], m.w.values[t]) > speed
+        if moving.sum() < 2:
+            continue
+        edges = np.arange(np.floor(z.min()), z.max() + bin_d, bin_d)
+        index = np.digitize(z, edges) - 1
+        share = np.bincount(index, weights=moving, minlength=len(edges)) / np.maximum(np.bincount(index, minlength=len(edges)), 1)
+        layers = np.flatnonzero(share > 0.5)
+        if len(layers):
+            thickness[t] = (layers.max() - layers.min() + 1) * bin_d
+    return thickness
+
+
+REGIMES = ("no motion", "initial motion", "bedload", "sheet flow", "suspension")
+
+
+@dataclass
+class RunSummary:
+    """The numbers a sweep table and the reproduction report show for one run."""
+
+    moved_fraction: float  # mobile grains that moved more than 0.5 d from where they started, at any time
+    surface_moved_fraction: float  # the same among the top-layer grains
+    moving_layer_d: float  # largest moving-layer thickness over the run [d]
+    highest_jump_d: float  # highest rise of any grain above the initial bed surface [d]
+    net_transport: float  # net volume per unit width through mid-domain [m²]
+    regime: str
+
+
+def summarize(ds: xr.Dataset) -> RunSummary:
+    """The run's summary and its regime label, by these stated criteria (d the grain diameter):
+
+    * no motion — fewer than 1 % of the top-layer grains ever move 0.5 d;
+    * initial motion — some do, but the moving layer never exceeds 1 d;
+    * bedload — a moving layer up to 3 d, no grain more than 3 d above the initial surface;
+    * sheet flow — a moving layer thicker than 3 d, grains staying within 3 d of the surface;
+    * suspension — a grain rises more than 3 d above the initial surface while the layer moves.
+    """
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    x, z = unwrapped_x(m), m.z.values
+    displacement = np.hypot(x - x[0], z - z[0]).max(axis=0) / d
+    surface = bed_surface(ds)
+    top = z[0] > surface - 1.5 * d
+    moved_surface = float((displacement[top] > 0.5).mean()) if top.any() else 0.0
+    layer = float(moving_layer_thickness(ds).max())
+    jump = float((z.max(axis=0) + 0.5 * d - surface).max() / d)
+    if moved_surface < 0.01:
+        regime = "no motion"
+    elif layer <= 1.0:
+        regime = "initial motion"
+    elif jump > 3.0:
+        regime = "suspension"
+    elif layer <= 3.0:
+        regime = "bedload"
+    else:
+        regime = "sheet flow"
+    return RunSummary(
+        moved_fraction=float((displacement > 0.5).mean()),
+        surface_moved_fraction=moved_surface,
+        moving_layer_d=layer,
+        highest_jump_d=jump,
+        net_transport=transport(ds)[2],
+        regime=regime,
+    )
+
+
+def summary_dict(ds: xr.Dataset) -> dict:
+    return asdict(summarize(ds))
+
+
+def write_summary(path: Path, ds: xr.Dataset) -> dict:
+    summary = summary_dict(ds)
+    Path(path).write_text(json.dumps(summary, indent=2))
+    return summary

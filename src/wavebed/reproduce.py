@@ -1,0 +1,230 @@
+"""``wavebed reproduce oda1995``: the paper's study in one command (MODEL.md §7–§8).
+
+Case A (h = 5 cm, T = 2 s) at H/L = 1/100, 1/60, 1/40, 1/20, 3/50 and case B (h = 50 cm, T = 4 s)
+at 1/100, 2/100, 5/100, one period each from one settled bed per case, run on Dask; then a
+Markdown report with the paper's Figs. 3–7, a table per run, the simulated onset of motion beside
+equation (1) and the paper's ≈ 1/60, and a plain sentence on each of the paper's findings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from wavebed.bed import make_bed
+from wavebed.config import Case, set_value
+from wavebed.physics import thresholds, waves
+from wavebed.presets import preset_case
+from wavebed.sweep import run_jobs, write_table
+
+STEEPNESS = {"oda1995-a": ["1/100", "1/60", "1/40", "1/20", "3/50"], "oda1995-b": ["1/100", "2/100", "5/100"]}
+PAPER_ONSET = 1 / 60
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the reproduction runs: the paper's domain and one period, or a quick variant."""
+
+    length: float = 0.2
+    periods: float = 1.0
+    fluid_every: int = 10
+    snapshots_per_period: int = 16
+
+    @classmethod
+    def quick(cls) -> "Settings":
+        return cls(length=0.04, periods=0.5, fluid_every=10, snapshots_per_period=16)
+
+
+def cases(settings: Settings) -> dict[str, Case]:
+    result = {}
+    for preset in STEEPNESS:
+        case = preset_case(preset)
+        case = set_value(case, "domain.length", settings.length)
+        case = set_value(case, "coupling.fluid_every", settings.fluid_every)
+        period = case.waves.period
+        case = set_value(case, "time.end_time", settings.periods * period)
+        case = set_value(case, "output.interval", period / settings.snapshots_per_period)
+        case = set_value(case, "output.formats", ["netcdf"])
+        case = set_value(case, "output.checkpoint.interval", settings.periods * period)
+        result[preset] = case
+    return result
+
+
+def run_name(preset: str, steepness: str) -> str:
+    return f"{preset}_HL={steepness.replace('/', '-')}"
+
+
+def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
+    """Run the study into ``output`` and write ``output/report.md``; returns the report's path."""
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    warnings.simplefilter("ignore")
+    jobs, labels = [], []
+    for preset, base in cases(settings).items():
+        bed = output / f"{preset}_bed.nc"
+        base.bed.file = str(bed)
+        if not bed.exists():
+            make_bed(base, bed)
+        for steepness in STEEPNESS[preset]:
+            case = set_value(base, "waves.steepness", steepness)
+            case.bed.file = str(bed)
+            jobs.append((case, bed, output / run_name(preset, steepness)))
+            labels.append((preset, steepness, case))
+    summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
+    rows = [run_row(preset, steepness, case, summary) for (preset, steepness, case), summary in zip(labels, summaries)]
+    write_table(output, rows)
+    return write_report(output, rows, settings)
+
+
+def run_row(preset: str, steepness: str, case: Case, summary: dict) -> dict:
+    w, g = case.waves, case.fluid
+    height = w.steepness * waves.wavelength(w.depth, w.period, g.gravity)
+    u_b = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
+    shields = thresholds.shields_number(u_b, w.period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity)
+    return {
+        "run": run_name(preset, steepness),
+        "case": preset,
+        "steepness": steepness,
+        "steepness_value": w.steepness,
+        "height_m": height,
+        "near_bed_velocity_m_s": u_b,
+        "shields_laminar": shields,
+        **summary,
+    }
+
+
+def s_shaped(z: np.ndarray, u: np.ndarray) -> bool:
+    """An S-shaped profile: at least two inflection points (sign changes of the second difference
+    of the 3-point-smoothed profile) where the grains move (|u| > 1 mm/s)."""
+    keep = np.isfinite(u)
+    z, u = z[keep], u[keep]
+    if len(u) < 5:
+        return False
+    smooth = np.convolve(u, np.ones(3) / 3, mode="same")[1:-1]
+    moving = np.abs(smooth[1:-1]) > 1e-3
+    curvature = np.diff(smooth, 2)[moving]
+    return int(np.sum(np.diff(np.sign(curvature[curvature != 0])) != 0)) >= 2
+
+
+def _fraction(x: float) -> str:
+    f = Fraction(x).limit_denominator(200)
+    return f"{f.numerator}/{f.denominator}"
+
+
+def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
+    from wavebed.analysis import figures
+    from wavebed.analysis.runs import velocity_profile
+    from wavebed.output.netcdf import open_particles
+
+    figures_dir = output / "figures"
+    figures_dir.mkdir(exist_ok=True)
+    data = {row["run"]: open_particles(output / row["run"]).load() for row in rows}
+    by_case = {preset: [r for r in rows if r["case"] == preset] for preset in STEEPNESS}
+    a_runs = {f"H/L = {r['steepness']}": data[r["run"]] for r in by_case["oda1995-a"]}
+    b_runs = {f"H/L = {r['steepness']}": data[r["run"]] for r in by_case["oda1995-b"]}
+    period_a, period_b = 2.0, 4.0
+    figures.drag_figure(figures_dir / "fig3_drag.png")
+    steep = data[run_name("oda1995-a", "1/20")]
+    times = [q * period_a * settings.periods for q in (0, 0.25, 0.5, 0.75, 1.0)]
+    figures.snapshot_figure(figures_dir / "fig4_snapshots.png", steep, times, title="case A, H/L = 1/20", period=period_a)
+    figures.runs_snapshot_figure(figures_dir / "fig5_steepness.png", a_runs, 0.75 * settings.periods, period_a)
+    figures.trajectory_figure(figures_dir / "fig6_trajectories.png", a_runs)
+    figures.profile_figure(figures_dir / "fig7_profiles.png", b_runs)
+
+    def regime(preset, steepness):
+        return next(r for r in rows if r["case"] == preset and r["steepness"] == steepness)
+
+    a = by_case["oda1995-a"]
+    moving = [r for r in a if r["regime"] != "no motion"]
+    still = [r for r in a if r["regime"] == "no motion"]
+    onset = min((r["steepness_value"] for r in moving), default=math.nan)
+    below = max((r["steepness_value"] for r in still if r["steepness_value"] < onset), default=math.nan)
+    equation_1 = thresholds.critical_steepness("initial", 0.05, 2.0, 2e-3)
+    findings = []
+
+    def finding(claim: str, holds: bool, detail: str):
+        findings.append(f"- **{claim}** — {'reproduced' if holds else 'not reproduced'}: {detail}")
+
+    r = regime("oda1995-a", "1/100")
+    finding("No motion at H/L = 1/100 (case A).", r["regime"] == "no motion",
+            f"regime '{r['regime']}', {r['surface_moved_fraction']:.0%} of the top-layer grains moved 0.5 d.")
+    r = regime("oda1995-a", "1/60")
+    finding("Only surface grains move at 1/60 (initial motion).", r["regime"] == "initial motion",
+            f"regime '{r['regime']}', moving layer {r['moving_layer_d']:.1f} d, {r['surface_moved_fraction']:.0%} of the top layer moved.")
+    r = regime("oda1995-a", "1/20")
+    finding("Grains saltate at 1/20.", r["highest_jump_d"] > 1.0 and r["regime"] in ("bedload", "sheet flow", "suspension"),
+            f"regime '{r['regime']}', the highest grain rose {r['highest_jump_d']:.1f} d above the initial surface.")
+    z, u = velocity_profile(data[run_name("oda1995-b", "5/100")])
+    finding("S-shaped velocity profile at 5/100 (case B).", s_shaped(z, u),
+            "two or more inflection points of the time-averaged profile where grains move" if s_shaped(z, u) else "fewer than two inflection points in the time-averaged profile.")
+    layers = [r["moving_layer_d"] for r in by_case["oda1995-b"]]
+    finding("A moving layer 3–5 d thick (case B).", any(3.0 <= x <= 5.0 for x in layers),
+            f"moving layers {', '.join(f'{x:.1f} d' for x in layers)} at H/L = {', '.join(r['steepness'] for r in by_case['oda1995-b'])}.")
+
+    lines = [
+        "# Reproduction of Oda, Shigematsu & Wada: bottom sediment moved by waves",
+        "",
+        f"wavebed, domain {settings.length * 100:g} cm × 10 cm, 6 grain layers, {settings.periods:g} wave period(s) per run, "
+        f"fluid every {settings.fluid_every} grain step(s) (the paper: every step). "
+        + ("This is the **quick** variant: a shorter domain and half a period, for checking the pipeline, not the physics." if settings.length < 0.2 else ""),
+        "",
+        "## Runs",
+        "",
+        "| case | H/L | H [cm] | û_b [cm/s] | Shields Ψ (laminar f_w) | regime | moving layer [d] | highest jump [d] | net transport [mm²] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['case']} | {r['steepness']} | {r['height_m'] * 100:.2f} | {r['near_bed_velocity_m_s'] * 100:.1f} | {r['shields_laminar']:.4f} | "
+            f"{r['regime']} | {r['moving_layer_d']:.1f} | {r['highest_jump_d']:.1f} | {r['net_transport'] * 1e6:.2f} |"
+        )
+    onset_text = (
+        f"between H/L = {_fraction(below)} and {_fraction(onset)}" if math.isfinite(below) else f"at or below H/L = {_fraction(onset)}"
+    ) if math.isfinite(onset) else "above the largest steepness run"
+    lines += [
+        "",
+        "Regimes by the criteria of `wavebed.analysis.runs.summarize` (moving: speed above 1 cm/s; top layer: grains within 1.5 d of the initial surface).",
+        "",
+        "## Onset of motion (case A)",
+        "",
+        f"- Simulated: motion starts {onset_text}.",
+        f"- Equation (1), table 1, initial motion: H/L = 1/{1 / equation_1:.1f} (MODEL.md §8: the formula's own value).",
+        f"- The paper: ≈ 1/60, read off its Fig. 1, with Ψ = 0.017 there — below the usual 0.04, which the paper explains by the "
+        "imposed free-stream velocity reaching the grains without a boundary layer.",
+        f"- Shields number at 1/60 here: {regime('oda1995-a', '1/60')['shields_laminar']:.4f} (laminar f_w, the paper's convention); "
+        f"Soulsby–Whitehouse critical value: {thresholds.soulsby_whitehouse_critical_shields(2e-3, 2.65):.3f} (½ f_w convention).",
+        "",
+        "## The paper's findings",
+        "",
+        *findings,
+        "",
+        "## Figures",
+        "",
+        "Fig. 3 — drag law as an equivalent Morison coefficient:  ",
+        "![Fig. 3](figures/fig3_drag.png)",
+        "",
+        "Fig. 4 — case A, H/L = 1/20, over a period:  ",
+        "![Fig. 4](figures/fig4_snapshots.png)",
+        "",
+        "Fig. 5 — case A, every steepness at t = 3T/4:  ",
+        "![Fig. 5](figures/fig5_steepness.png)",
+        "",
+        "Fig. 6 — trajectory of a surface grain from mid-domain:  ",
+        "![Fig. 6](figures/fig6_trajectories.png)",
+        "",
+        "Fig. 7 — case B, mean horizontal grain velocity against height:  ",
+        "![Fig. 7](figures/fig7_profiles.png)",
+        "",
+    ]
+    report = output / "report.md"
+    report.write_text("\n".join(lines))
+    (output / "findings.json").write_text(json.dumps({"onset": onset, "below": below, "equation_1": equation_1, "findings": findings}, indent=2))
+    for ds in data.values():
+        ds.close()
+    return report
