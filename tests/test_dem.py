@@ -89,6 +89,7 @@ def test_a_grain_crossing_x_equals_l_reenters_at_zero_with_its_velocity():
     x, v = model.positions()[0], model.velocities()[0]
     assert x[0] == pytest.approx(0.3 * 100e-5 - 1e-4, rel=1e-9)
     assert np.array_equal(v, [0.3, 0.0, 0.05])
+    assert model.images()[0] == 1  # one crossing of x = L: unwrapped x = x + L
 
 
 def test_collision_across_the_periodic_boundary_matches_one_inside():

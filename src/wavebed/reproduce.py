@@ -78,8 +78,9 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
             labels.append((preset, steepness, case))
     summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
     rows = [run_row(preset, steepness, case, summary) for (preset, steepness, case), summary in zip(labels, summaries)]
+    report = write_report(output, rows, settings)
     write_table(output, rows)
-    return write_report(output, rows, settings)
+    return report
 
 
 def run_row(preset: str, steepness: str, case: Case, summary: dict) -> dict:
@@ -119,7 +120,7 @@ def _fraction(x: float) -> str:
 
 def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     from wavebed.analysis import figures
-    from wavebed.analysis.runs import velocity_profile
+    from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots, velocity_profile
     from wavebed.output.netcdf import open_particles
 
     figures_dir = output / "figures"
@@ -135,7 +136,8 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     figures.snapshot_figure(figures_dir / "fig4_snapshots.png", steep, times, title="case A, H/L = 1/20", period=period_a)
     figures.runs_snapshot_figure(figures_dir / "fig5_steepness.png", a_runs, 0.75 * settings.periods, period_a)
     figures.trajectory_figure(figures_dir / "fig6_trajectories.png", a_runs)
-    figures.profile_figure(figures_dir / "fig7_profiles.png", b_runs)
+    # under the crest (t/T = 0 mod 1): the forward stroke, when the moving layer is thickest
+    figures.profile_figure(figures_dir / "fig7_profiles.png", b_runs, phase=0.0, period=period_b)
 
     def regime(preset, steepness):
         return next(r for r in rows if r["case"] == preset and r["steepness"] == steepness)
@@ -160,12 +162,19 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     r = regime("oda1995-a", "1/20")
     finding("Grains saltate at 1/20.", r["highest_jump_d"] > 1.0 and r["regime"] in ("bedload", "sheet flow", "suspension"),
             f"regime '{r['regime']}', the highest grain rose {r['highest_jump_d']:.1f} d above the initial surface.")
-    z, u = velocity_profile(data[run_name("oda1995-b", "5/100")])
-    finding("S-shaped velocity profile at 5/100 (case B).", s_shaped(z, u),
-            "two or more inflection points of the time-averaged profile where grains move" if s_shaped(z, u) else "fewer than two inflection points in the time-averaged profile.")
-    layers = [r["moving_layer_d"] for r in by_case["oda1995-b"]]
+    b5 = data[run_name("oda1995-b", "5/100")]
+    z, u = velocity_profile(b5, times=phase_snapshots(b5, 0.0, period_b))
+    shape = s_shaped(z, u)
+    finding("S-shaped velocity profile at 5/100 (case B).", shape,
+            ("two or more" if shape else "fewer than two") + " inflection points in the profile under the crest (Fig. 7).")
+    for r in rows:
+        ds = data[r["run"]]
+        period = period_a if r["case"] == "oda1995-a" else period_b
+        r["moving_layer_crest_d"] = float(moving_layer_thickness(ds)[phase_snapshots(ds, 0.0, period)].mean())
+    layers = [r["moving_layer_crest_d"] for r in by_case["oda1995-b"]]
     finding("A moving layer 3–5 d thick (case B).", any(3.0 <= x <= 5.0 for x in layers),
-            f"moving layers {', '.join(f'{x:.1f} d' for x in layers)} at H/L = {', '.join(r['steepness'] for r in by_case['oda1995-b'])}.")
+            f"under the crest the moving layer is {', '.join(f'{x:.1f} d' for x in layers)} at H/L = "
+            f"{', '.join(r['steepness'] for r in by_case['oda1995-b'])}.")
 
     lines = [
         "# Reproduction of Oda, Shigematsu & Wada: bottom sediment moved by waves",
@@ -176,13 +185,13 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
         "",
         "## Runs",
         "",
-        "| case | H/L | H [cm] | û_b [cm/s] | Shields Ψ (laminar f_w) | regime | moving layer [d] | highest jump [d] | net transport [mm²] |",
+        "| case | H/L | H [cm] | û_b [cm/s] | Shields Ψ (laminar f_w) | regime | moving layer, largest / under the crest [d] | highest jump [d] | net transport [mm²] |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         lines.append(
             f"| {r['case']} | {r['steepness']} | {r['height_m'] * 100:.2f} | {r['near_bed_velocity_m_s'] * 100:.1f} | {r['shields_laminar']:.4f} | "
-            f"{r['regime']} | {r['moving_layer_d']:.1f} | {r['highest_jump_d']:.1f} | {r['net_transport'] * 1e6:.2f} |"
+            f"{r['regime']} | {r['moving_layer_d']:.1f} / {r['moving_layer_crest_d']:.1f} | {r['highest_jump_d']:.1f} | {r['net_transport'] * 1e6:.2f} |"
         )
     onset_text = (
         f"between H/L = {_fraction(below)} and {_fraction(onset)}" if math.isfinite(below) else f"at or below H/L = {_fraction(onset)}"

@@ -111,19 +111,21 @@ def trajectory_figure(path, runs: dict[str, object]):
     return Path(path)
 
 
-def profile_figure(path, runs: dict[str, object]):
-    """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7)."""
-    from wavebed.analysis.runs import velocity_profile
+def profile_figure(path, runs: dict[str, object], *, phase: float | None = None, period: float | None = None):
+    """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7): a time
+    average, or with ``phase`` and ``period`` a phase average over t/T = phase ± 1/16."""
+    from wavebed.analysis.runs import phase_snapshots, velocity_profile
 
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(4.8, 4.2), constrained_layout=True)
     for label, ds in runs.items():
-        z, u = velocity_profile(ds)
+        times = phase_snapshots(ds, phase, period) if phase is not None else None
+        z, u = velocity_profile(ds, times=times)
         axes.plot(u * 100, z, marker=".", label=label)
     axes.axvline(0, color="0.5", lw=0.5)
     axes.set_xlabel("mean horizontal grain velocity [cm/s]")
     axes.set_ylabel("height z/d [–]")
-    axes.set_title("grain velocity profile (time average)")
+    axes.set_title("grain velocity profile (" + (f"phase t/T = {phase:g}" if phase is not None else "time average") + ")")
     axes.grid(alpha=0.3)
     axes.legend(fontsize=8)
     figure.savefig(path, dpi=110)

@@ -30,8 +30,11 @@ def mobile(ds: xr.Dataset) -> xr.Dataset:
 
 
 def unwrapped_x(ds: xr.Dataset) -> np.ndarray:
-    """x (time, particle) with the periodic jumps removed, so displacements are continuous."""
+    """x (time, particle) with the periodic jumps removed, so displacements are continuous: from
+    the output's image counts, or (older files) by assuming less than L/2 per snapshot."""
     length = domain_length(ds)
+    if "image" in ds:
+        return ds.x.values + length * ds.image.values
     return np.unwrap(ds.x.values, axis=0, period=length)
 
 
@@ -60,9 +63,10 @@ def trajectory(ds: xr.Dataset, index: int | None = None) -> tuple[np.ndarray, np
     return ds.time.values, x - x[0], z - z[0]
 
 
-def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times: slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple[np.ndarray, np.ndarray]:
     """(z/d at bin centres, mean horizontal grain velocity [m/s]) of the mobile grains, binned in
-    z/d and averaged over the snapshots in ``times`` (default all but the first): Fig. 7."""
+    z/d and averaged over the snapshots ``times`` (a slice or indices; default all but the
+    first, a time average; ``phase_snapshots`` gives a phase average): Fig. 7."""
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
     sel = m.isel(time=times if times is not None else slice(1, None))
@@ -75,6 +79,14 @@ def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times: slice | None 
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
     return 0.5 * (edges[:-1] + edges[1:]), mean
+
+
+def phase_snapshots(ds: xr.Dataset, phase: float, period: float, width: float = 1 / 16) -> np.ndarray:
+    """Indices of the snapshots whose phase t/T lies within ±width of ``phase`` (mod 1), the
+    initial state excluded: for phase averages."""
+    t = ds.time.values
+    distance = np.abs(((t / period - phase) + 0.5) % 1.0 - 0.5)
+    return np.flatnonzero((distance <= width + 1e-9) & (t > 0))
 
 
 def transport(ds: xr.Dataset, section: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:

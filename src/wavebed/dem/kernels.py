@@ -210,6 +210,7 @@ def kick_drift(
     domain: Domain,
     dt: f64,
     rebuild: wp.array(dtype=wp.int32),
+    image: wp.array(dtype=wp.int32),
     per_thread: wp.int32,
 ):
     """One leapfrog step of the half-step velocities, v(t+Δt/2) = v(t−Δt/2) + Δt F(t)/m, and the
@@ -223,11 +224,14 @@ def kick_drift(
         omega[i] = omega[i] + dt * inverse_inertia[i] * torque[i]
         xi = x[i] + dt * vi
         if domain.periodic_x != 0:
-            # a grain moves far less than L per step, so one shift wraps it
+            # a grain moves far less than L per step, so one shift wraps it; the image count
+            # keeps its unwrapped x for transport and trajectories
             if xi[0] >= domain.length_x:
                 xi = vec3(xi[0] - domain.length_x, xi[1], xi[2])
+                image[i] = image[i] + 1
             elif xi[0] < f64(0.0):
                 xi = vec3(xi[0] + domain.length_x, xi[1], xi[2])
+                image[i] = image[i] - 1
         x[i] = xi
         moved = minimum_image(xi - x_reference[i], domain)
         if wp.dot(moved, moved) > half_skin * half_skin:

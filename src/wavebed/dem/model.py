@@ -191,6 +191,7 @@ class GranularModel:
         self.per_thread = 1 if d.is_cuda else CPU_GRAINS_PER_THREAD
         self.threads = -(-self.count // self.per_thread)
         self.x = wp.array(particles.position, dtype=vec3, device=d)
+        self.image = wp.zeros(self.count, dtype=wp.int32, device=d)  # periodic crossings of x = L
         # full-step velocities until the first force evaluation, half-step ones after it
         self.v = wp.array(particles.velocity * self.mobile[:, None], dtype=vec3, device=d)
         self.omega = wp.array(particles.angular_velocity * self.mobile[:, None], dtype=vec3, device=d)
@@ -343,7 +344,7 @@ class GranularModel:
                 self.x, self.v, self.omega, self.force, self.torque, self.inverse_mass,
                 self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt,
             ],
-            outputs=[self._rebuild_flag, self.per_thread],
+            outputs=[self._rebuild_flag, self.image, self.per_thread],
             device=d,
             record_cmd=True,
         )
@@ -521,7 +522,7 @@ class GranularModel:
 
     _STATE = (
         "x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history",
-        "external_force", "drag_coefficient", "fluid_velocity",
+        "external_force", "drag_coefficient", "fluid_velocity", "image",
     )
 
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -549,6 +550,10 @@ class GranularModel:
 
     def positions(self) -> np.ndarray:
         return self.x.numpy().copy()
+
+    def images(self) -> np.ndarray:
+        """How many times each grain has crossed x = L (negative: x = 0): x + image L is unwrapped."""
+        return self.image.numpy().copy()
 
     def velocities(self) -> np.ndarray:
         """Full-step grain velocities [m/s]."""

@@ -393,6 +393,9 @@ class CoupledModel:
     def positions(self):
         return self.granular.positions()
 
+    def images(self):
+        return self.granular.images()
+
     def velocities(self):
         return self.granular.velocities()
 

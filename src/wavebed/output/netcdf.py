@@ -61,6 +61,8 @@ class NetCDFParticleWriter:
         fixed.flag_values = np.array([0, 1], dtype="i1")
         fixed.flag_meanings = "mobile fixed"
         fixed[:] = (~model.mobile).astype("i1")
+        image = ds.createVariable("image", "i4", ("time", "particle"), zlib=True, complevel=1, chunksizes=(1, model.count))
+        image.long_name = "periodic image: crossings of x = L minus crossings of x = 0 (unwrapped x = x + image L)"
         for field in PARTICLE_FIELDS:
             for axis, name in zip("xyz", field.components):
                 var = ds.createVariable(name, "f8", ("time", "particle"), zlib=True, complevel=1, chunksizes=(1, model.count))
@@ -93,7 +95,7 @@ class NetCDFParticleWriter:
         self._create(model)
         if coupled:
             self._create_fluid(model)
-        for ds, old, names in ((self._dataset, kept, [n for f in PARTICLE_FIELDS for n in f.components]),
+        for ds, old, names in ((self._dataset, kept, [n for f in PARTICLE_FIELDS for n in f.components] + ["image"]),
                                (self._fluid_dataset, kept_fluid, list(FLUID_FIELDS))):
             if ds is None or old is None or not old.sizes["time"]:
                 continue
@@ -112,6 +114,7 @@ class NetCDFParticleWriter:
             values = snapshot[field.name]
             for axis, name in enumerate(field.components):
                 ds[name][index, :] = values[:, axis]
+        ds["image"][index, :] = model.images()
         ds.sync()
         if self._fluid_dataset is not None:
             fds = self._fluid_dataset

@@ -1,0 +1,49 @@
+"""Regression: the quick reproduction of the paper runs end to end and keeps its key numbers.
+
+The pinned values were measured on this project's machine (wavebed 0.1, Warp 1.19, CPU); the
+tolerances allow for the chaotic grain dynamics on another CPU or library version."""
+
+import csv
+import json
+
+import pytest
+
+from wavebed.cli import main
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "oda1995"
+    assert main(["reproduce", "oda1995", "-o", str(out), "--quick"]) == 0
+    return out
+
+
+def rows(out):
+    with open(out / "summary.csv") as handle:
+        return {(r["case"], r["steepness"]): r for r in csv.DictReader(handle)}
+
+
+def test_report_has_every_figure_table_and_finding(quick):
+    report = (quick / "report.md").read_text()
+    for figure in ("fig3_drag", "fig4_snapshots", "fig5_steepness", "fig6_trajectories", "fig7_profiles"):
+        assert f"figures/{figure}.png" in report
+        assert (quick / "figures" / f"{figure}.png").stat().st_size > 5000
+    assert "1/42.6" in report and "≈ 1/60" in report
+    findings = json.loads((quick / "findings.json").read_text())["findings"]
+    assert len(findings) == 5 and all(("reproduced" in f) for f in findings)
+
+
+def test_shields_numbers_are_the_formulas(quick):
+    r = rows(quick)
+    assert float(r[("oda1995-a", "1/60")]["shields_laminar"]) == pytest.approx(0.0175, abs=2e-4)
+    assert len(r) == 8
+
+
+def test_motion_grows_with_steepness(quick):
+    r = rows(quick)
+    gentle, steep = r[("oda1995-a", "1/100")], r[("oda1995-a", "3/50")]
+    assert gentle["regime"] in ("no motion", "initial motion")  # measured: initial motion
+    assert steep["regime"] in ("bedload", "sheet flow", "suspension")  # measured: sheet flow
+    assert float(steep["moving_layer_d"]) >= float(gentle["moving_layer_d"]) + 3.0  # measured 6.0 vs 0.0
+    assert float(r[("oda1995-b", "5/100")]["moving_layer_d"]) >= 4.0  # measured 8.0
+    assert float(r[("oda1995-b", "5/100")]["highest_jump_d"]) > float(r[("oda1995-b", "1/100")]["highest_jump_d"])

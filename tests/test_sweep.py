@@ -1,0 +1,33 @@
+"""Sweeps: one bed, every combination, a combined table; keys that would change the bed refused."""
+
+import pytest
+import xarray as xr
+
+from conftest import small_case
+from wavebed.errors import CaseFileError
+from wavebed.sweep import parse_sets, run_sweep, variants
+
+
+def test_sets_are_parsed_and_combined():
+    sets = parse_sets(["waves.steepness=1/100,1/60", "coupling.fluid_every=1,10"])
+    assert sets == {"waves.steepness": ["1/100", "1/60"], "coupling.fluid_every": ["1", "10"]}
+    from wavebed.config import Case
+
+    runs = variants(Case(), sets)
+    assert len(runs) == 4 and runs[0].name == "steepness=1-100_fluid_every=1"
+    assert runs[3].case.waves.steepness == pytest.approx(1 / 60) and runs[3].case.coupling.fluid_every == 10
+
+
+def test_a_key_that_changes_the_bed_is_refused():
+    with pytest.raises(CaseFileError, match=r"\[grains\] shapes the bed"):
+        parse_sets(["grains.count=10,20"])
+
+
+def test_a_sweep_runs_on_a_local_dask_cluster_and_writes_its_table(tmp_path):
+    case = small_case(tmp_path, time={"end_time": 0.01}, output={"formats": ["netcdf"]})
+    rows = run_sweep(case, parse_sets(["waves.steepness=1/100,1/20"]), tmp_path / "sweep", workers=2)
+    assert [r["run"] for r in rows] == ["steepness=1-100", "steepness=1-20"]
+    assert (tmp_path / "sweep" / "steepness=1-20" / "particles.nc").exists()
+    table = xr.open_dataset(tmp_path / "sweep" / "summary.nc")
+    assert list(table.run.values) == ["steepness=1-100", "steepness=1-20"] and "regime" in table
+    assert (tmp_path / "sweep" / "summary.csv").read_text().startswith("run,waves.steepness,")
