@@ -72,3 +72,15 @@ def test_threshold_prints_equation_1_and_the_shields_numbers(tmp_path, capsys):
     assert main(["threshold", str(case)]) == 0
     assert "L = 1.3890 m" in capsys.readouterr().out
     assert main(["threshold"]) == EXIT_INPUT
+
+
+def test_analyze_prints_the_regime_and_draws_figures(tmp_path, capsys):
+    case = write_small_case(tmp_path)
+    assert main(["bed", str(case), "-q"]) == 0
+    out = tmp_path / "out"
+    assert main(["run", str(case), "-o", str(out), "-q"]) == 0
+    assert main(["analyze", str(out), "--animation"]) == 0
+    text = capsys.readouterr().out
+    assert "regime: " in text and "moving_layer_d: " in text
+    for name in ("snapshots.png", "trajectory.png", "profile.png", "animation.gif"):
+        assert (out / "figures" / name).stat().st_size > 1000
