@@ -150,23 +150,29 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     equation_1 = thresholds.critical_steepness("initial", 0.05, 2.0, 2e-3)
     findings = []
 
-    def finding(claim: str, holds: bool, detail: str):
-        findings.append(f"- **{claim}** — {'reproduced' if holds else 'not reproduced'}: {detail}")
+    def finding(claim: str, holds: bool, detail: str, why: str = ""):
+        text = f"- **{claim}** — {'reproduced' if holds else 'not reproduced'}: {detail}"
+        findings.append(text + (f" Why, most likely: {why}" if why and not holds else ""))
 
     r = regime("oda1995-a", "1/100")
     finding("No motion at H/L = 1/100 (case A).", r["regime"] == "no motion",
-            f"regime '{r['regime']}', {r['surface_moved_fraction']:.0%} of the top-layer grains moved 0.5 d.")
+            f"regime '{r['regime']}', {r['surface_moved_fraction']:.0%} of the top-layer grains moved 0.5 d.",
+            "the imposed free-stream velocity reaches the exposed top grains without a boundary layer, which the "
+            "paper itself gives as the reason its threshold is low; a loosely perched grain on a small bed moves first.")
     r = regime("oda1995-a", "1/60")
     finding("Only surface grains move at 1/60 (initial motion).", r["regime"] == "initial motion",
-            f"regime '{r['regime']}', moving layer {r['moving_layer_d']:.1f} d, {r['surface_moved_fraction']:.0%} of the top layer moved.")
+            f"regime '{r['regime']}', moving layer {r['moving_layer_d']:.1f} d, {r['surface_moved_fraction']:.0%} of the top layer moved.",
+            "the onset lies on the other side of 1/60 here (see the onset above); the regime criteria are stated in the table note.")
     r = regime("oda1995-a", "1/20")
     finding("Grains saltate at 1/20.", r["highest_jump_d"] > 1.0 and r["regime"] in ("bedload", "sheet flow", "suspension"),
-            f"regime '{r['regime']}', the highest grain rose {r['highest_jump_d']:.1f} d above the initial surface.")
+            f"regime '{r['regime']}', the highest grain rose {r['highest_jump_d']:.1f} d above the initial surface.",
+            "too short a run or domain for grains to be lifted (the quick variant).")
     b5 = data[run_name("oda1995-b", "5/100")]
     z, u = velocity_profile(b5, times=phase_snapshots(b5, 0.0, period_b))
     shape = s_shaped(z, u)
     finding("S-shaped velocity profile at 5/100 (case B).", shape,
-            ("two or more" if shape else "fewer than two") + " inflection points in the profile under the crest (Fig. 7).")
+            ("two or more" if shape else "fewer than two") + " inflection points in the profile under the crest (Fig. 7).",
+            "the profile is binned in 0.5 d over a few snapshots; noise or a uniform sheet can hide the inflections.")
     for r in rows:
         ds = data[r["run"]]
         period = period_a if r["case"] == "oda1995-a" else period_b
@@ -174,7 +180,8 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     layers = [r["moving_layer_crest_d"] for r in by_case["oda1995-b"]]
     finding("A moving layer 3–5 d thick (case B).", any(3.0 <= x <= 5.0 for x in layers),
             f"under the crest the moving layer is {', '.join(f'{x:.1f} d' for x in layers)} at H/L = "
-            f"{', '.join(r['steepness'] for r in by_case['oda1995-b'])}.")
+            f"{', '.join(r['steepness'] for r in by_case['oda1995-b'])}.",
+            "the layer counts 0.5 d bins where most grains move faster than 1 cm/s; the paper read it off its profiles.")
 
     lines = [
         "# Reproduction of Oda, Shigematsu & Wada: bottom sediment moved by waves",
