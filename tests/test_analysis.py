@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from wavebed.analysis.runs import moving_layer_thickness, summarize, trajectory, transport, unwrapped_x, velocity_profile
+from wavebed.analysis.runs import REGIMES, moving_layer_thickness, summarize, trajectory, transport, unwrapped_x, velocity_profile
 
 D, L = 2e-3, 0.04
 
@@ -75,3 +75,4 @@ def test_regime_labels_follow_their_stated_criteria():
     summary = summarize(jumped)
     assert summary.surface_moved_fraction == pytest.approx(1.0)
     assert summary.highest_jump_d > 3
+    assert summary.regime in REGIMES[1:]

@@ -7,10 +7,8 @@ Lengths are returned in metres unless the name says ``_d`` (in grain diameters).
 
 from __future__ import annotations
 
-import json
 import tomllib
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -127,6 +125,7 @@ def moving_layer_thickness(ds: xr.Dataset, *, speed: float = MOVING_SPEED, bin_d
 
 
 REGIMES = ("no motion", "initial motion", "bedload", "sheet flow", "suspension")
+"""The labels :func:`summarize` gives, from the least to the most motion."""
 
 
 @dataclass
@@ -181,9 +180,3 @@ def summarize(ds: xr.Dataset) -> RunSummary:
 
 def summary_dict(ds: xr.Dataset) -> dict:
     return asdict(summarize(ds))
-
-
-def write_summary(path: Path, ds: xr.Dataset) -> dict:
-    summary = summary_dict(ds)
-    Path(path).write_text(json.dumps(summary, indent=2))
-    return summary
