@@ -165,3 +165,10 @@ def test_a_grain_leaving_the_top_of_the_domain_stops_the_run():
     with pytest.raises(InstabilityError, match="grain 0 at z = 0.011 m has left the domain") as error:
         model.check_health(1e-5, 2e-3, 200, 0.25)
     assert error.value.quantity == "position"
+
+
+def test_an_unknown_or_missing_device_is_a_clear_error():
+    from wavebed.dem.model import resolve_device
+
+    with pytest.raises(InitialStateError, match=r"device 'tpu' is not available here .* available: cpu"):
+        resolve_device("tpu")

@@ -116,6 +116,15 @@ class Box:
     height: float = math.inf  # a grain above it has left the domain
 
 
+def resolve_device(name: str):
+    """The Warp device called ``name`` ("cpu", "cuda", "cuda:1"), or an error listing those there are."""
+    try:
+        return wp.get_device(name)
+    except (RuntimeError, ValueError) as error:
+        available = ", ".join(str(d) for d in wp.get_devices())
+        raise InitialStateError(f"device {name!r} is not available here ({error}); available: {available}") from None
+
+
 _FORCE_KERNELS: dict[tuple[str, str, str], object] = {}
 
 
@@ -165,7 +174,7 @@ class GranularModel:
             contact.tangential,
         ):
             raise ValueError("grain–grain and grain–wall contacts must use the same sub-models")
-        self.device = wp.get_device(device)
+        self.device = resolve_device(device)
         self.contact = contact
         self.wall_contact = wall_contact
         self.box = box

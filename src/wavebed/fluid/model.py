@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.dem.model import CPU_GRAINS_PER_THREAD
+from wavebed.dem.model import CPU_GRAINS_PER_THREAD, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import kernels
 from wavebed.physics import waves
@@ -92,7 +92,7 @@ class FluidModel:
             raise ValueError("a wave is needed for the wave-theory top boundary")
         self.settings = settings
         self.wave = wave
-        self.device = wp.get_device(device)
+        self.device = resolve_device(device)
         self.scheme = porosity_schemes[settings.porosity]
         drag_laws[settings.drag]  # unknown names fail here, listing the known ones
         nx = max(1, int(round(settings.length_x / (settings.cell_size_x or settings.cell_size))))
