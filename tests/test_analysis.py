@@ -76,3 +76,13 @@ def test_regime_labels_follow_their_stated_criteria():
     assert summary.surface_moved_fraction == pytest.approx(1.0)
     assert summary.highest_jump_d > 3
     assert summary.regime in REGIMES[1:]
+
+
+def test_trajectory_roughness_is_zero_for_a_straight_path_and_grows_with_zigzags():
+    from wavebed.analysis.runs import trajectory_roughness
+
+    t = np.arange(10)
+    straight = synthetic((0.01 + 1e-3 * t)[:, None], (0.01 + 0.5e-3 * t)[:, None])
+    assert trajectory_roughness(straight, 0) == pytest.approx(0.0, abs=1e-12)
+    zigzag = synthetic((0.01 + 1e-3 * t)[:, None], (0.01 + 1e-3 * (t % 2))[:, None])
+    assert trajectory_roughness(zigzag, 0) == pytest.approx(math.pi / 2, rel=1e-9)

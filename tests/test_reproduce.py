@@ -30,7 +30,7 @@ def test_report_has_every_figure_table_and_finding(quick):
         assert (quick / "figures" / f"{figure}.png").stat().st_size > 5000
     assert "1/42.6" in report and "≈ 1/60" in report
     findings = json.loads((quick / "findings.json").read_text())["findings"]
-    assert len(findings) == 5 and all(("reproduced" in f) for f in findings)
+    assert len(findings) == 6 and all(("reproduced" in f) for f in findings)
 
 
 def test_shields_numbers_are_the_formulas(quick):

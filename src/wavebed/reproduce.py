@@ -120,7 +120,7 @@ def _fraction(x: float) -> str:
 
 def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     from wavebed.analysis import figures
-    from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots, velocity_profile
+    from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots, trajectory_roughness, velocity_profile
     from wavebed.output.netcdf import open_particles
 
     figures_dir = output / "figures"
@@ -167,6 +167,12 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     finding("Grains saltate at 1/20.", r["highest_jump_d"] > 1.0 and r["regime"] in ("bedload", "sheet flow", "suspension"),
             f"regime '{r['regime']}', the highest grain rose {r['highest_jump_d']:.1f} d above the initial surface.",
             "too short a run or domain for grains to be lifted (the quick variant).")
+    rough = [(r["steepness"], trajectory_roughness(data[r["run"]])) for r in a]
+    rough = [(name, value) for name, value in rough if np.isfinite(value)]
+    smoother = len(rough) >= 2 and rough[-1][1] < rough[0][1]
+    finding("Smoother trajectories at larger H/L (Fig. 6).", smoother,
+            "mean turning angle of the surface grain's path " + ", ".join(f"{v:.2f} rad at {n}" for n, v in rough) + ".",
+            "with a snapshot every T/16 the path is coarse; the orbital turn itself dominates the angle.")
     b5 = data[run_name("oda1995-b", "5/100")]
     z, u = velocity_profile(b5, times=phase_snapshots(b5, 0.0, period_b))
     shape = s_shaped(z, u)

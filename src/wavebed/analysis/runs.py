@@ -61,6 +61,21 @@ def trajectory(ds: xr.Dataset, index: int | None = None) -> tuple[np.ndarray, np
     return ds.time.values, x - x[0], z - z[0]
 
 
+def trajectory_roughness(ds: xr.Dataset, index: int | None = None, *, minimum_step_d: float = 0.05) -> float:
+    """Mean absolute turning angle [rad] between successive displacements of a grain's trajectory
+    (those longer than ``minimum_step_d`` d): 0 for a straight path, larger for a path broken by
+    collisions (the smoothness the paper reads off its Fig. 6). NaN if the grain hardly moves."""
+    t, ex, ez = trajectory(ds, index)
+    d = float(np.median(ds.diameter.values))
+    steps = np.stack([np.diff(ex), np.diff(ez)], axis=1)
+    steps = steps[np.hypot(steps[:, 0], steps[:, 1]) > minimum_step_d * d]
+    if len(steps) < 3:
+        return float("nan")
+    angles = np.arctan2(steps[:, 1], steps[:, 0])
+    turning = np.angle(np.exp(1j * np.diff(angles)))
+    return float(np.mean(np.abs(turning)))
+
+
 def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple[np.ndarray, np.ndarray]:
     """(z/d at bin centres, mean horizontal grain velocity [m/s]) of the mobile grains, binned in
     z/d and averaged over the snapshots ``times`` (a slice or indices; default all but the
