@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from wavebed.config import case_from_dict
-from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet
 
 DIAMETER = 2.0e-3
 DENSITY = 2650.0

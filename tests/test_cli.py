@@ -2,7 +2,6 @@
 
 import tomllib
 
-import pytest
 import tomli_w
 
 from wavebed.cli import EXIT_INPUT, main

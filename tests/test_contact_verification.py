@@ -7,7 +7,6 @@ Expected values: e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m
 
 import dataclasses
 import itertools
-import math
 
 import numpy as np
 import pytest

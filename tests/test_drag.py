@@ -1,7 +1,5 @@
 """Drag laws against independent transcriptions of their published formulas, and their limits."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -60,7 +58,7 @@ def test_every_law_tends_to_single_sphere_drag(name):
     assert np.allclose(cd, single, rtol=1e-4)  # Beetstra's 1.5√φ term is 5e-5 at φ = 1e-9
 
 
-def test_oda1995_gives_ergun_in_a_packed_bed_and_fig3_rises_with_solids():
+def test_fig3_coefficient_rises_with_the_solid_fraction():
     eps = np.array([0.1, 0.3, 0.5, 0.75])
     cd = equivalent_morison_coefficient("oda1995", 10.0, eps, D, RHO, MU)
     assert np.all(np.diff(cd) < 0)  # Fig. 3: the denser the bed, the larger C_D*

@@ -41,7 +41,6 @@ def test_shoaling_coefficient_matches_the_tabulated_value():
 
 def test_kinematics_satisfy_continuity_and_linear_momentum():
     H, h, T = 0.02, 0.5, 4.0
-    k, omega = waves.wavenumber(h, T), 2 * math.pi / T
     x, z, t, e = 0.3, 0.2, 0.7, 1e-6
     u = lambda x, z, t: waves.orbital_velocity(x, z, t, H, h, T)
     p = lambda x, z, t: waves.dynamic_pressure(x, z, t, H, h, T)
@@ -68,7 +67,9 @@ def test_the_kernels_wave_is_the_modules_wave():
         out[2] = wave_pressure(w, x, z)
 
     for x, z, t in [(0.03, 0.015, 0.2), (0.17, 0.05, 1.3)]:
-        wp.launch(sample, dim=1, inputs=[wave.struct(t), x, z], outputs=[out])
+        shape = wave.struct()
+        shape.time = t
+        wp.launch(sample, dim=1, inputs=[shape, x, z], outputs=[out])
         u, w = waves.orbital_velocity(x, z - bed, t, H, h, T)
         p = waves.dynamic_pressure(x, z - bed, t, H, h, T)
         assert np.allclose(out.numpy(), [u, w, p], rtol=1e-12)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -57,7 +59,7 @@ def cmd_check(args) -> int:
     from wavebed.presets import describe_waves
 
     case = _load(args)
-    c, m = case.contact, case.grains.density * 3.141592653589793 * case.grains.diameter**3 / 6
+    c, m = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6
     for label, mass in (("grain-grain", effective_mass(m, m)), ("grain-wall", effective_mass(m))):
         t_c = contact_duration(c.normal_stiffness, c.normal_damping, mass)
         e = restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
@@ -167,7 +169,7 @@ def cmd_reproduce(args) -> int:
         return EXIT_INPUT
     settings = Settings.quick() if args.quick else Settings()
     if args.fluid_every:
-        settings = Settings(settings.length, settings.periods, args.fluid_every, settings.snapshots_per_period)
+        settings = dataclasses.replace(settings, fluid_every=args.fluid_every)
     report = reproduce(Path(args.output), settings=settings, scheduler=args.scheduler, workers=args.workers)
     print(f"report: {report}")
     return 0

@@ -73,7 +73,6 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
             make_bed(base, bed)
         for steepness in STEEPNESS[preset]:
             case = set_value(base, "waves.steepness", steepness)
-            case.bed.file = str(bed)
             jobs.append((case, bed, output / run_name(preset, steepness)))
             labels.append((preset, steepness, case))
     summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
@@ -217,7 +216,7 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
         "",
         f"- Simulated: motion starts {onset_text}.",
         f"- Equation (1), table 1, initial motion: H/L = 1/{1 / equation_1:.1f} (MODEL.md §8: the formula's own value).",
-        f"- The paper: ≈ 1/60, read off its Fig. 1, with Ψ = 0.017 there — below the usual 0.04, which the paper explains by the "
+        "- The paper: ≈ 1/60, read off its Fig. 1, with Ψ = 0.017 there — below the usual 0.04, which the paper explains by the "
         "imposed free-stream velocity reaching the grains without a boundary layer.",
         f"- Shields number at 1/60 here: {regime('oda1995-a', '1/60')['shields_laminar']:.4f} (laminar f_w, the paper's convention); "
         f"Soulsby–Whitehouse critical value: {thresholds.soulsby_whitehouse_critical_shields(2e-3, 2.65):.3f} (½ f_w convention).",

@@ -91,13 +91,10 @@ def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler
     output.mkdir(parents=True, exist_ok=True)
     bed_path = output / "bed.nc"
     if not bed_path.exists():
-        shared = case.model_copy(deep=True)
-        shared.bed.file = str(bed_path)
-        source = case.bed_path() if case.source is not None else None
-        if source is not None and source.exists():
-            shutil.copyfile(source, bed_path)
+        if case.bed_path().exists():
+            shutil.copyfile(case.bed_path(), bed_path)  # the case's own bed, checked in each run
         else:
-            make_bed(shared, bed_path)
+            make_bed(case, bed_path)
     runs = variants(case, sets)
     summaries = run_jobs([(v.case, bed_path, output / v.name) for v in runs], scheduler=scheduler, workers=workers)
     rows = []

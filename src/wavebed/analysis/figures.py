@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wavebed.physics.drag import equivalent_morison_coefficient, schiller_naumann_cd_numpy
+from wavebed.physics.drag import equivalent_morison_coefficient
 
 
 def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.3, 0.5, 0.75),
@@ -22,7 +22,9 @@ def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.
     figure, axes = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
     for eps in porosities:
         axes.loglog(reynolds, equivalent_morison_coefficient(law, reynolds, eps, diameter, density, viscosity), label=f"ε = {eps:g}")
-    axes.loglog(reynolds, schiller_naumann_cd_numpy(reynolds), "k:", label="single sphere $C_D$")
+    # the law's own single-sphere limit, ε → 1
+    single = equivalent_morison_coefficient(law, reynolds, 1.0 - 1e-9, diameter, density, viscosity)
+    axes.loglog(reynolds, single, "k:", label="single sphere $C_D$")
     axes.set_xlabel("particle Reynolds number Re = ε ρ |Δu| d / μ [–]")
     axes.set_ylabel("equivalent drag coefficient $C_D^*$ [–]")
     axes.set_title(f"drag law '{law}' (d = {diameter * 1e3:g} mm)")
@@ -42,7 +44,7 @@ def _pyplot():
     return plt
 
 
-def _snapshot_axes(axes, ds, time_index: int, d: float, title: str, scale: float = 0.5):
+def _snapshot_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
     """Grains as discs (fixed ones grey) with velocity arrows, in cm."""
     from matplotlib.collections import EllipseCollection
 
@@ -69,12 +71,11 @@ def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = 
     """Grain positions with velocity vectors at the given times [s] (the paper's Figs. 4 and 5).
     Arrows: 1 cm of arrow per 0.5 m/s."""
     plt = _pyplot()
-    d = float(np.median(ds.diameter.values))
     figure, axes = plt.subplots(len(times), 1, figsize=(7.5, 1.7 * len(times) + 0.5), constrained_layout=True, squeeze=False)
     for ax, t in zip(axes[:, 0], times):
         index = int(np.argmin(np.abs(ds.time.values - t)))
         label = f"t = {ds.time.values[index]:.3f} s" + (f" = {ds.time.values[index] / period:.2f} T" if period else "")
-        _snapshot_axes(ax, ds, index, d, f"{title}  {label}".strip())
+        _snapshot_axes(ax, ds, index, f"{title}  {label}".strip())
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return Path(path)
@@ -86,7 +87,7 @@ def runs_snapshot_figure(path, runs: dict[str, object], phase: float, period: fl
     figure, axes = plt.subplots(len(runs), 1, figsize=(7.5, 1.7 * len(runs) + 0.5), constrained_layout=True, squeeze=False)
     for ax, (label, ds) in zip(axes[:, 0], runs.items()):
         index = int(np.argmin(np.abs(ds.time.values - phase * period)))
-        _snapshot_axes(ax, ds, index, float(np.median(ds.diameter.values)), f"{label}, t = {ds.time.values[index] / period:.2f} T")
+        _snapshot_axes(ax, ds, index, f"{label}, t = {ds.time.values[index] / period:.2f} T")
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return Path(path)
@@ -138,12 +139,11 @@ def animation(path, ds, *, fps: int = 10, title: str = ""):
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    d = float(np.median(ds.diameter.values))
     figure, axes = plt.subplots(figsize=(7.5, 2.4), constrained_layout=True)
 
     def draw(index):
         axes.clear()
-        _snapshot_axes(axes, ds, index, d, f"{title}  t = {ds.time.values[index]:.3f} s".strip())
+        _snapshot_axes(axes, ds, index, f"{title}  t = {ds.time.values[index]:.3f} s".strip())
 
     movie = FuncAnimation(figure, draw, frames=ds.sizes["time"])
     movie.save(path, writer=PillowWriter(fps=fps))

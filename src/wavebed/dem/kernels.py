@@ -159,7 +159,7 @@ def make_force_kernel(contact_law):
                     n = dx * (f64(1.0) / distance)
                     # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
                     v_rel = vi - v[j] + wp.cross(ri * wi + rj * omega[j], n)
-                    f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
+                    f, xi_new = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
                     history[slot] = xi_new
                     fi += f
                     # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
@@ -178,7 +178,7 @@ def make_force_kernel(contact_law):
                     if delta > f64(0.0):
                         n = -wall_normal[w]
                         v_rel = vi + wp.cross(wi, ri * n)
-                        f, xi_new, fn = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
+                        f, xi_new = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
                         wall_history[slot] = xi_new
                         fi += f
                         ti += wp.cross(ri * n, f)

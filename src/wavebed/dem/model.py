@@ -488,7 +488,7 @@ class GranularModel:
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy of the mobile grains [J]."""
-        v, w = self.velocities(), self.angular_velocities()
+        v, w = (array.numpy() for array in self._full_step_velocities())
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
         m = self.mobile
         return float(

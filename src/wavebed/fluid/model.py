@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.dem.model import CPU_GRAINS_PER_THREAD, resolve_device
+from wavebed.dem.model import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import kernels
 from wavebed.physics import waves
@@ -47,15 +47,15 @@ class LinearWave:
     def wavenumber(self) -> float:
         return waves.wavenumber(self.depth, self.period, self.gravity)
 
-    def struct(self, time: float) -> kernels.Wave:
+    def struct(self) -> kernels.Wave:
+        """The wave's constants for the kernels (its time is read from the fluid's clock)."""
         k = self.wavenumber
         wave = kernels.Wave()
         wave.k = k
         wave.omega = 2.0 * math.pi / self.period
-        wave.velocity_amplitude = math.pi * self.height / (self.period * math.sinh(k * self.depth))
+        wave.velocity_amplitude = waves.near_bed_velocity_amplitude(self.height, self.depth, self.period, self.gravity)
         wave.pressure_amplitude = self.density * self.gravity * 0.5 * self.height / math.cosh(k * self.depth)
         wave.bed_level = self.bed_level
-        wave.time = time
         return wave
 
 
@@ -141,7 +141,7 @@ class FluidModel:
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
         # the wave's constants; its time comes from the clock
-        self.wave_shape = wave.struct(0.0) if wave is not None else kernels.Wave()
+        self.wave_shape = wave.struct() if wave is not None else kernels.Wave()
         self._porosity_kernel = _porosity_kernel(settings.porosity)
         self._launches: dict[str, object] = {}
         self._recorded_dt: float | None = None
@@ -153,10 +153,10 @@ class FluidModel:
         else:
             self.clock.assign(np.array([time]))
 
-    def attach(self, x, v, radius, fixed) -> None:
-        """The grain arrays the porosity is made from (those of a GranularModel)."""
+    def attach(self, x, v, radius, fixed, per_thread: int) -> None:
+        """The grain arrays the porosity is made from, and their launch shape (a GranularModel's)."""
         self._grains = (x, v, radius, fixed)
-        self._per_thread = 1 if self.device.is_cuda else CPU_GRAINS_PER_THREAD
+        self._per_thread = per_thread
         self._reach = self.scheme.reach(float(radius.numpy().max()) if radius.shape[0] else 0.0, self.settings.smoothing_width)
         self._record_porosity()
 
@@ -222,9 +222,6 @@ class FluidModel:
         volume = self.grid.dx * self.grid.dz * self.grid.slab
         fx = np.sum(self.source_u.numpy() - self.drag_u.numpy() * self.u.numpy())
         fz = np.sum(self.source_w.numpy() - self.drag_w.numpy() * self.w.numpy())
-        if self.grid.periodic:
-            # face nx repeats face 0 and holds no deposit of its own
-            fx -= (self.source_u.numpy() - self.drag_u.numpy() * self.u.numpy()).reshape(self.nz, self.nx + 1)[:, -1].sum()
         return volume * np.array([fx, 0.0, fz])
 
     # --- checks ---------------------------------------------------------------------------------
@@ -232,7 +229,7 @@ class FluidModel:
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
         """Stop on NaN, an unconverged pressure solve, or a broken CFL or diffusion limit."""
         sweeps, change, worst = self.status.numpy()
-        u, w, p, eps = self.u.numpy(), self.w.numpy(), self.p.numpy(), self.eps.numpy()
+        u, w, p = self.u.numpy(), self.w.numpy(), self.p.numpy()
         g = self.grid
         for name, values, shape in (("u", u, (self.nz, self.nx + 1)), ("w", w, (self.nz + 1, self.nx)), ("p", p, (self.nz, self.nx))):
             bad = ~np.isfinite(values)
@@ -323,19 +320,21 @@ class CoupledModel:
         self.iteration = 0  # grain steps taken; the time is iteration × dt, as in the Simulation
         self.dt = 0.0
         self._exchange_kernel = exchange_kernel(fluid.settings.drag)
-        self.count = granular.count
-        self.mobile = granular.mobile
-        self.diameter = granular.diameter
-        self.box = granular.box
         self._started = False
 
     @property
     def time(self) -> float:
         return self.iteration * self.dt
 
+    # what output writers read of a model, from the grains
+    count = property(lambda self: self.granular.count)
+    mobile = property(lambda self: self.granular.mobile)
+    diameter = property(lambda self: self.granular.diameter)
+    box = property(lambda self: self.granular.box)
+
     def _record(self) -> None:
         f, g = self.fluid, self.granular
-        f.attach(g.x, g.v, g.radius, g.fixed)
+        f.attach(g.x, g.v, g.radius, g.fixed, g.per_thread)
         self._exchange_launch = wp.launch(
             self._exchange_kernel, dim=-(-g.count // g.per_thread),
             inputs=[g.x, g.v, g.radius, f.u, f.w, f.p, f.eps, f.grid, f.wave_shape, f.clock,
@@ -353,7 +352,6 @@ class CoupledModel:
         self.dt = dt
         if not self._started:
             self._record()
-            self.fluid.set_time(self.time)
             self.fluid.update_porosity(keep_old=False)
             self._exchange()
             self._started = True
@@ -365,11 +363,13 @@ class CoupledModel:
         g, f = self.granular, self.fluid
         self.dt = dt
         fluid_dt = self.fluid_every * dt
-        for _ in range(steps):
-            g.step(dt, 1)
-            self.iteration += 1
+        while steps > 0:
+            # the grain steps up to the next fluid step go in one call
+            chunk = min(steps, self.fluid_every - self.iteration % self.fluid_every)
+            g.step(dt, chunk)
+            self.iteration += chunk
+            steps -= chunk
             if self.iteration % self.fluid_every == 0:
-                f.set_time(self.time)
                 f.update_porosity()
                 f.step(fluid_dt, self.time)
                 self._exchange()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from wavebed.output import output_writers
-from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
+from wavebed.output.fields import particle_snapshot
 
 _VTK_TYPES = {np.dtype("float64"): "Float64", np.dtype("int32"): "Int32", np.dtype("int64"): "Int64", np.dtype("uint8"): "UInt8"}
 

@@ -160,7 +160,7 @@ tangential_models.register("frictionless")(SubModel(tangential_frictionless, "F_
 def make_contact_law(normal: str, damping: str, tangential: str):
     """Compose three registered sub-models into one contact ``wp.func``.
 
-    ``contact(delta, n, v, xi, p, dt) -> (force on i, new ξ, normal force magnitude)``.
+    ``contact(delta, n, v, xi, p, dt) -> (force on i, new ξ)``.
     """
     normal_fn = normal_models[normal].function
     damping_fn = damping_models[damping].function
@@ -169,12 +169,12 @@ def make_contact_law(normal: str, damping: str, tangential: str):
     @wp.func
     def contact(
         delta: f64, n: vec3, v: vec3, xi: vec3, p: ContactParameters, dt: f64
-    ) -> tuple[vec3, vec3, f64]:
+    ) -> tuple[vec3, vec3]:
         closing_speed = wp.dot(v, n)
         normal_force = wp.static(damping_fn)(wp.static(normal_fn)(delta, p), closing_speed, p)
         v_t = v - closing_speed * n
         tangential_force, xi_new = wp.static(tangential_fn)(xi, v_t, n, normal_force, p, dt)
-        return -normal_force * n + tangential_force, xi_new, normal_force
+        return -normal_force * n + tangential_force, xi_new
 
     return contact
 

@@ -169,8 +169,3 @@ def terminal_velocity(diameter: float, grain_density: float, density: float, vis
         lo, hi = (mid, hi) if excess(mid) < 0 else (lo, mid)
     return 0.5 * (lo + hi)
 
-
-def schiller_naumann_cd_numpy(reynolds, cap: float = 0.43):
-    """The single-sphere C_D of :func:`schiller_naumann_cd` on NumPy arrays."""
-    reynolds = np.asarray(reynolds, np.float64)
-    return np.where(reynolds > 1000.0, cap, 24.0 / reynolds * (1.0 + 0.15 * reynolds**0.687))
