@@ -345,13 +345,14 @@ class CoupledModel:
         )
 
     def _exchange(self) -> None:
-        self.fluid.set_time(self.time)
+        """Sample the fluid at every grain (at the time the fluid's clock holds)."""
         self._exchange_launch.launch()
 
     def compute_forces(self, dt: float) -> None:
         self.dt = dt
         if not self._started:
             self._record()
+            self.fluid.set_time(self.time)
             self.fluid.update_porosity(keep_old=False)
             self._exchange()
             self._started = True
