@@ -32,7 +32,7 @@ def main(argv=None):
     contacts = len(model.contacts()[0])
     print(f"{int(model.mobile.sum())} grains settled in {result.time:.3f} s (simulated)")
     print(f"bed surface at z = {surface / d:.2f} d, solid area fraction {phi:.3f}, {contacts} sliding-spring contacts")
-    print(f"largest overlap {model.overlap_ratio.numpy().max():.2e} d, fastest grain {np.linalg.norm(model.velocities(), axis=1).max():.2e} m/s")
+    print(f"largest overlap {model.overlaps().max():.2e} d, fastest grain {np.linalg.norm(model.velocities(), axis=1).max():.2e} m/s")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ def main(argv=None):
     steps_in_contact, touching = 0, False
     while True:
         model.step(dt)
-        now = model.overlap_ratio.numpy().max() > 0
+        now = model.overlaps().max() > 0
         steps_in_contact += now
         if touching and not now:
             break

@@ -51,7 +51,7 @@ def test_settled_bed_is_static(settled):
     assert result.kinetic_energy_ratio < case.bed.kinetic_energy_tolerance
     assert np.linalg.norm(model.velocities()[mobile], axis=1).max() < 1e-3
     # overlaps stay below 1 % of d: order m g' × layers / k_n = 0.2 % of d here
-    assert model.overlap_ratio.numpy().max() < 0.01
+    assert model.overlaps().max() < 0.01
 
 
 def test_settled_bed_has_a_random_2d_packing_fraction(settled):

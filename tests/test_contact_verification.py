@@ -29,7 +29,7 @@ def collide(model, dt, speed, max_steps=100000):
     started = None
     for n in range(max_steps):
         model.step(dt)
-        touching = model.overlap_ratio.numpy().max() > 0.0
+        touching = model.overlaps().max() > 0.0
         if touching and started is None:
             started = n
         if started is not None and not touching:
@@ -122,7 +122,7 @@ def rolling_push(push_ratio, *, on_fixed_grain, tangential, steps=200, dt=1e-5):
     model = GranularModel(particles, law, Box(0.2, True, walls), gravity=(0, 0, -g), skin=0.2 * DIAMETER)
     push = np.zeros((particles.count, 3))
     push[-1, 0] = push_ratio * PAPER_LAW.friction * weight
-    model.external_force.assign(push)
+    model.set_external_force(push)
     model.compute_forces(dt)
     model.step(dt, steps)
     x, v, w = model.positions()[-1], model.velocities()[-1], model.angular_velocities()[-1]

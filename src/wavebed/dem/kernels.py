@@ -1,7 +1,9 @@
 """Warp kernels of the grain model: neighbour list, contact forces, velocity-Verlet integration.
 
-Every kernel runs unchanged on the CPU and on CUDA. The force kernel is generated per contact law
-(:func:`make_force_kernel`) so that the law's sub-models are inlined at compile time.
+Every kernel runs unchanged on the CPU and on CUDA. The force and integration kernels are
+generated per motion (:mod:`wavebed.dem.motion`: in the x–z plane or in space) and the force
+kernel per contact law too (:func:`make_force_kernel`), so that the law's sub-models and the
+motion's vector types are inlined at compile time.
 
 Each kernel thread handles ``per_thread`` consecutive grains: 1 on a GPU, a few dozen on the CPU,
 where Warp runs threads one after another and a thread's set-up costs as much as a contact.
@@ -13,6 +15,8 @@ minimum image, which needs L > 2 × cut-off (checked by the model).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import warp as wp
 
@@ -37,9 +41,10 @@ class Domain:
 
 
 @wp.func
-def minimum_image(dx: vec3, domain: Domain) -> vec3:
+def minimum_image(dx: Any, domain: Domain):
+    """The periodic image of a separation (x is the first component of every vector type)."""
     if domain.periodic_x != 0:
-        dx = vec3(dx[0] - domain.length_x * wp.round(dx[0] / domain.length_x), dx[1], dx[2])
+        dx[0] = dx[0] - domain.length_x * wp.round(dx[0] / domain.length_x)
     return dx
 
 
@@ -52,6 +57,8 @@ def build_neighbor_list(
     skin: f64,
     search_radius: f64,
     domain: Domain,
+    wall_point: wp.array(dtype=vec3),
+    wall_normal: wp.array(dtype=vec3),
     old_count: wp.array(dtype=wp.int32),
     old_neighbors: wp.array(dtype=wp.int32),
     old_history: wp.array(dtype=vec3),
@@ -60,13 +67,16 @@ def build_neighbor_list(
     count: wp.array(dtype=wp.int32),
     neighbors: wp.array(dtype=wp.int32),
     history: wp.array(dtype=vec3),
+    near_walls: wp.array(dtype=wp.int32),
     x_reference: wp.array(dtype=vec3),
     most_neighbors: wp.array(dtype=wp.int32),
     per_thread: wp.int32,
 ):
     """Half Verlet list: j > i within R_i + R_j + skin, carrying each pair's tangential history
     over from the previous list; not both fixed. Counts beyond ``capacity`` are reported through
-    ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently."""
+    ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently.
+    The walls a mobile grain is within the skin of go into the bits of ``near_walls``: it cannot
+    reach any other before the next rebuild, so the force kernel looks at no other."""
     first = wp.tid() * per_thread
     for i in range(first, wp.min(first + per_thread, x.shape[0])):
         xi = x[i]
@@ -106,10 +116,46 @@ def build_neighbor_list(
             neighbors[i * capacity + k] = 0
             history[i * capacity + k] = vec3(f64(0.0))
         wp.atomic_max(most_neighbors, 0, n)
+        near = int(0)
+        if fixed[i] == 0:
+            for w in range(wall_point.shape[0]):
+                if wp.dot(xi - wall_point[w], wall_normal[w]) - radius[i] < skin:
+                    near = near | (1 << w)
+        near_walls[i] = near
 
 
-def make_force_kernel(contact_law):
-    """Force and torque on every grain from its contacts, the walls and the body forces."""
+@wp.kernel
+def combine_body_forces(
+    mass: wp.array(dtype=f64),
+    fixed: wp.array(dtype=wp.int32),
+    external_force: wp.array(dtype=vec3),
+    drag_coefficient: wp.array(dtype=f64),
+    fluid_velocity: wp.array(dtype=vec3),
+    domain: Domain,
+    body_force: wp.array(dtype=vec3),
+    linear_drag: wp.array(dtype=f64),
+):
+    """The forces on a grain that are not contacts, F = m g − c m v + F_ext + c_i (u_f − v),
+    as F = F_0 − λ v with F_0 = m g + F_ext + c_i u_f [N] and λ = c m + c_i [kg/s]: constant
+    between fluid steps, so the force kernel reads two numbers per grain instead of five. Zero on
+    fixed grains."""
+    i = wp.tid()
+    if fixed[i] != 0:
+        body_force[i] = vec3(f64(0.0))
+        linear_drag[i] = f64(0.0)
+    else:
+        c = drag_coefficient[i]
+        body_force[i] = mass[i] * domain.gravity + external_force[i] + c * fluid_velocity[i]
+        linear_drag[i] = domain.background_damping * mass[i] + c
+
+
+def make_force_kernel(contact_law, motion):
+    """Force and torque on every grain from its contacts, the walls and the body forces, computed
+    in the local types of ``motion`` (a :class:`wavebed.dem.motion.Motion`)."""
+    local, stored = motion.local, motion.stored
+    local_spin, stored_spin = motion.local_spin, motion.stored_spin
+    spin_cross, moment = motion.spin_cross, motion.moment
+    zero_spin = motion.zero_spin
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
     def compute_forces(
@@ -117,16 +163,13 @@ def make_force_kernel(contact_law):
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
-        inverse_diameter: wp.array(dtype=f64),
-        mass: wp.array(dtype=f64),
-        fixed: wp.array(dtype=wp.int32),
-        external_force: wp.array(dtype=vec3),
-        drag_coefficient: wp.array(dtype=f64),
-        fluid_velocity: wp.array(dtype=vec3),
+        body_force: wp.array(dtype=vec3),
+        linear_drag: wp.array(dtype=f64),
         count: wp.array(dtype=wp.int32),
         neighbors: wp.array(dtype=wp.int32),
         history: wp.array(dtype=vec3),
         capacity: wp.int32,
+        near_walls: wp.array(dtype=wp.int32),
         wall_point: wp.array(dtype=vec3),
         wall_normal: wp.array(dtype=vec3),
         wall_history: wp.array(dtype=vec3),
@@ -136,108 +179,156 @@ def make_force_kernel(contact_law):
         dt: f64,
         force: wp.array(dtype=vec3),
         torque: wp.array(dtype=vec3),
-        overlap_ratio: wp.array(dtype=f64),
         per_thread: wp.int32,
     ):
         first = wp.tid() * per_thread
         for i in range(first, wp.min(first + per_thread, x.shape[0])):
-            xi = x[i]
+            xi = local(x[i])
             ri = radius[i]
-            vi = v[i]
-            wi = omega[i]
-            fi = vec3(f64(0.0))
-            ti = vec3(f64(0.0))
-            worst = f64(0.0)
+            vi = local(v[i])
+            wi = local_spin(omega[i])
+            # drag with the grain's own current velocity; F_0 and λ held from the last fluid step
+            fi = local(body_force[i]) - linear_drag[i] * vi
+            ti = zero_spin()
             for k in range(count[i]):
                 slot = i * capacity + k
                 j = neighbors[slot]
                 rj = radius[j]
-                dx = minimum_image(x[j] - xi, domain)
+                dx = minimum_image(local(x[j]) - xi, domain)
                 distance = wp.length(dx)
                 delta = ri + rj - distance
                 if delta > f64(0.0):
                     n = dx * (f64(1.0) / distance)
                     # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
-                    v_rel = vi - v[j] + wp.cross(ri * wi + rj * omega[j], n)
-                    f, xi_new = wp.static(contact_law)(delta, n, v_rel, history[slot], grain_contact, dt)
-                    history[slot] = xi_new
+                    v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
+                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, dt)
+                    history[slot] = stored(xi_new)
                     fi += f
                     # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
-                    arm = wp.cross(n, f)
+                    arm = moment(n, f)
                     ti += ri * arm
-                    wp.atomic_sub(force, j, f)
-                    wp.atomic_add(torque, j, rj * arm)
-                    worst = wp.max(worst, delta * wp.max(inverse_diameter[i], inverse_diameter[j]))
+                    wp.atomic_sub(force, j, stored(f))
+                    wp.atomic_add(torque, j, stored_spin(rj * arm))
                 else:
                     history[slot] = vec3(f64(0.0))
-            if fixed[i] == 0:
-                walls = wall_point.shape[0]
-                for w in range(walls):
-                    slot = i * walls + w
-                    delta = ri - wp.dot(xi - wall_point[w], wall_normal[w])
-                    if delta > f64(0.0):
-                        n = -wall_normal[w]
-                        v_rel = vi + wp.cross(wi, ri * n)
-                        f, xi_new = wp.static(contact_law)(delta, n, v_rel, wall_history[slot], wall_contact, dt)
-                        wall_history[slot] = xi_new
-                        fi += f
-                        ti += wp.cross(ri * n, f)
-                        worst = wp.max(worst, delta * inverse_diameter[i])
-                    else:
-                        wall_history[slot] = vec3(f64(0.0))
-                # drag c (u_f − u_p) with the grain's own current velocity, u_f and c held
-                # from the last fluid step, plus any other external force (pressure gradient)
-                fi += mass[i] * (domain.gravity - domain.background_damping * vi) + external_force[i]
-                fi += drag_coefficient[i] * (fluid_velocity[i] - vi)
-            wp.atomic_add(force, i, fi)
-            wp.atomic_add(torque, i, ti)
-            overlap_ratio[i] = worst
+            near = near_walls[i]
+            if near != 0:
+                for w in range(wall_point.shape[0]):
+                    if (near >> w) & 1 != 0:
+                        slot = i * wall_point.shape[0] + w
+                        wn = local(wall_normal[w])
+                        delta = ri - wp.dot(xi - local(wall_point[w]), wn)
+                        if delta > f64(0.0):
+                            n = -wn
+                            v_rel = vi + spin_cross(ri * wi, n)
+                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, dt)
+                            wall_history[slot] = stored(xi_new)
+                            fi += f
+                            ti += ri * moment(n, f)
+                        else:
+                            wall_history[slot] = vec3(f64(0.0))
+            wp.atomic_add(force, i, stored(fi))
+            wp.atomic_add(torque, i, stored_spin(ti))
 
     return compute_forces
 
 
+def make_kick_drift_kernel(motion):
+    """The leapfrog step of ``motion`` (see :func:`kick_drift`)."""
+    local, stored = motion.local, motion.stored
+    local_spin, stored_spin = motion.local_spin, motion.stored_spin
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def kick_drift(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        omega: wp.array(dtype=vec3),
+        force: wp.array(dtype=vec3),
+        torque: wp.array(dtype=vec3),
+        inverse_mass: wp.array(dtype=f64),
+        inverse_inertia: wp.array(dtype=f64),
+        x_reference: wp.array(dtype=vec3),
+        half_skin: f64,
+        domain: Domain,
+        dt: f64,
+        rebuild: wp.array(dtype=wp.int32),
+        image: wp.array(dtype=wp.int32),
+        per_thread: wp.int32,
+    ):
+        """One leapfrog step of the half-step velocities, v(t+Δt/2) = v(t−Δt/2) + Δt F(t)/m,
+        and the drift x(t+Δt) = x(t) + Δt v(t+Δt/2) (velocity Verlet with its two half kicks
+        merged); then wrap into the periodic box, flag a neighbour-list rebuild once any grain
+        has moved half the skin, and clear the force accumulators for the next evaluation."""
+        first = wp.tid() * per_thread
+        for i in range(first, wp.min(first + per_thread, x.shape[0])):
+            vi = local(v[i]) + dt * inverse_mass[i] * local(force[i])
+            v[i] = stored(vi)
+            omega[i] = stored_spin(local_spin(omega[i]) + dt * inverse_inertia[i] * local_spin(torque[i]))
+            xi = local(x[i]) + dt * vi
+            if domain.periodic_x != 0:
+                # a grain moves far less than L per step, so one shift wraps it; the image count
+                # keeps its unwrapped x for transport and trajectories
+                if xi[0] >= domain.length_x:
+                    xi[0] = xi[0] - domain.length_x
+                    image[i] = image[i] + 1
+                elif xi[0] < f64(0.0):
+                    xi[0] = xi[0] + domain.length_x
+                    image[i] = image[i] - 1
+            x[i] = stored(xi)
+            moved = minimum_image(xi - local(x_reference[i]), domain)
+            if wp.dot(moved, moved) > half_skin * half_skin:
+                rebuild[0] = 1
+            force[i] = vec3(f64(0.0))
+            torque[i] = vec3(f64(0.0))
+
+    return kick_drift
+
+
 @wp.kernel
-def kick_drift(
+def start_steps(counters: wp.array(dtype=wp.int32), go: wp.array(dtype=wp.int32)):
+    """Enter the step loop of a recorded graph if steps remain (``counters[1]``)."""
+    go[0] = wp.where(counters[1] > 0, 1, 0)
+
+
+@wp.kernel
+def count_step(counters: wp.array(dtype=wp.int32), list_valid: wp.array(dtype=wp.int32), go: wp.array(dtype=wp.int32)):
+    """After a drift: the force may use the current list unless a grain has moved half the skin
+    (``counters[0]``, set by the drift); a step is counted once its force can be evaluated, and
+    the loop stops when none remain or the list must be rebuilt on the host first."""
+    valid = wp.where(counters[0] == 0, 1, 0)
+    list_valid[0] = valid
+    counters[1] = counters[1] - valid
+    go[0] = wp.where(counters[1] > 0, valid, 0)
+
+
+@wp.kernel
+def overlap_ratio(
     x: wp.array(dtype=vec3),
-    v: wp.array(dtype=vec3),
-    omega: wp.array(dtype=vec3),
-    force: wp.array(dtype=vec3),
-    torque: wp.array(dtype=vec3),
-    inverse_mass: wp.array(dtype=f64),
-    inverse_inertia: wp.array(dtype=f64),
-    x_reference: wp.array(dtype=vec3),
-    half_skin: f64,
+    radius: wp.array(dtype=f64),
+    count: wp.array(dtype=wp.int32),
+    neighbors: wp.array(dtype=wp.int32),
+    capacity: wp.int32,
+    near_walls: wp.array(dtype=wp.int32),
+    wall_point: wp.array(dtype=vec3),
+    wall_normal: wp.array(dtype=vec3),
     domain: Domain,
-    dt: f64,
-    rebuild: wp.array(dtype=wp.int32),
-    image: wp.array(dtype=wp.int32),
-    per_thread: wp.int32,
+    ratio: wp.array(dtype=f64),
 ):
-    """One leapfrog step of the half-step velocities, v(t+Δt/2) = v(t−Δt/2) + Δt F(t)/m, and the
-    drift x(t+Δt) = x(t) + Δt v(t+Δt/2) (velocity Verlet with its two half kicks merged); then
-    wrap into the periodic box, flag a neighbour-list rebuild once any grain has moved half the
-    skin, and clear the force accumulators for the next force evaluation."""
-    first = wp.tid() * per_thread
-    for i in range(first, wp.min(first + per_thread, x.shape[0])):
-        vi = v[i] + dt * inverse_mass[i] * force[i]
-        v[i] = vi
-        omega[i] = omega[i] + dt * inverse_inertia[i] * torque[i]
-        xi = x[i] + dt * vi
-        if domain.periodic_x != 0:
-            # a grain moves far less than L per step, so one shift wraps it; the image count
-            # keeps its unwrapped x for transport and trajectories
-            if xi[0] >= domain.length_x:
-                xi = vec3(xi[0] - domain.length_x, xi[1], xi[2])
-                image[i] = image[i] + 1
-            elif xi[0] < f64(0.0):
-                xi = vec3(xi[0] + domain.length_x, xi[1], xi[2])
-                image[i] = image[i] - 1
-        x[i] = xi
-        moved = minimum_image(xi - x_reference[i], domain)
-        if wp.dot(moved, moved) > half_skin * half_skin:
-            rebuild[0] = 1
-        force[i] = vec3(f64(0.0))
-        torque[i] = vec3(f64(0.0))
+    """Largest overlap of each grain with a listed partner or a wall, as a fraction of the
+    smaller diameter: a diagnostic for the health check, not needed by the step."""
+    i = wp.tid()
+    xi = x[i]
+    ri = radius[i]
+    worst = f64(0.0)
+    for k in range(count[i]):
+        j = neighbors[i * capacity + k]
+        delta = ri + radius[j] - wp.length(minimum_image(x[j] - xi, domain))
+        worst = wp.max(worst, delta / (f64(2.0) * wp.min(ri, radius[j])))
+    near = near_walls[i]
+    for w in range(wall_point.shape[0]):
+        if (near >> w) & 1 != 0:
+            worst = wp.max(worst, (ri - wp.dot(xi - wall_point[w], wall_normal[w])) / (f64(2.0) * ri))
+    ratio[i] = worst
 
 
 @wp.kernel

@@ -25,6 +25,7 @@ import numpy as np
 import warp as wp
 
 from wavebed.dem import kernels
+from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
 from wavebed.physics.contact import (
     ContactParameters,
@@ -125,15 +126,26 @@ def resolve_device(name: str):
         raise InitialStateError(f"device {name!r} is not available here ({error}); available: {available}") from None
 
 
-_FORCE_KERNELS: dict[tuple[str, str, str], object] = {}
+_FORCE_KERNELS: dict[tuple[str, str, str, str], object] = {}
+_KICK_DRIFT_KERNELS: dict[str, object] = {}
+
+MAX_WALLS = 31
+"""Walls a grain may touch are flagged in the bits of one int32 per grain."""
 
 
-def force_kernel(law: ContactLaw):
-    """The compiled force kernel of a contact law (one per sub-model combination)."""
-    key = (law.normal, law.damping, law.tangential)
+def force_kernel(law: ContactLaw, motion: str = "plane"):
+    """The compiled force kernel of a contact law and a motion (one per combination)."""
+    key = (law.normal, law.damping, law.tangential, motion)
     if key not in _FORCE_KERNELS:
-        _FORCE_KERNELS[key] = kernels.make_force_kernel(make_contact_law(*key))
+        _FORCE_KERNELS[key] = kernels.make_force_kernel(make_contact_law(*key[:3]), motions[motion])
     return _FORCE_KERNELS[key]
+
+
+def kick_drift_kernel(motion: str = "plane"):
+    """The compiled leapfrog kernel of a motion."""
+    if motion not in _KICK_DRIFT_KERNELS:
+        _KICK_DRIFT_KERNELS[motion] = kernels.make_kick_drift_kernel(motions[motion])
+    return _KICK_DRIFT_KERNELS[motion]
 
 
 class GranularModel:
@@ -150,7 +162,16 @@ class GranularModel:
     background_damping : rate c [1/s] of an extra drag −c m v, used only to settle a bed.
     skin : Verlet skin [m]: the list holds pairs closer than R_i + R_j + skin and is rebuilt
         once any grain has moved skin/2.
+    motion : ``"plane"`` (the default: centres in y = 0, spin about y, as in the paper) or
+        ``"space"`` (free 3D motion); see :mod:`wavebed.dem.motion`. A state, gravity or wall
+        that would leave the plane is refused for ``"plane"``.
     device : ``"cpu"`` or ``"cuda"``; physics code never branches on it.
+    capture : replay the steps between neighbour-list rebuilds from a recorded graph (a CUDA
+        graph on a GPU, Warp's native replay on the CPU: ~1 µs a step instead of ~10 µs of
+        Python launches); ``False`` launches kernel by kernel, with the same results to the bit.
+
+    The non-contact forces are read from ``external_force``, ``drag_coefficient`` and
+    ``fluid_velocity`` (set by a fluid); after writing them call :meth:`update_body_forces`.
     """
 
     def __init__(
@@ -163,7 +184,9 @@ class GranularModel:
         gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
         background_damping: float = 0.0,
         skin: float,
+        motion: str = "plane",
         device: str = "cpu",
+        capture: bool = True,
         neighbor_capacity: int = 8,
         initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE,
     ):
@@ -175,6 +198,8 @@ class GranularModel:
         ):
             raise ValueError("grain–grain and grain–wall contacts must use the same sub-models")
         self.device = resolve_device(device)
+        self.motion = motions[motion]
+        self.motion_name = motion
         self.contact = contact
         self.wall_contact = wall_contact
         self.box = box
@@ -189,7 +214,10 @@ class GranularModel:
                 f"periodic length {box.length_x} m must exceed twice the neighbour cut-off "
                 f"({self.search_radius} m)"
             )
+        if len(box.walls) > MAX_WALLS:
+            raise InitialStateError(f"{len(box.walls)} walls given; at most {MAX_WALLS} are supported")
         self._check_initial_state(particles, initial_overlap_tolerance)
+        self._check_motion(particles, gravity)
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
@@ -214,12 +242,14 @@ class GranularModel:
         self.drag_coefficient = wp.zeros(self.count, dtype=wp.float64, device=d)
         self.fluid_velocity = wp.zeros(self.count, dtype=vec3, device=d)
         self.radius = wp.array(0.5 * self.diameter, dtype=wp.float64, device=d)
-        self.inverse_diameter = wp.array(1.0 / self.diameter, dtype=wp.float64, device=d)
         self.mass_array = wp.array(self.mass, dtype=wp.float64, device=d)
         self.inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
         self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
-        self.overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self.body_force = wp.zeros(self.count, dtype=vec3, device=d)
+        self.linear_drag = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self.near_walls = wp.zeros(self.count, dtype=wp.int32, device=d)
 
         walls = box.walls
         self.wall_point = wp.array(np.array([w.point for w in walls]).reshape(-1, 3), dtype=vec3, device=d)
@@ -240,12 +270,19 @@ class GranularModel:
         self.capacity = int(neighbor_capacity)
         self._allocate_lists(self.capacity)
         self.x_reference = wp.zeros(self.count, dtype=vec3, device=d)
-        self._rebuild_flag = wp.zeros(1, dtype=wp.int32, device=d)
+        # [0]: a grain has moved half the skin (set by the drift); [1]: steps left in this call
+        self._counters = wp.zeros(2, dtype=wp.int32, device=d)
+        self._counters_host = self._counters.numpy() if d.is_cpu else None  # shared memory on the CPU
+        self._list_valid = wp.zeros(1, dtype=wp.int32, device=d)
+        self._go = wp.zeros(1, dtype=wp.int32, device=d)
+        self.capture = bool(capture)
         self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
         self._grid = wp.HashGrid(cells, 1, cells, device=d, dtype=wp.float64)
-        self._force_kernel = force_kernel(contact)
+        self._force_kernel = force_kernel(contact, motion)
+        self._kick_drift_kernel = kick_drift_kernel(motion)
         self._recorded_dt: float | None = None
+        self._record_body_forces()
         self.rebuilds = 0
         self.build_neighbor_list()
 
@@ -287,6 +324,41 @@ class GranularModel:
                     f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"
                 )
 
+    def _check_motion(self, particles: ParticleSet, gravity) -> None:
+        """Refuse a state the chosen motion cannot follow exactly (for ``plane``: anything out of
+        the x–z plane, in the grains, the gravity or a wall normal)."""
+        if self.motion_name != "plane":
+            return
+        if not self.motion.in_motion(particles.position, particles.velocity, particles.angular_velocity):
+            raise InitialStateError(
+                "motion 'plane' needs every grain at y = 0 with v_y = 0 and spin about y only; "
+                "use motion 'space' for out-of-plane grains"
+            )
+        if gravity[1] != 0.0 or any(np.asarray(w.normal)[1] != 0.0 for w in self.box.walls):
+            raise InitialStateError("motion 'plane' needs gravity and wall normals in the x–z plane")
+
+    def _record_body_forces(self) -> None:
+        self._body_force_launch = wp.launch(
+            kernels.combine_body_forces,
+            dim=self.count,
+            inputs=[self.mass_array, self.fixed, self.external_force, self.drag_coefficient, self.fluid_velocity, self.domain],
+            outputs=[self.body_force, self.linear_drag],
+            device=self.device,
+            record_cmd=True,
+        )
+        self._body_force_launch.launch()
+
+    def set_external_force(self, force: np.ndarray) -> None:
+        """Apply a constant extra force [N] to each grain, shape (N, 3), from the next step on."""
+        self.external_force.assign(np.asarray(force, dtype=np.float64).reshape(self.count, 3))
+        self.update_body_forces()
+
+    def update_body_forces(self) -> None:
+        """Combine gravity, the settling drag and the fluid's inputs (``external_force``,
+        ``drag_coefficient``, ``fluid_velocity``) into what the force kernel reads; call after
+        writing any of them."""
+        self._body_force_launch.launch()
+
     def _new_lists(self, capacity: int):
         d = self.device
         return (
@@ -302,7 +374,8 @@ class GranularModel:
 
     def build_neighbor_list(self) -> None:
         """Rebuild the Verlet list into the spare buffers, carrying contact histories over, and
-        swap; if a grain has more partners than the capacity, grow both and build again."""
+        copy it back (so that a recorded step keeps pointing at it); if a grain has more partners
+        than the capacity, grow both and build again."""
         self._grid.build(self.x, self.search_radius)
         capacity = self.capacity
         spare = self._spare_lists
@@ -313,9 +386,10 @@ class GranularModel:
                 dim=self.threads,
                 inputs=[
                     self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
-                    self.domain, self.neighbor_count, self.neighbors, self.history, self.capacity, capacity,
+                    self.domain, self.wall_point, self.wall_normal,
+                    self.neighbor_count, self.neighbors, self.history, self.capacity, capacity,
                 ],
-                outputs=[*spare, self.x_reference, self._most_neighbors, self.per_thread],
+                outputs=[*spare, self.near_walls, self.x_reference, self._most_neighbors, self.per_thread],
                 device=self.device,
             )
             most = int(self._most_neighbors.numpy()[0])
@@ -323,20 +397,16 @@ class GranularModel:
                 break
             capacity = max(2 * capacity, most)
             spare = self._new_lists(capacity)
-        previous = (self.neighbor_count, self.neighbors, self.history)
-        self.neighbor_count, self.neighbors, self.history = spare
         if capacity != self.capacity:
             self.capacity = capacity
+            self.neighbor_count, self.neighbors, self.history = spare
             self._spare_lists = self._new_lists(capacity)
             self._recorded_dt = None
         else:
-            self._spare_lists = previous
+            for current, built in zip((self.neighbor_count, self.neighbors, self.history), spare):
+                wp.copy(current, built)
         self.rebuilds += 1
-        if self._recorded_dt is not None:
-            self._force_launch.set_param_by_name("count", self.neighbor_count)
-            self._force_launch.set_param_by_name("neighbors", self.neighbors)
-            self._force_launch.set_param_by_name("history", self.history)
-        self._rebuild_flag.zero_()
+        self._counters.zero_()
 
     def _record(self, dt: float) -> None:
         """Record the two launches of a step once per dt; they are replayed every step."""
@@ -347,13 +417,13 @@ class GranularModel:
             self._shift_velocities(-0.5 * dt, self.v, self.omega)
             self._half_step_dt = dt
         self._kick_drift_launch = wp.launch(
-            kernels.kick_drift,
+            self._kick_drift_kernel,
             dim=self.threads,
             inputs=[
                 self.x, self.v, self.omega, self.force, self.torque, self.inverse_mass,
                 self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt,
             ],
-            outputs=[self._rebuild_flag, self.image, self.per_thread],
+            outputs=[self._counters, self.image, self.per_thread],
             device=d,
             record_cmd=True,
         )
@@ -361,18 +431,39 @@ class GranularModel:
             self._force_kernel,
             dim=self.threads,
             inputs=[
-                self.x, self.v, self.omega, self.radius, self.inverse_diameter, self.mass_array, self.fixed,
-                self.external_force, self.drag_coefficient, self.fluid_velocity,
-                self.neighbor_count, self.neighbors, self.history,
-                self.capacity, self.wall_point, self.wall_normal, self.wall_history,
+                self.x, self.v, self.omega, self.radius, self.body_force, self.linear_drag,
+                self.neighbor_count, self.neighbors, self.history, self.capacity,
+                self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
             ],
-            outputs=[self.force, self.torque, self.overlap_ratio, self.per_thread],
+            outputs=[self.force, self.torque, self.per_thread],
             device=d,
             record_cmd=True,
         )
-        self._rebuild_flag_host = self._rebuild_flag.numpy() if d.is_cpu else None
         self._recorded_dt = dt
+        self._graph = self._capture_steps() if self.capture else None
+
+    def _capture_steps(self):
+        """Record the step loop: while steps are left, drift, and evaluate the forces unless the
+        list must first be rebuilt, which ends the loop (the host rebuilds and goes on)."""
+        d = self.device
+        start = wp.launch(kernels.start_steps, dim=1, inputs=[self._counters], outputs=[self._go], device=d, record_cmd=True)
+        count = wp.launch(
+            kernels.count_step, dim=1, inputs=[self._counters], outputs=[self._list_valid, self._go], device=d, record_cmd=True
+        )
+
+        def one_step():
+            self._kick_drift_launch.launch()
+            count.launch()
+            wp.capture_if(self._list_valid, self._force_launch.launch)
+
+        wp.capture_begin(device=d)
+        try:
+            start.launch()
+            wp.capture_while(self._go, one_step)
+        finally:
+            graph = wp.capture_end(device=d)
+        return graph
 
     # --- stepping -----------------------------------------------------------------------------
 
@@ -394,11 +485,22 @@ class GranularModel:
             self.compute_forces(dt)
         if self._recorded_dt != dt:
             self._record(dt)
-        for _ in range(steps):
-            self._kick_drift_launch.launch()
-            if self._rebuild_requested():
+        if self._graph is None:
+            for _ in range(steps):
+                self._kick_drift_launch.launch()
+                if self._read_counters()[0]:
+                    self.build_neighbor_list()
+                self._force_launch.launch()
+            return
+        while steps > 0:
+            self._write_steps_left(steps)
+            wp.capture_launch(self._graph)
+            rebuild, steps = self._read_counters()
+            if rebuild:
+                # the loop stopped after a drift: finish that step with a new list
                 self.build_neighbor_list()
-            self._force_launch.launch()
+                self._force_launch.launch()
+                steps -= 1
 
     def _shift_velocities(self, half_dt: float, v_out, omega_out) -> None:
         wp.launch(
@@ -415,10 +517,15 @@ class GranularModel:
         self._shift_velocities(0.5 * self._half_step_dt, self._v_full, self._omega_full)
         return self._v_full, self._omega_full
 
-    def _rebuild_requested(self) -> bool:
-        if self._rebuild_flag_host is not None:
-            return bool(self._rebuild_flag_host[0])
-        return bool(self._rebuild_flag.numpy()[0])
+    def _read_counters(self) -> tuple[int, int]:
+        counters = self._counters_host if self._counters_host is not None else self._counters.numpy()
+        return int(counters[0]), int(counters[1])
+
+    def _write_steps_left(self, steps: int) -> None:
+        if self._counters_host is not None:
+            self._counters_host[1] = steps
+        else:
+            wp.copy(self._counters, wp.array([0, steps], dtype=wp.int32, device="cpu"))
 
     # --- checks -------------------------------------------------------------------------------
 
@@ -458,7 +565,7 @@ class GranularModel:
                 f"(position {x[i]}, velocity {v[i]})",
                 time=time, iteration=iteration, quantity="NaN", index=i,
             )
-        overlap = self.overlap_ratio.numpy()
+        overlap = self.overlaps()
         i = int(np.argmax(overlap))
         if overlap[i] > max_overlap:
             raise InstabilityError(
@@ -486,6 +593,21 @@ class GranularModel:
 
     # --- diagnostics and state ----------------------------------------------------------------
 
+    def overlaps(self) -> np.ndarray:
+        """Largest overlap of each grain with a listed partner or a wall now, as a fraction of the
+        smaller diameter (0 where it touches nothing); a pair is reported at its lower index."""
+        wp.launch(
+            kernels.overlap_ratio,
+            dim=self.count,
+            inputs=[
+                self.x, self.radius, self.neighbor_count, self.neighbors, self.capacity,
+                self.near_walls, self.wall_point, self.wall_normal, self.domain,
+            ],
+            outputs=[self._overlap_ratio],
+            device=self.device,
+        )
+        return self._overlap_ratio.numpy().copy()
+
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy of the mobile grains [J]."""
         v, w = (array.numpy() for array in self._full_step_velocities())
@@ -501,6 +623,7 @@ class GranularModel:
         self.domain.gravity = vec3(*self.gravity)
         self.domain.background_damping = float(background_damping)
         self._recorded_dt = None
+        self._record_body_forces()
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pairs (i, j) with a live tangential spring and that spring ξ [m]."""
@@ -531,7 +654,7 @@ class GranularModel:
 
     _STATE = (
         "x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history",
-        "external_force", "drag_coefficient", "fluid_velocity", "image",
+        "near_walls", "external_force", "drag_coefficient", "fluid_velocity", "image",
     )
 
     def state_dict(self) -> dict[str, np.ndarray]:

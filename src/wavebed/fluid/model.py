@@ -347,6 +347,7 @@ class CoupledModel:
     def _exchange(self) -> None:
         """Sample the fluid at every grain (at the time the fluid's clock holds)."""
         self._exchange_launch.launch()
+        self.granular.update_body_forces()
 
     def compute_forces(self, dt: float) -> None:
         self.dt = dt

@@ -11,6 +11,9 @@ composes one of each into a single ``wp.func`` used by every contact: grain–gr
 hemisphere and grain–wall all go through it (a fixed body simply has zero inverse mass, which enters
 only through the effective mass used by the analytic helpers below).
 
+The vector arguments are generic (``typing.Any``): the same sub-model serves grains moving in the
+x–z plane (2-vectors, see :mod:`wavebed.dem.motion`) and in space (3-vectors).
+
 Sign conventions used by every sub-model:
 ``n`` is the unit normal from grain *i* towards the other body, ``δ > 0`` the overlap,
 ``v`` the velocity of *i*'s contact point relative to the other body's contact point,
@@ -24,13 +27,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import warp as wp
 
 from wavebed.registry import Registry
 
 f64 = wp.float64
-vec3 = wp.vec3d
 
 
 @wp.struct
@@ -96,9 +99,7 @@ damping_models.register("viscous_repulsive")(
 
 
 @wp.func
-def coulomb_limit(
-    xi_new: vec3, v_t: vec3, normal_force: f64, p: ContactParameters
-) -> tuple[vec3, vec3]:
+def coulomb_limit(xi_new: Any, v_t: Any, normal_force: f64, p: ContactParameters):
     """Spring–dashpot force F_t = −k_t ξ − η_t v_t [N], cut to the Coulomb limit μ|F_n|.
 
     When the contact slides, F_t keeps its direction at length μ|F_n| and the spring is reset
@@ -116,9 +117,7 @@ def coulomb_limit(
 
 
 @wp.func
-def tangential_history(
-    xi: vec3, v_t: vec3, n: vec3, normal_force: f64, p: ContactParameters, dt: f64
-) -> tuple[vec3, vec3]:
+def tangential_history(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
     """Cundall–Strack spring–dashpot with Coulomb friction (Cundall & Strack 1979), as LAMMPS
     ``gran/hooke/history``: the spring ξ is projected onto the current tangent plane and
     stretched by the slip, ξ ← ξ − (ξ·n) n + v_t Δt, then :func:`coulomb_limit`. The projection
@@ -128,9 +127,7 @@ def tangential_history(
 
 
 @wp.func
-def tangential_history_rescaled(
-    xi: vec3, v_t: vec3, n: vec3, normal_force: f64, p: ContactParameters, dt: f64
-) -> tuple[vec3, vec3]:
+def tangential_history_rescaled(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
     """As ``history``, but the projected spring is rescaled to its former length, so that a
     rotating contact keeps its stored force (Luding 2008, Granular Matter 10, 235)."""
     xi_plane = xi - wp.dot(xi, n) * n
@@ -141,11 +138,9 @@ def tangential_history_rescaled(
 
 
 @wp.func
-def tangential_frictionless(
-    xi: vec3, v_t: vec3, n: vec3, normal_force: f64, p: ContactParameters, dt: f64
-) -> tuple[vec3, vec3]:
+def tangential_frictionless(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
     """No tangential force and no history: smooth spheres."""
-    return vec3(f64(0.0)), vec3(f64(0.0))
+    return type(v_t)(f64(0.0)), type(xi)(f64(0.0))
 
 
 tangential_models.register("history")(
@@ -160,16 +155,14 @@ tangential_models.register("frictionless")(SubModel(tangential_frictionless, "F_
 def make_contact_law(normal: str, damping: str, tangential: str):
     """Compose three registered sub-models into one contact ``wp.func``.
 
-    ``contact(delta, n, v, xi, p, dt) -> (force on i, new ξ)``.
+    ``contact(delta, n, v, xi, p, dt) -> (force on i, new ξ)``, generic in the vector type.
     """
     normal_fn = normal_models[normal].function
     damping_fn = damping_models[damping].function
     tangential_fn = tangential_models[tangential].function
 
     @wp.func
-    def contact(
-        delta: f64, n: vec3, v: vec3, xi: vec3, p: ContactParameters, dt: f64
-    ) -> tuple[vec3, vec3]:
+    def contact(delta: f64, n: Any, v: Any, xi: Any, p: ContactParameters, dt: f64):
         closing_speed = wp.dot(v, n)
         normal_force = wp.static(damping_fn)(wp.static(normal_fn)(delta, p), closing_speed, p)
         v_t = v - closing_speed * n
