@@ -6,7 +6,8 @@ import pytest
 import warp as wp
 
 from wavebed.dem import kernels
-from wavebed.dem.model import ContactLaw, force_kernel
+from wavebed.dem.model import ContactLaw, force_kernel, kick_drift_kernel
+from wavebed.dem.motion import motions
 from wavebed.physics.contact import damping_models, normal_models, tangential_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
@@ -30,6 +31,12 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
     kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential))
     compile_for_cuda(kernel.module, tmp_path)
+
+
+@pytest.mark.parametrize("motion", motions.names())
+def test_force_and_integration_kernels_of_every_motion_compile_for_cuda(tmp_path, motion):
+    compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5), motion).module, tmp_path)
+    compile_for_cuda(kick_drift_kernel(motion).module, tmp_path)
 
 
 def test_fluid_kernels_compile_for_cuda(tmp_path):

@@ -234,7 +234,7 @@ def make_force_kernel(contact_law, motion):
 
 
 def make_kick_drift_kernel(motion):
-    """The leapfrog step of ``motion`` (see :func:`kick_drift`)."""
+    """The leapfrog kernel of ``motion``: kick, drift, periodic wrap, rebuild flag."""
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
 

@@ -7,10 +7,12 @@ Time integration is velocity Verlet (kick–drift–kick, as LAMMPS ``nve/sphere
 
 and the same for the angular velocity with the torque and I = (2/5) m R². The model stores the
 half-step velocities and merges the two half kicks of consecutive steps into one (leapfrog form),
-so a step is two launches; full-step velocities are formed on demand for output. The trajectory
-is therefore independent of how steps are grouped into calls, which makes restarts bit-for-bit.
-For conservative forces
-it is second order and symplectic (energy error bounded, no drift); a linear contact of angular
+so a step is two kernels (drift, forces); full-step velocities are formed on demand for output.
+The trajectory is therefore independent of how steps are grouped into calls, which makes
+restarts bit-for-bit. The steps between two neighbour-list rebuilds are replayed from a recorded
+graph (see ``capture``), so Python is entered once per rebuild, not twice per step.
+
+For conservative forces it is second order and symplectic (energy error bounded, no drift); a linear contact of angular
 frequency ω = √(k/m_eff) is stable for ω Δt < 2, i.e. more than π steps per contact time. Velocity
 dependent (damping, friction) forces are evaluated with the half-step velocity, which makes them
 first order; wavebed therefore asks for at least 20 steps per contact (see ``check_time_step``).
@@ -167,8 +169,9 @@ class GranularModel:
         that would leave the plane is refused for ``"plane"``.
     device : ``"cpu"`` or ``"cuda"``; physics code never branches on it.
     capture : replay the steps between neighbour-list rebuilds from a recorded graph (a CUDA
-        graph on a GPU, Warp's native replay on the CPU: ~1 µs a step instead of ~10 µs of
-        Python launches); ``False`` launches kernel by kernel, with the same results to the bit.
+        graph on a GPU, which needs CUDA 12.4+, else it is off; Warp's native replay on the
+        CPU): ~1 µs a step instead of ~10 µs of Python launches. ``False`` launches kernel by
+        kernel, with the same results to the bit.
 
     The non-contact forces are read from ``external_force``, ``drag_coefficient`` and
     ``fluid_velocity`` (set by a fluid); after writing them call :meth:`update_body_forces`.
@@ -275,7 +278,8 @@ class GranularModel:
         self._counters_host = self._counters.numpy() if d.is_cpu else None  # shared memory on the CPU
         self._list_valid = wp.zeros(1, dtype=wp.int32, device=d)
         self._go = wp.zeros(1, dtype=wp.int32, device=d)
-        self.capture = bool(capture)
+        # a GPU replays the loop with conditional graph nodes, which need CUDA 12.4+
+        self.capture = bool(capture) and (d.is_cpu or wp.is_conditional_graph_supported())
         self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
         self._grid = wp.HashGrid(cells, 1, cells, device=d, dtype=wp.float64)

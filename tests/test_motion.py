@@ -1,0 +1,160 @@
+"""Grain motion in the x–z plane and in space, and the recorded step loop.
+
+The plane kernels must give the space kernels' numbers to the last bit for a planar state (they
+skip only products with exact zeros), the recorded step graph must give the kernel-by-kernel
+launches' numbers to the last bit, and both motions must pass the analytic checks.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import DIAMETER, MASS, PAPER_LAW
+from wavebed.bed import initial_grains
+from wavebed.build import box, contact_law
+from wavebed.config import case_from_dict
+from wavebed.dem.model import MAX_WALLS, Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.dem.motion import motions
+from wavebed.errors import InitialStateError
+from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
+from wavebed.registry import UnknownNameError
+
+STATE = ("x", "v", "omega", "force", "torque", "history", "wall_history", "image")
+
+
+def loose_bed(periodic=True, **kwargs):
+    """60 grains placed loosely over hemispheres, falling under gravity with a fluid-like drag,
+    a sideways push, and side walls when x is not periodic."""
+    case = case_from_dict({"domain": {"length": 0.04, "height": 0.03, "periodic_x": periodic}, "grains": {"count": 60}})
+    particles = initial_grains(case)
+    model = GranularModel(
+        particles, contact_law(case), box(case), gravity=(0.0, 0.0, -9.81),
+        skin=case.time.neighbor_skin * DIAMETER, **kwargs,
+    )
+    mobile = model.mobile
+    model.drag_coefficient.assign(np.where(mobile, 0.02 * MASS / 0.05, 0.0))
+    model.fluid_velocity.assign(np.tile([0.05, 0.0, 0.0], (model.count, 1)))
+    model.set_external_force(np.where(mobile[:, None], [0.3 * MASS, 0.0, 0.0], 0.0))
+    return model, case.time.dt
+
+
+def assert_same_state(a, b):
+    for name in STATE:
+        assert np.array_equal(getattr(a, name).numpy(), getattr(b, name).numpy()), name
+
+
+@pytest.mark.parametrize("periodic", [True, False], ids=["periodic", "side walls"])
+def test_the_plane_kernels_give_the_space_kernels_numbers_to_the_bit(periodic):
+    plane, dt = loose_bed(periodic, motion="plane")
+    space, _ = loose_bed(periodic, motion="space")
+    for model in (plane, space):
+        model.step(dt, 4000)
+    assert plane.rebuilds > 3 and plane.overlaps().max() > 0.0  # grains fell, touched, moved
+    assert_same_state(plane, space)
+    assert np.all(plane.x.numpy()[:, 1] == 0.0) and np.all(plane.omega.numpy()[:, [0, 2]] == 0.0)
+
+
+def test_the_recorded_step_loop_gives_the_launched_steps_numbers_to_the_bit():
+    recorded, dt = loose_bed(capture=True, neighbor_capacity=2)
+    launched, _ = loose_bed(capture=False, neighbor_capacity=2)
+    for model in (recorded, launched):
+        for chunk in (1, 2, 7, 500, 1, 2490):
+            model.step(dt, chunk)
+    assert recorded.rebuilds == launched.rebuilds > 3
+    assert recorded.capacity > 2  # the list grew during the run, which recaptures the loop
+    assert_same_state(recorded, launched)
+
+
+@pytest.mark.parametrize("motion", motions.names())
+def test_every_motion_restitutes_a_head_on_collision_as_the_analytic_oscillator(motion):
+    # e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m_eff)²) (Schäfer, Dippel & Wolf 1996); 1 %
+    k, eta, speed = 100.0, 5e-3, 0.1
+    direction = np.array([1.0, 0.0, 0.0]) if motion == "plane" else np.array([1.0, 1.0, 1.0]) / math.sqrt(3.0)
+    centre = np.array([0.05, 0.0 if motion == "plane" else 0.05, 0.05])
+    particles = ParticleSet(
+        position=[centre, centre + 1.0001 * DIAMETER * direction],
+        diameter=[DIAMETER] * 2, density=2650.0, fixed=[False, False],
+        velocity=[speed * direction, -speed * direction],
+    )
+    law = ContactLaw(k, 0.25 * k, eta, 0.5 * eta, 0.577)
+    model = GranularModel(particles, law, Box(0.2), gravity=(0.0, 0.0, 0.0), skin=0.2 * DIAMETER, motion=motion)
+    m_eff = effective_mass(MASS, MASS)
+    t_c = contact_duration(k, eta, m_eff)
+    dt = t_c / 400.0
+    model.compute_forces(dt)
+    touching = []
+    while len(touching) < 2 or touching[-1] or not any(touching):
+        model.step(dt)
+        touching.append(model.overlaps().max() > 0.0)
+    v = model.velocities()
+    e = np.dot(v[1] - v[0], direction) / (2.0 * speed)
+    assert e == pytest.approx(restitution_coefficient(k, eta, m_eff), rel=0.01)
+    assert sum(touching) * dt == pytest.approx(t_c, rel=0.01)
+    assert np.allclose(np.cross(v[0], direction), 0.0, atol=1e-15)  # head-on stays head-on
+
+
+@pytest.mark.parametrize(
+    "motion, direction",
+    [("plane", (1.0, 0.0, 0.0)), ("space", (1.0, 0.0, 0.0)), ("space", (0.0, 1.0, 0.0)), ("space", (0.6, 0.8, 0.0))],
+    ids=["plane x", "space x", "space y", "space oblique"],
+)
+def test_a_sliding_sphere_ends_rolling_at_five_sevenths_of_its_speed(motion, direction):
+    # A sphere thrown sliding without spin on a flat wall slows by friction until it rolls: its
+    # angular momentum about the contact point, m v R + I ω, is conserved by any force acting at
+    # that point, so it rolls at v = m v0 R / (m R + I/R) = (5/7) v0 for I = (2/5) m R²
+    # (Routh, Dynamics of a System of Rigid Bodies, 1905, §222; the billiard-ball problem).
+    g, v0 = 9.81, 0.05
+    direction = np.asarray(direction)
+    overlap = MASS * g / PAPER_LAW.normal_stiffness
+    particles = ParticleSet(
+        position=[[0.05, 0.0, 0.5 * DIAMETER - overlap]], diameter=[DIAMETER], density=2650.0,
+        fixed=[False], velocity=[v0 * direction],
+    )
+    model = GranularModel(
+        particles, PAPER_LAW, Box(0.2, True, [Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]),
+        gravity=(0.0, 0.0, -g), skin=0.2 * DIAMETER, motion=motion,
+    )
+    t_roll = 2.0 * v0 / (7.0 * PAPER_LAW.friction * g)  # 1.3 ms; run well past it
+    dt = 1e-5
+    model.step(dt, int(round(8 * t_roll / dt)))
+    v, w = model.velocities()[0], model.angular_velocities()[0]
+    assert np.dot(v, direction) == pytest.approx(5.0 / 7.0 * v0, rel=0.01)
+    # rolling: the contact point is at rest, v + ω × (−R e_z) = 0
+    slip = v + np.cross(w, [0.0, 0.0, -0.5 * DIAMETER])
+    assert np.linalg.norm(slip[:2]) < 0.01 * v0
+
+
+@pytest.mark.parametrize(
+    "change, what",
+    [
+        ({"position": [[0.05, 1e-4, 0.01]]}, "y = 0"),
+        ({"velocity": [[0.0, 0.1, 0.0]]}, "y = 0"),
+        ({"angular_velocity": [[1.0, 0.0, 0.0]]}, "spin about y"),
+        ({"gravity": (0.0, -1.0, -9.81)}, "gravity"),
+        ({"wall": Wall((0.0, 0.0, 0.0), (0.0, 1.0, 1.0))}, "wall normals"),
+    ],
+)
+def test_the_plane_motion_refuses_what_would_leave_the_plane(change, what):
+    state = {"position": [[0.05, 0.0, 0.01]], "velocity": None, "angular_velocity": None}
+    state.update({k: v for k, v in change.items() if k in state})
+    particles = ParticleSet(diameter=[DIAMETER], density=2650.0, fixed=[False], **state)
+    walls = [change["wall"]] if "wall" in change else []
+    gravity = change.get("gravity", (0.0, 0.0, -9.81))
+    with pytest.raises(InitialStateError, match=what):
+        GranularModel(particles, PAPER_LAW, Box(0.2, True, walls), gravity=gravity, skin=0.2 * DIAMETER)
+    space = GranularModel(particles, PAPER_LAW, Box(0.2, True, walls), gravity=gravity, skin=0.2 * DIAMETER, motion="space")
+    assert space.motion_name == "space"
+
+
+def test_an_unknown_motion_lists_the_known_ones():
+    particles = ParticleSet(position=[[0.05, 0.0, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False])
+    with pytest.raises(UnknownNameError, match="plane, space"):
+        GranularModel(particles, PAPER_LAW, Box(0.2), skin=0.2 * DIAMETER, motion="line")
+
+
+def test_more_walls_than_the_flags_hold_is_an_error():
+    particles = ParticleSet(position=[[0.05, 0.0, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False])
+    walls = [Wall((0.0, 0.0, -1.0 - i), (0.0, 0.0, 1.0)) for i in range(MAX_WALLS + 1)]
+    with pytest.raises(InitialStateError, match=f"at most {MAX_WALLS}"):
+        GranularModel(particles, PAPER_LAW, Box(0.2, True, walls), skin=0.2 * DIAMETER)
