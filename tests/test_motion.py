@@ -158,3 +158,27 @@ def test_more_walls_than_the_flags_hold_is_an_error():
     walls = [Wall((0.0, 0.0, -1.0 - i), (0.0, 0.0, 1.0)) for i in range(MAX_WALLS + 1)]
     with pytest.raises(InitialStateError, match=f"at most {MAX_WALLS}"):
         GranularModel(particles, PAPER_LAW, Box(0.2, True, walls), skin=0.2 * DIAMETER)
+
+
+@pytest.mark.parametrize("fluid_every", [1, 3])
+def test_the_recorded_fluid_step_gives_the_launched_fluid_steps_numbers_to_the_bit(fluid_every):
+    from wavebed.fluid.model import CoupledModel, FluidModel, FluidSettings, LinearWave
+
+    states = []
+    for capture in (True, False):
+        case = case_from_dict({"domain": {"length": 0.04, "height": 0.03}, "grains": {"count": 60}})
+        particles = initial_grains(case)
+        grains = GranularModel(
+            particles, contact_law(case), box(case), gravity=(0.0, 0.0, -6.1), skin=0.2 * DIAMETER, capture=capture
+        )
+        settings = FluidSettings(length_x=0.04, computed_height=0.008, cell_size=4e-3, top="waves")
+        model = CoupledModel(grains, FluidModel(settings, LinearWave(0.02, 2.0, 0.05, 0.008)), fluid_every=fluid_every)
+        model.compute_forces(1e-5)
+        for chunk in (1, 5, 300, 1694):
+            model.step(1e-5, chunk)
+        states.append((grains, model.fluid))
+    (a, fa), (b, fb) = states
+    assert a.rebuilds > 1 and np.abs(fa.u.numpy()).max() > 0.0
+    assert_same_state(a, b)
+    for name in ("u", "w", "p", "eps"):
+        assert np.array_equal(getattr(fa, name).numpy(), getattr(fb, name).numpy()), name

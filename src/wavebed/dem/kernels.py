@@ -32,12 +32,10 @@ wp.set_module_options(MODULE_OPTIONS)
 
 @wp.struct
 class Domain:
-    """Geometry and body forces seen by the kernels."""
+    """The periodic box seen by the kernels."""
 
     length_x: wp.float64  # periodic length in x [m]
     periodic_x: wp.int32  # 1 if x is periodic
-    gravity: wp.vec3d  # body acceleration on every mobile grain [m/s²]
-    background_damping: wp.float64  # rate c of a drag −c m v [1/s], used only to settle a bed
 
 
 @wp.func
@@ -131,22 +129,24 @@ def combine_body_forces(
     external_force: wp.array(dtype=vec3),
     drag_coefficient: wp.array(dtype=f64),
     fluid_velocity: wp.array(dtype=vec3),
-    domain: Domain,
+    gravity: wp.array(dtype=vec3),
+    background_damping: wp.array(dtype=f64),
     body_force: wp.array(dtype=vec3),
     linear_drag: wp.array(dtype=f64),
 ):
     """The forces on a grain that are not contacts, F = m g − c m v + F_ext + c_i (u_f − v),
     as F = F_0 − λ v with F_0 = m g + F_ext + c_i u_f [N] and λ = c m + c_i [kg/s]: constant
     between fluid steps, so the force kernel reads two numbers per grain instead of five. Zero on
-    fixed grains."""
+    fixed grains. Gravity g and the settling rate c are one-element arrays, so that changing them
+    needs no new launch (a recorded graph keeps working)."""
     i = wp.tid()
     if fixed[i] != 0:
         body_force[i] = vec3(f64(0.0))
         linear_drag[i] = f64(0.0)
     else:
         c = drag_coefficient[i]
-        body_force[i] = mass[i] * domain.gravity + external_force[i] + c * fluid_velocity[i]
-        linear_drag[i] = domain.background_damping * mass[i] + c
+        body_force[i] = mass[i] * gravity[0] + external_force[i] + c * fluid_velocity[i]
+        linear_drag[i] = background_damping[0] * mass[i] + c
 
 
 def make_force_kernel(contact_law, motion):

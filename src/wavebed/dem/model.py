@@ -266,9 +266,8 @@ class GranularModel:
         self.domain = kernels.Domain()
         self.domain.length_x = float(box.length_x)
         self.domain.periodic_x = int(box.periodic_x)
-        self.gravity = tuple(float(g) for g in gravity)
-        self.domain.gravity = vec3(*self.gravity)
-        self.domain.background_damping = float(background_damping)
+        self._gravity = wp.zeros(1, dtype=vec3, device=d)
+        self._background_damping = wp.zeros(1, dtype=wp.float64, device=d)
 
         self.capacity = int(neighbor_capacity)
         self._allocate_lists(self.capacity)
@@ -286,7 +285,18 @@ class GranularModel:
         self._force_kernel = force_kernel(contact, motion)
         self._kick_drift_kernel = kick_drift_kernel(motion)
         self._recorded_dt: float | None = None
-        self._record_body_forces()
+        self._body_force_launch = wp.launch(
+            kernels.combine_body_forces,
+            dim=self.count,
+            inputs=[
+                self.mass_array, self.fixed, self.external_force, self.drag_coefficient, self.fluid_velocity,
+                self._gravity, self._background_damping,
+            ],
+            outputs=[self.body_force, self.linear_drag],
+            device=d,
+            record_cmd=True,
+        )
+        self.set_body_force(gravity, background_damping)
         self.rebuilds = 0
         self.build_neighbor_list()
 
@@ -340,17 +350,6 @@ class GranularModel:
             )
         if gravity[1] != 0.0 or any(np.asarray(w.normal)[1] != 0.0 for w in self.box.walls):
             raise InitialStateError("motion 'plane' needs gravity and wall normals in the x–z plane")
-
-    def _record_body_forces(self) -> None:
-        self._body_force_launch = wp.launch(
-            kernels.combine_body_forces,
-            dim=self.count,
-            inputs=[self.mass_array, self.fixed, self.external_force, self.drag_coefficient, self.fluid_velocity, self.domain],
-            outputs=[self.body_force, self.linear_drag],
-            device=self.device,
-            record_cmd=True,
-        )
-        self._body_force_launch.launch()
 
     def set_external_force(self, force: np.ndarray) -> None:
         """Apply a constant extra force [N] to each grain, shape (N, 3), from the next step on."""
@@ -623,11 +622,12 @@ class GranularModel:
         )
 
     def set_body_force(self, gravity: tuple[float, float, float], background_damping: float) -> None:
+        """Body acceleration g [m/s²] and settling rate c [1/s] (drag −c m v) from the next step on."""
         self.gravity = tuple(float(g) for g in gravity)
-        self.domain.gravity = vec3(*self.gravity)
-        self.domain.background_damping = float(background_damping)
-        self._recorded_dt = None
-        self._record_body_forces()
+        self.background_damping = float(background_damping)
+        self._gravity.assign(np.array([self.gravity]))
+        self._background_damping.assign(np.array([self.background_damping]))
+        self.update_body_forces()
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pairs (i, j) with a live tangential spring and that spring ξ [m]."""
@@ -667,7 +667,7 @@ class GranularModel:
         state["capacity"] = np.array(self.capacity)
         state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
         state["gravity"] = np.array(self.gravity)
-        state["background_damping"] = np.array(self.domain.background_damping)
+        state["background_damping"] = np.array(self.background_damping)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:

@@ -210,9 +210,13 @@ class FluidModel:
 
     def step(self, dt: float, time: float) -> None:
         """Advance the fluid to ``time`` over dt (grains, ε and the drag coefficients at ``time``)."""
+        self.set_time(time)
+        self.advance(dt)
+
+    def advance(self, dt: float) -> None:
+        """The launches of a step to the time the clock holds (what a recorded graph replays)."""
         if self._recorded_dt != dt:
             self._record(dt)
-        self.set_time(time)
         self._launches["predict"].launch()
         self._launches["pressure"].launch()
         self._launches["project"].launch()
@@ -311,7 +315,10 @@ class CoupledModel:
     fluid at every grain: u_f, −V_p ∇p' and the drag coefficient c_i, whose reaction it spreads
     onto the fluid for its next step. Every grain step, each grain feels c_i (u_f − u_p) with its
     own current velocity, inside the grain force kernel. At each exchange the momentum the grains
-    receive is exactly what the fluid gives up."""
+    receive is exactly what the fluid gives up.
+
+    The fluid step and the exchange are replayed from one recorded graph when the grain model
+    records its steps (``GranularModel.capture``), with the same results to the bit."""
 
     def __init__(self, granular, fluid: FluidModel, *, fluid_every: int = 1):
         self.granular = granular
@@ -321,6 +328,8 @@ class CoupledModel:
         self.dt = 0.0
         self._exchange_kernel = exchange_kernel(fluid.settings.drag)
         self._started = False
+        self._fluid_graph = None
+        self._graph_dt: float | None = None
 
     @property
     def time(self) -> float:
@@ -349,6 +358,28 @@ class CoupledModel:
         self._exchange_launch.launch()
         self.granular.update_body_forces()
 
+    def _fluid_step(self, fluid_dt: float) -> None:
+        """ε from the grains, a fluid step to the clock's time, the exchange: all launches."""
+        self.fluid.update_porosity()
+        self.fluid.advance(fluid_dt)
+        self._exchange()
+
+    def _advance_fluid(self, fluid_dt: float) -> None:
+        self.fluid.set_time(self.time)
+        if not self.granular.capture:
+            self._fluid_step(fluid_dt)
+            return
+        if self._graph_dt != fluid_dt:
+            device = self.granular.device
+            self.fluid._record(fluid_dt)  # outside the capture: recording loads modules
+            wp.capture_begin(device=device)
+            try:
+                self._fluid_step(fluid_dt)
+            finally:
+                self._fluid_graph = wp.capture_end(device=device)
+            self._graph_dt = fluid_dt
+        wp.capture_launch(self._fluid_graph)
+
     def compute_forces(self, dt: float) -> None:
         self.dt = dt
         if not self._started:
@@ -362,7 +393,7 @@ class CoupledModel:
     def step(self, dt: float, steps: int = 1) -> None:
         if not self._started:
             self.compute_forces(dt)
-        g, f = self.granular, self.fluid
+        g = self.granular
         self.dt = dt
         fluid_dt = self.fluid_every * dt
         while steps > 0:
@@ -372,9 +403,7 @@ class CoupledModel:
             self.iteration += chunk
             steps -= chunk
             if self.iteration % self.fluid_every == 0:
-                f.update_porosity()
-                f.step(fluid_dt, self.time)
-                self._exchange()
+                self._advance_fluid(fluid_dt)
 
     def momentum_exchange(self) -> tuple[np.ndarray, np.ndarray]:
         """(total drag of the fluid on the grains inside the computed region, total drag of the
