@@ -274,7 +274,9 @@ class GranularModel:
         self.x_reference = wp.zeros(self.count, dtype=vec3, device=d)
         # [0]: a grain has moved half the skin (set by the drift); [1]: steps left in this call
         self._counters = wp.zeros(2, dtype=wp.int32, device=d)
-        self._counters_host = self._counters.numpy() if d.is_cpu else None  # shared memory on the CPU
+        # the host's view of them: the same memory on the CPU, a pinned staging copy on a GPU
+        self._counters_host = self._counters.numpy() if d.is_cpu else None
+        self._counters_staging = None if d.is_cpu else wp.zeros(2, dtype=wp.int32, device="cpu", pinned=True)
         self._list_valid = wp.zeros(1, dtype=wp.int32, device=d)
         self._go = wp.zeros(1, dtype=wp.int32, device=d)
         # a GPU replays the loop with conditional graph nodes, which need CUDA 12.4+
@@ -528,7 +530,8 @@ class GranularModel:
         if self._counters_host is not None:
             self._counters_host[1] = steps
         else:
-            wp.copy(self._counters, wp.array([0, steps], dtype=wp.int32, device="cpu"))
+            self._counters_staging.numpy()[:] = (0, steps)
+            wp.copy(self._counters, self._counters_staging)
 
     # --- checks -------------------------------------------------------------------------------
 

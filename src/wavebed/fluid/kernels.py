@@ -440,6 +440,7 @@ def solve_pressure(
     max_iterations: wp.int32,
     relaxation: f64,
     rhs: wp.array(dtype=f64),
+    inverse_diagonal: wp.array(dtype=f64),
     p: wp.array(dtype=f64),
     status: wp.array(dtype=f64),
 ):
@@ -453,7 +454,8 @@ def solve_pressure(
     out, the explicit feedback of ∂ε/∂t on the grains is unstable where pores are narrow (ε ≈ 0.1
     of the area scheme): the fluid displaced by a moving grain then weighs several times the grain.
     Faces with a fixed flux (bottom, open sides) carry no pressure term; the top face is Dirichlet
-    half a cell above the top centres. status = [sweeps, largest change of the last sweep, its cell]."""
+    half a cell above the top centres; it is folded into ``rhs``, and the diagonal is
+    inverted, before the sweeps. status = [sweeps, largest change of the last sweep, its cell]."""
     wave = wave_at(wave_shape, clock)
     nx = grid.nx
     nz = grid.nz
@@ -469,6 +471,20 @@ def solve_pressure(
                 - w_face_porosity(eps, i, k, grid) * w_star[w_face(i, k, grid)]
                 + solid_flux_z(eps, grain_velocity, i, k + 1, grid) - solid_flux_z(eps, grain_velocity, i, k, grid)
             ) / grid.dz
+            total = f64(0.0)
+            if grid.periodic != 0 or i > 0:
+                total += coefficient_u[u_face(i, k, grid)]
+            if grid.periodic != 0 or i < nx - 1:
+                total += coefficient_u[u_face(i + 1, k, grid)]
+            if k > 0:
+                total += coefficient_w[w_face(i, k, grid)]
+            a = coefficient_w[w_face(i, k + 1, grid)]
+            if k < nz - 1:
+                total += a
+            else:
+                total += f64(2.0) * a
+                divergence -= f64(2.0) * a * top_pressure(grid, wave, i)
+            inverse_diagonal[c] = f64(1.0) / total
             rhs[c] = divergence
     sweeps = int(0)
     change = f64(0.0)
@@ -479,28 +495,16 @@ def solve_pressure(
         for k in range(nz):
             for i in range(nx):
                 c = i + nx * k
-                diagonal = f64(0.0)
                 neighbours = f64(0.0)
                 if grid.periodic != 0 or i > 0:
-                    a = coefficient_u[u_face(i, k, grid)]
-                    diagonal += a
-                    neighbours += a * p[cell(i - 1, k, grid)]
+                    neighbours += coefficient_u[u_face(i, k, grid)] * p[cell(i - 1, k, grid)]
                 if grid.periodic != 0 or i < nx - 1:
-                    a = coefficient_u[u_face(i + 1, k, grid)]
-                    diagonal += a
-                    neighbours += a * p[cell(i + 1, k, grid)]
+                    neighbours += coefficient_u[u_face(i + 1, k, grid)] * p[cell(i + 1, k, grid)]
                 if k > 0:
-                    a = coefficient_w[w_face(i, k, grid)]
-                    diagonal += a
-                    neighbours += a * p[cell(i, k - 1, grid)]
-                a = coefficient_w[w_face(i, k + 1, grid)]
+                    neighbours += coefficient_w[w_face(i, k, grid)] * p[cell(i, k - 1, grid)]
                 if k < nz - 1:
-                    diagonal += a
-                    neighbours += a * p[cell(i, k + 1, grid)]
-                else:
-                    diagonal += f64(2.0) * a
-                    neighbours += f64(2.0) * a * top_pressure(grid, wave, i)
-                delta = relaxation * ((neighbours - rhs[c]) / diagonal - p[c])
+                    neighbours += coefficient_w[w_face(i, k + 1, grid)] * p[cell(i, k + 1, grid)]
+                delta = relaxation * ((neighbours - rhs[c]) * inverse_diagonal[c] - p[c])
                 p[c] = p[c] + delta
                 if wp.abs(delta) > change:
                     change = wp.abs(delta)
@@ -529,8 +533,11 @@ def project(
     source_u: wp.array(dtype=f64),
     drag_w: wp.array(dtype=f64),
     source_w: wp.array(dtype=f64),
+    gradient_u: wp.array(dtype=f64),
+    gradient_w: wp.array(dtype=f64),
 ):
-    """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u*. The drag
+    """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u* (and have no
+    gradient). ∇p' is kept on the faces for the exchange to interpolate to the grains. The drag
     K, S the predictor used are cleared for the next exchange to fill."""
     t = wp.tid()
     u_faces = (grid.nx + 1) * grid.nz
@@ -541,9 +548,12 @@ def project(
         k = t / (grid.nx + 1)
         if grid.periodic == 0 and (i == 0 or i == grid.nx):
             u[t] = u_star[t]
+            gradient_u[t] = f64(0.0)
         else:
             ii = wp.where(i == grid.nx, 0, i)
-            u[t] = u_star[t] - mobility_u[u_face(ii, k, grid)] * (p[cell(ii, k, grid)] - p[cell(ii - 1, k, grid)]) / grid.dx
+            gradient = (p[cell(ii, k, grid)] - p[cell(ii - 1, k, grid)]) / grid.dx
+            u[t] = u_star[t] - mobility_u[u_face(ii, k, grid)] * gradient
+            gradient_u[t] = gradient
     else:
         f = t - u_faces
         drag_w[f] = f64(0.0)
@@ -552,12 +562,14 @@ def project(
         k = f / grid.nx
         if k == 0:
             w[f] = w_star[f]
+            gradient_w[f] = f64(0.0)
         else:
             if k == grid.nz:
                 gradient = (top_pressure(grid, wave_at(wave_shape, clock), i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
             else:
                 gradient = (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
             w[f] = w_star[f] - mobility_w[f] * gradient
+            gradient_w[f] = gradient
 
 
 # --- grain–fluid forces ---------------------------------------------------------------------
@@ -628,26 +640,9 @@ def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), fu: wp.vec
 
 
 @wp.func
-def pressure_gradient_at(
-    p: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d, grid: Grid, wave: Wave
-) -> vec3:
-    """∇p' at a point from the gradients on its stencil faces (zero on faces of fixed flux)."""
-    dpdx = f64(0.0)
-    dpdz = f64(0.0)
-    for corner in range(4):
-        f = fu[corner]
-        i = f % (grid.nx + 1)
-        k = f / (grid.nx + 1)
-        if grid.periodic != 0 or (i > 0 and i < grid.nx):
-            dpdx += cu[corner] * (p[cell(i, k, grid)] - p[cell(i - 1, k, grid)]) / grid.dx
-        f = fw[corner]
-        i = f % grid.nx
-        k = f / grid.nx
-        if k >= grid.nz:
-            dpdz += cw[corner] * (top_pressure(grid, wave, i) - p[cell(i, grid.nz - 1, grid)]) / (f64(0.5) * grid.dz)
-        elif k > 0:
-            dpdz += cw[corner] * (p[cell(i, k, grid)] - p[cell(i, k - 1, grid)]) / grid.dz
-    return vec3(dpdx, f64(0.0), dpdz)
+def pressure_gradient_at(gradient_u: wp.array(dtype=f64), gradient_w: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d) -> vec3:
+    """∇p' at a point, from the face gradients the projection used (zero on faces of fixed flux)."""
+    return fluid_velocity_at(gradient_u, gradient_w, fu, cu, fw, cw)
 
 
 def make_exchange_kernel(drag_law):
@@ -660,7 +655,8 @@ def make_exchange_kernel(drag_law):
         radius: wp.array(dtype=f64),
         u: wp.array(dtype=f64),
         w: wp.array(dtype=f64),
-        p: wp.array(dtype=f64),
+        gradient_u: wp.array(dtype=f64),
+        gradient_w: wp.array(dtype=f64),
         eps: wp.array(dtype=f64),
         grid: Grid,
         wave_shape: Wave,
@@ -691,7 +687,7 @@ def make_exchange_kernel(drag_law):
             fw, cw = w_stencil(pos, grid)
             if inside:
                 fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
-                gradient = pressure_gradient_at(p, fu, cu, fw, cw, grid, wave)
+                gradient = pressure_gradient_at(gradient_u, gradient_w, fu, cu, fw, cw)
                 porosity = porosity_at(eps, pos, grid)
             else:
                 fluid = wave_velocity(wave, pos[0], pos[2])

@@ -120,6 +120,7 @@ class FluidModel:
         self.w_star = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.p = wp.zeros(cells, dtype=wp.float64, device=d)
         self.rhs = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.inverse_diagonal = wp.zeros(cells, dtype=wp.float64, device=d)
         self.eps = wp.ones(cells, dtype=wp.float64, device=d)
         self.eps_old = wp.ones(cells, dtype=wp.float64, device=d)
         self.grain_velocity = wp.zeros(cells, dtype=vec3, device=d)
@@ -137,6 +138,8 @@ class FluidModel:
         self.mobility_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.coefficient_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
         self.coefficient_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
+        self.gradient_u = wp.zeros(u_faces, dtype=wp.float64, device=d)  # ∂p'/∂x on x-faces
+        self.gradient_w = wp.zeros(w_faces, dtype=wp.float64, device=d)  # ∂p'/∂z on z-faces
         # the time the wave is at, read by every kernel so that recorded launches follow it
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
@@ -197,12 +200,13 @@ class FluidModel:
             kernels.solve_pressure, dim=1,
             inputs=[self.u_star, self.w_star, self.eps, self.grain_velocity, self.coefficient_u, self.coefficient_w,
                     grid, self.wave_shape, self.clock, s.pressure_tolerance, s.max_pressure_iterations, s.relaxation],
-            outputs=[self.rhs, self.p, self.status], device=d, record_cmd=True,
+            outputs=[self.rhs, self.inverse_diagonal, self.p, self.status], device=d, record_cmd=True,
         )
         self._launches["project"] = wp.launch(
             kernels.project, dim=faces,
             inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.wave_shape, self.clock],
-            outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w], device=d, record_cmd=True,
+            outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w,
+                     self.gradient_u, self.gradient_w], device=d, record_cmd=True,
         )
         self._recorded_dt = dt
 
@@ -266,7 +270,10 @@ class FluidModel:
 
     # --- state and output -----------------------------------------------------------------------
 
-    _STATE = ("u", "w", "p", "eps", "eps_old", "mobile_fraction", "grain_velocity", "drag_u", "source_u", "drag_w", "source_w")
+    _STATE = (
+        "u", "w", "p", "eps", "eps_old", "mobile_fraction", "grain_velocity", "drag_u", "source_u", "drag_w", "source_w",
+        "gradient_u", "gradient_w",
+    )
 
     def state_dict(self) -> dict[str, np.ndarray]:
         return {name: getattr(self, name).numpy().copy() for name in self._STATE}
@@ -346,7 +353,7 @@ class CoupledModel:
         f.attach(g.x, g.v, g.radius, g.fixed, g.per_thread)
         self._exchange_launch = wp.launch(
             self._exchange_kernel, dim=-(-g.count // g.per_thread),
-            inputs=[g.x, g.v, g.radius, f.u, f.w, f.p, f.eps, f.grid, f.wave_shape, f.clock,
+            inputs=[g.x, g.v, g.radius, f.u, f.w, f.gradient_u, f.gradient_w, f.eps, f.grid, f.wave_shape, f.clock,
                     f.settings.density * f.settings.kinematic_viscosity],
             outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force,
                      f.drag_u, f.source_u, f.drag_w, f.source_w, g.per_thread],

@@ -50,9 +50,10 @@ porosity_schemes: Registry[PorosityScheme] = Registry("porosity scheme")
 
 @wp.func
 def _half_chord_integral(x: f64, r: f64) -> f64:
-    """∫₀ˣ √(r² − s²) ds for |x| ≤ r."""
-    x = wp.clamp(x, -r, r)
-    return f64(0.5) * (x * wp.sqrt(wp.max(r * r - x * x, f64(0.0))) + r * r * wp.asin(x / r))
+    """∫₀ˣ √(r² − s²) ds, x clamped to [−r, r]."""
+    if wp.abs(x) >= r:
+        return wp.sign(x) * f64(0.25 * math.pi) * r * r
+    return f64(0.5) * (x * wp.sqrt(r * r - x * x) + r * r * wp.asin(x / r))
 
 
 @wp.func
@@ -60,6 +61,10 @@ def _disc_below_left(x: f64, z: f64, r: f64) -> f64:
     """Area of the disc of radius r at the origin with X < x and Z < z (exact)."""
     if z <= -r or x <= -r:
         return f64(0.0)
+    if x >= r:
+        return _disc_strip(r, -r, z)
+    if z >= r:
+        return _disc_strip(r, -r, x)
     zc = wp.min(z, r)
     a = wp.sqrt(wp.max(r * r - zc * zc, f64(0.0)))  # the chord at height zc spans |X| ≤ a
     xc = wp.min(x, r)
@@ -79,9 +84,11 @@ def area_measure(a0: f64, a1: f64, b0: f64, b1: f64, bottom: f64, r: f64, width:
     b0 = wp.max(b0, bottom)
     if a1 <= a0 or b1 <= b0:
         return f64(0.0)
-    # most cells cut a grain by one line at most: those need one strip, not four corners
+    # most cells hold a grain whole or cut it by one line: those need no corner, or one strip
     whole_x = a0 <= -r and a1 >= r
     whole_z = b0 <= -r and b1 >= r
+    if whole_x and whole_z:
+        return f64(math.pi) * r * r
     if whole_x:
         return _disc_strip(r, b0, b1)
     if whole_z:
