@@ -21,6 +21,7 @@ first order; wavebed therefore asks for at least 20 steps per contact (see ``che
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -446,7 +447,16 @@ class GranularModel:
             record_cmd=True,
         )
         self._recorded_dt = dt
-        self._graph = self._capture_steps() if self.capture else None
+        self._graph = None
+        if self.capture:
+            try:
+                self._graph = self._capture_steps()
+            except RuntimeError as error:
+                if d.is_cpu:
+                    raise
+                # a driver without graph support must not stop a run: launch step by step
+                warnings.warn(f"recording the step loop on {d} failed ({error}); launching kernel by kernel", stacklevel=3)
+                self.capture = False
 
     def _capture_steps(self):
         """Record the step loop: while steps are left, drift, and evaluate the forces unless the
