@@ -56,14 +56,19 @@ def test_the_plane_kernels_give_the_space_kernels_numbers_to_the_bit(periodic):
 
 
 def test_the_recorded_step_loop_gives_the_launched_steps_numbers_to_the_bit():
+    # a list that starts too small grows during the run (recording the loop again mid-call); one
+    # that never has to grow lists the same pairs in the same order, so all three agree
     recorded, dt = loose_bed(capture=True, neighbor_capacity=2)
     launched, _ = loose_bed(capture=False, neighbor_capacity=2)
-    for model in (recorded, launched):
+    roomy, _ = loose_bed(capture=True, neighbor_capacity=64)
+    for model in (recorded, launched, roomy):
         for chunk in (1, 2, 7, 500, 1, 2490):
             model.step(dt, chunk)
-    assert recorded.rebuilds == launched.rebuilds > 3
-    assert recorded.capacity > 2  # the list grew during the run, which recaptures the loop
+    assert recorded.rebuilds == launched.rebuilds == roomy.rebuilds > 3
+    assert recorded.capacity > 2 and roomy.capacity == 64
     assert_same_state(recorded, launched)
+    for name in ("x", "v", "omega", "force", "torque", "wall_history"):
+        assert np.array_equal(getattr(recorded, name).numpy(), getattr(roomy, name).numpy()), name
 
 
 @pytest.mark.parametrize("motion", motions.names())

@@ -12,10 +12,11 @@ The trajectory is therefore independent of how steps are grouped into calls, whi
 restarts bit-for-bit. The steps between two neighbour-list rebuilds are replayed from a recorded
 graph (see ``capture``), so Python is entered once per rebuild, not twice per step.
 
-For conservative forces it is second order and symplectic (energy error bounded, no drift); a linear contact of angular
-frequency ω = √(k/m_eff) is stable for ω Δt < 2, i.e. more than π steps per contact time. Velocity
-dependent (damping, friction) forces are evaluated with the half-step velocity, which makes them
-first order; wavebed therefore asks for at least 20 steps per contact (see ``check_time_step``).
+For conservative forces it is second order and symplectic (energy error bounded, no drift); a
+linear contact of angular frequency ω = √(k/m_eff) is stable for ω Δt < 2, i.e. more than π steps
+per contact time. Velocity-dependent (damping, friction) forces are evaluated with the half-step
+velocity, which makes them first order; wavebed therefore asks for at least 20 steps per contact
+(see ``check_time_step``).
 """
 
 from __future__ import annotations
@@ -403,19 +404,21 @@ class GranularModel:
                 break
             capacity = max(2 * capacity, most)
             spare = self._new_lists(capacity)
-        if capacity != self.capacity:
-            self.capacity = capacity
-            self.neighbor_count, self.neighbors, self.history = spare
-            self._spare_lists = self._new_lists(capacity)
-            self._recorded_dt = None
-        else:
-            for current, built in zip((self.neighbor_count, self.neighbors, self.history), spare):
-                wp.copy(current, built)
         self.rebuilds += 1
         self._counters.zero_()
+        if capacity == self.capacity:
+            for current, built in zip((self.neighbor_count, self.neighbors, self.history), spare):
+                wp.copy(current, built)
+            return
+        self.capacity = capacity
+        self.neighbor_count, self.neighbors, self.history = spare
+        self._spare_lists = self._new_lists(capacity)
+        if self._recorded_dt is not None:
+            # the recorded launches point at the old lists: record them again, mid-call too
+            self._record(self._recorded_dt)
 
     def _record(self, dt: float) -> None:
-        """Record the two launches of a step once per dt; they are replayed every step."""
+        """Record the two launches of a step and the step loop's graph, once per dt and list size."""
         d = self.device
         if self._half_step_dt is not None and self._half_step_dt != dt:
             # re-centre the half-step velocities on the new step
