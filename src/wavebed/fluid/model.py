@@ -217,10 +217,14 @@ class FluidModel:
         self.set_time(time)
         self.advance(dt)
 
-    def advance(self, dt: float) -> None:
-        """The launches of a step to the time the clock holds (what a recorded graph replays)."""
+    def prepare(self, dt: float) -> None:
+        """Record the launches of a step of ``dt`` (once per dt; before a graph capture)."""
         if self._recorded_dt != dt:
             self._record(dt)
+
+    def advance(self, dt: float) -> None:
+        """The launches of a step to the time the clock holds (what a recorded graph replays)."""
+        self.prepare(dt)
         self._launches["predict"].launch()
         self._launches["pressure"].launch()
         self._launches["project"].launch()
@@ -378,7 +382,7 @@ class CoupledModel:
             return
         if self._graph_dt != fluid_dt:
             device = self.granular.device
-            self.fluid._record(fluid_dt)  # outside the capture: recording loads modules
+            self.fluid.prepare(fluid_dt)  # outside the capture: recording loads modules
             wp.capture_begin(device=device)
             try:
                 self._fluid_step(fluid_dt)
