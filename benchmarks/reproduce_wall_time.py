@@ -25,7 +25,7 @@ def main() -> None:
         start = time.perf_counter()
         reproduce(Path(folder) / "oda1995", settings=settings, workers=args.workers)
         seconds = time.perf_counter() - start
-    label = "quick reproduction" if args.short else "full reproduction (8 runs, one period each)"
+    label = "quick reproduction" if args.short else "full reproduction (21 runs, one period each)"
     print(f"{'benchmark':45s} {'wall [s]':>9s} {'target [s]':>10s} {'ratio':>6s}")
     print(f"{label:45s} {seconds:9.1f} {300.0:10.0f} {seconds / 300.0:6.2f}")
 

@@ -18,9 +18,9 @@ def quick(tmp_path_factory):
     return out
 
 
-def rows(out):
+def rows(out, seed=1):
     with open(out / "summary.csv") as handle:
-        return {(r["case"], r["steepness"]): r for r in csv.DictReader(handle)}
+        return {(r["case"], r["steepness"]): r for r in csv.DictReader(handle) if int(r["bed_seed"]) == seed}
 
 
 def test_report_has_every_figure_table_and_finding(quick):
@@ -36,7 +36,24 @@ def test_report_has_every_figure_table_and_finding(quick):
 def test_shields_numbers_are_the_formulas(quick):
     r = rows(quick)
     assert float(r[("oda1995-a", "1/60")]["shields_laminar"]) == pytest.approx(0.0175, abs=2e-4)
-    assert len(r) == 8
+    assert len(r) == 9  # the paper's eight runs and case A at 1/150 for the onset
+
+
+def test_case_a_is_scanned_on_every_bed_realisation(quick):
+    # the quick variant scans two beds (seeds 1 and 2): different packings, the same waves
+    second = rows(quick, seed=2)
+    assert sorted(second) == sorted(k for k in rows(quick) if k[0] == "oda1995-a")
+    import xarray as xr
+
+    with xr.open_dataset(quick / "oda1995-a_bed.nc") as one, xr.open_dataset(quick / "oda1995-a_bed2.nc") as two:
+        assert one.position.shape == two.position.shape and not (one.position == two.position).all()
+    report = (quick / "report.md").read_text()
+    assert "| H/L | bed 1 | bed 2 |" in report and "on bed 2" in report
+    onsets = json.loads((quick / "findings.json").read_text())["onset_by_bed"]
+    assert sorted(onsets) == ["1", "2"]
+    for steepness, row in second.items():
+        first = rows(quick)[steepness]
+        assert row["shields_laminar"] == first["shields_laminar"]
 
 
 def test_motion_grows_with_steepness(quick):

@@ -170,6 +170,8 @@ def cmd_reproduce(args) -> int:
     settings = Settings.quick() if args.quick else Settings()
     if args.fluid_every:
         settings = dataclasses.replace(settings, fluid_every=args.fluid_every)
+    if args.beds:
+        settings = dataclasses.replace(settings, beds=args.beds)
     report = reproduce(Path(args.output), settings=settings, scheduler=args.scheduler, workers=args.workers)
     print(f"report: {report}")
     return 0
@@ -246,6 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-o", "--output", default="oda1995", help="output folder (default: oda1995)")
     p.add_argument("--quick", action="store_true", help="short domain and half a period: minutes, for checking the pipeline")
     p.add_argument("--fluid-every", type=int, help="fluid step every N grain steps (default 10; the paper: 1)")
+    p.add_argument("--beds", type=int, help="bed realisations for case A's onset scan (default 3; --quick: 2)")
     p.add_argument("--scheduler")
     p.add_argument("--workers", type=int)
     p.set_defaults(handler=cmd_reproduce)

@@ -4,6 +4,11 @@ Case A (h = 5 cm, T = 2 s) at H/L = 1/100, 1/60, 1/40, 1/20, 3/50 and case B (h 
 at 1/100, 2/100, 5/100, one period each from one settled bed per case, run on Dask; then a
 Markdown report with the paper's Figs. 3–7, a table per run, the simulated onset of motion beside
 equation (1) and the paper's ≈ 1/60, and a plain sentence on each of the paper's findings.
+
+Near the threshold the answer depends on the random packing (a few loosely perched surface grains
+decide whether anything moves at 1/100), so case A's steepness scan is repeated on ``beds``
+realisations of its bed (seeds 1, 2, …) and the onset is reported for each; figures and the other
+findings use the first bed.
 """
 
 from __future__ import annotations
@@ -24,6 +29,10 @@ from wavebed.presets import preset_case
 from wavebed.sweep import run_jobs, write_table
 
 STEEPNESS = {"oda1995-a": ["1/100", "1/60", "1/40", "1/20", "3/50"], "oda1995-b": ["1/100", "2/100", "5/100"]}
+"""The paper's runs: the figures and findings are made from these."""
+ONSET_SCAN = ["1/150", *STEEPNESS["oda1995-a"]]
+"""Case A's steepness scan for the onset of motion, on every bed realisation: the paper's runs and
+one gentler wave, so that an onset at or below 1/100 is bracketed too."""
 PAPER_ONSET = 1 / 60
 
 
@@ -35,10 +44,12 @@ class Settings:
     periods: float = 1.0
     fluid_every: int = 10
     snapshots_per_period: int = 16
+    beds: int = 3
+    """Realisations of case A's bed (seeds 1 … beds) over which its onset of motion is scanned."""
 
     @classmethod
     def quick(cls) -> "Settings":
-        return cls(length=0.04, periods=0.5, fluid_every=10, snapshots_per_period=16)
+        return cls(length=0.04, periods=0.5, fluid_every=10, snapshots_per_period=16, beds=2)
 
 
 def cases(settings: Settings) -> dict[str, Case]:
@@ -56,8 +67,12 @@ def cases(settings: Settings) -> dict[str, Case]:
     return result
 
 
-def run_name(preset: str, steepness: str) -> str:
-    return f"{preset}_HL={steepness.replace('/', '-')}"
+def run_name(preset: str, steepness: str, seed: int = 1) -> str:
+    return f"{preset}_HL={steepness.replace('/', '-')}" + (f"_bed{seed}" if seed != 1 else "")
+
+
+def bed_name(preset: str, seed: int = 1) -> str:
+    return f"{preset}_bed" + (f"{seed}" if seed != 1 else "") + ".nc"
 
 
 def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
@@ -67,29 +82,32 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
     warnings.simplefilter("ignore")
     jobs, labels = [], []
     for preset, base in cases(settings).items():
-        bed = output / f"{preset}_bed.nc"
-        base.bed.file = str(bed)
-        if not bed.exists():
-            make_bed(base, bed)
-        for steepness in STEEPNESS[preset]:
-            case = set_value(base, "waves.steepness", steepness)
-            jobs.append((case, bed, output / run_name(preset, steepness)))
-            labels.append((preset, steepness, case))
+        for seed in range(1, (settings.beds if preset == "oda1995-a" else 1) + 1):
+            seeded = set_value(base, "bed.seed", seed)
+            bed = output / bed_name(preset, seed)
+            seeded.bed.file = str(bed)
+            if not bed.exists():
+                make_bed(seeded, bed)
+            for steepness in ONSET_SCAN if preset == "oda1995-a" else STEEPNESS[preset]:
+                case = set_value(seeded, "waves.steepness", steepness)
+                jobs.append((case, bed, output / run_name(preset, steepness, seed)))
+                labels.append((preset, steepness, seed, case))
     summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
-    rows = [run_row(preset, steepness, case, summary) for (preset, steepness, case), summary in zip(labels, summaries)]
+    rows = [run_row(preset, steepness, seed, case, summary) for (preset, steepness, seed, case), summary in zip(labels, summaries)]
     report = write_report(output, rows, settings)
     write_table(output, rows)
     return report
 
 
-def run_row(preset: str, steepness: str, case: Case, summary: dict) -> dict:
+def run_row(preset: str, steepness: str, seed: int, case: Case, summary: dict) -> dict:
     w, g = case.waves, case.fluid
     height = w.steepness * waves.wavelength(w.depth, w.period, g.gravity)
     u_b = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
     shields = thresholds.shields_number(u_b, w.period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity)
     return {
-        "run": run_name(preset, steepness),
+        "run": run_name(preset, steepness, seed),
         "case": preset,
+        "bed_seed": seed,
         "steepness": steepness,
         "steepness_value": w.steepness,
         "height_m": height,
@@ -117,6 +135,23 @@ def _fraction(x: float) -> str:
     return f"{f.numerator}/{f.denominator}"
 
 
+def onset_range(rows: list[dict]) -> tuple[float, float]:
+    """(largest steepness without motion below the onset, smallest steepness with motion) of one
+    bed's scan; NaN where there is none."""
+    moving = [r["steepness_value"] for r in rows if r["regime"] != "no motion"]
+    onset = min(moving, default=math.nan)
+    below = max((r["steepness_value"] for r in rows if r["regime"] == "no motion" and r["steepness_value"] < onset), default=math.nan)
+    return below, onset
+
+
+def onset_text(below: float, onset: float) -> str:
+    if not math.isfinite(onset):
+        return "above the largest steepness run"
+    if math.isfinite(below):
+        return f"between H/L = {_fraction(below)} and {_fraction(onset)}"
+    return f"at or below H/L = {_fraction(onset)}"
+
+
 def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     from wavebed.analysis import figures
     from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots, trajectory_roughness, velocity_profile
@@ -124,8 +159,17 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
 
     figures_dir = output / "figures"
     figures_dir.mkdir(exist_ok=True)
-    data = {row["run"]: open_particles(output / row["run"]).load() for row in rows}
+    every_bed = rows
+    first_bed = [r for r in every_bed if r["bed_seed"] == 1]
+    rows = [r for r in first_bed if r["steepness"] in STEEPNESS[r["case"]]]
+    data = {row["run"]: open_particles(output / row["run"]).load() for row in every_bed}
     by_case = {preset: [r for r in rows if r["case"] == preset] for preset in STEEPNESS}
+    seeds = sorted({r["bed_seed"] for r in every_bed if r["case"] == "oda1995-a"})
+    scans = {seed: [r for r in every_bed if r["case"] == "oda1995-a" and r["bed_seed"] == seed] for seed in seeds}
+
+    def regimes_at(steepness: str) -> list[str]:
+        return [next(r["regime"] for r in scans[seed] if r["steepness"] == steepness) for seed in seeds]
+
     a_runs = {f"H/L = {r['steepness']}": data[r["run"]] for r in by_case["oda1995-a"]}
     b_runs = {f"H/L = {r['steepness']}": data[r["run"]] for r in by_case["oda1995-b"]}
     period_a, period_b = 2.0, 4.0
@@ -142,10 +186,8 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
         return next(r for r in rows if r["case"] == preset and r["steepness"] == steepness)
 
     a = by_case["oda1995-a"]
-    moving = [r for r in a if r["regime"] != "no motion"]
-    still = [r for r in a if r["regime"] == "no motion"]
-    onset = min((r["steepness_value"] for r in moving), default=math.nan)
-    below = max((r["steepness_value"] for r in still if r["steepness_value"] < onset), default=math.nan)
+    onsets = {seed: onset_range(scans[seed]) for seed in seeds}
+    below, onset = onsets[1]
     equation_1 = thresholds.critical_steepness("initial", 0.05, 2.0, 2e-3)
     findings = []
 
@@ -153,14 +195,21 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
         text = f"- **{claim}** — {'reproduced' if holds else 'not reproduced'}: {detail}"
         findings.append(text + (f" Why, most likely: {why}" if why and not holds else ""))
 
+    def on_beds(steepness: str, wanted: str) -> tuple[bool, str]:
+        found = regimes_at(steepness)
+        hits = sum(regime == wanted for regime in found)
+        return 2 * hits > len(found), f"'{wanted}' on {hits} of {len(found)} bed(s) ({', '.join(found)})"
+
     r = regime("oda1995-a", "1/100")
-    finding("No motion at H/L = 1/100 (case A).", r["regime"] == "no motion",
-            f"regime '{r['regime']}', {r['surface_moved_fraction']:.0%} of the top-layer grains moved 0.5 d.",
+    holds, beds_text = on_beds("1/100", "no motion")
+    finding("No motion at H/L = 1/100 (case A).", holds,
+            f"{beds_text}; on the first, {r['surface_moved_fraction']:.0%} of the top-layer grains moved 0.5 d.",
             "the imposed free-stream velocity reaches the exposed top grains without a boundary layer, which the "
             "paper itself gives as the reason its threshold is low; a loosely perched grain on a small bed moves first.")
     r = regime("oda1995-a", "1/60")
-    finding("Only surface grains move at 1/60 (initial motion).", r["regime"] == "initial motion",
-            f"regime '{r['regime']}', moving layer {r['moving_layer_d']:.1f} d, {r['surface_moved_fraction']:.0%} of the top layer moved.",
+    holds, beds_text = on_beds("1/60", "initial motion")
+    finding("Only surface grains move at 1/60 (initial motion).", holds,
+            f"{beds_text}; on the first, moving layer {r['moving_layer_d']:.1f} d, {r['surface_moved_fraction']:.0%} of the top layer moved.",
             "the onset lies on the other side of 1/60 here (see the onset above); the regime criteria are stated in the table note.")
     r = regime("oda1995-a", "1/20")
     finding("Grains saltate at 1/20.", r["highest_jump_d"] > 1.0 and r["regime"] in ("bedload", "sheet flow", "suspension"),
@@ -178,7 +227,7 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     finding("S-shaped velocity profile at 5/100 (case B).", shape,
             ("two or more" if shape else "fewer than two") + " inflection points in the profile under the crest (Fig. 7).",
             "the profile is binned in 0.5 d over a few snapshots; noise or a uniform sheet can hide the inflections.")
-    for r in rows:
+    for r in every_bed:
         ds = data[r["run"]]
         period = period_a if r["case"] == "oda1995-a" else period_b
         r["moving_layer_crest_d"] = float(moving_layer_thickness(ds)[phase_snapshots(ds, 0.0, period)].mean())
@@ -200,21 +249,24 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
         "| case | H/L | H [cm] | û_b [cm/s] | Shields Ψ (laminar f_w) | regime | moving layer, largest / under the crest [d] | highest jump [d] | net transport [mm²] |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for r in rows:
+    for r in first_bed:
         lines.append(
             f"| {r['case']} | {r['steepness']} | {r['height_m'] * 100:.2f} | {r['near_bed_velocity_m_s'] * 100:.1f} | {r['shields_laminar']:.4f} | "
             f"{r['regime']} | {r['moving_layer_d']:.1f} / {r['moving_layer_crest_d']:.1f} | {r['highest_jump_d']:.1f} | {r['net_transport'] * 1e6:.2f} |"
         )
-    onset_text = (
-        f"between H/L = {_fraction(below)} and {_fraction(onset)}" if math.isfinite(below) else f"at or below H/L = {_fraction(onset)}"
-    ) if math.isfinite(onset) else "above the largest steepness run"
     lines += [
         "",
         "Regimes by the criteria of `wavebed.analysis.runs.summarize` (moving: speed above 1 cm/s; top layer: grains within 1.5 d of the initial surface).",
         "",
         "## Onset of motion (case A)",
         "",
-        f"- Simulated: motion starts {onset_text}.",
+        f"Case A's scan on {len(seeds)} realisation(s) of its bed (bed seeds {', '.join(map(str, seeds))}; the first is the one above):",
+        "",
+        "| H/L | " + " | ".join(f"bed {seed}" for seed in seeds) + " |",
+        "| --- | " + " | ".join("---" for _ in seeds) + " |",
+        *(f"| {steepness} | " + " | ".join(regimes_at(steepness)) + " |" for steepness in ONSET_SCAN),
+        "",
+        "- Simulated: motion starts " + "; ".join(f"{onset_text(*onsets[seed])} on bed {seed}" for seed in seeds) + ".",
         f"- Equation (1), table 1, initial motion: H/L = 1/{1 / equation_1:.1f} (MODEL.md §8: the formula's own value).",
         "- The paper: ≈ 1/60, read off its Fig. 1, with Ψ = 0.017 there — below the usual 0.04, which the paper explains by the "
         "imposed free-stream velocity reaching the grains without a boundary layer.",
@@ -245,7 +297,12 @@ def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
     ]
     report = output / "report.md"
     report.write_text("\n".join(lines))
-    (output / "findings.json").write_text(json.dumps({"onset": onset, "below": below, "equation_1": equation_1, "findings": findings}, indent=2))
+    summary = {
+        "onset": onset, "below": below, "equation_1": equation_1,
+        "onset_by_bed": {str(seed): {"below": b, "onset": o} for seed, (b, o) in onsets.items()},
+        "findings": findings,
+    }
+    (output / "findings.json").write_text(json.dumps(summary, indent=2))
     for ds in data.values():
         ds.close()
     return report
