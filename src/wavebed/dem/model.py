@@ -133,6 +133,9 @@ def resolve_device(name: str):
 _FORCE_KERNELS: dict[tuple[str, str, str, str], object] = {}
 _KICK_DRIFT_KERNELS: dict[str, object] = {}
 
+MAX_STEPS_PER_REPLAY = 2**30
+"""Steps one replay of the recorded loop may take (its counter is an int32 on the device)."""
+
 MAX_WALLS = 31
 """Walls a grain may touch are flagged in the bits of one int32 per grain."""
 
@@ -511,9 +514,12 @@ class GranularModel:
                 self._force_launch.launch()
             return
         while steps > 0:
-            self._write_steps_left(steps)
+            # the device counts in int32
+            batch = min(steps, MAX_STEPS_PER_REPLAY)
+            self._write_steps_left(batch)
             wp.capture_launch(self._graph)
-            rebuild, steps = self._read_counters()
+            rebuild, left = self._read_counters()
+            steps -= batch - left
             if rebuild:
                 # the loop stopped after a drift: finish that step with a new list
                 self.build_neighbor_list()
