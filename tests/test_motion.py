@@ -152,6 +152,14 @@ def test_the_plane_motion_refuses_what_would_leave_the_plane(change, what):
     assert space.motion_name == "space"
 
 
+def test_the_plane_motion_refuses_a_force_along_y_instead_of_dropping_it():
+    particles = ParticleSet(position=[[0.05, 0.0, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False])
+    model = GranularModel(particles, PAPER_LAW, Box(0.2), skin=0.2 * DIAMETER)
+    with pytest.raises(ValueError, match="along y"):
+        model.set_external_force([[0.0, 1e-6, 0.0]])
+    model.set_external_force([[1e-6, 0.0, 0.0]])
+
+
 def test_an_unknown_motion_lists_the_known_ones():
     particles = ParticleSet(position=[[0.05, 0.0, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False])
     with pytest.raises(UnknownNameError, match="plane, space"):

@@ -360,7 +360,10 @@ class GranularModel:
 
     def set_external_force(self, force: np.ndarray) -> None:
         """Apply a constant extra force [N] to each grain, shape (N, 3), from the next step on."""
-        self.external_force.assign(np.asarray(force, dtype=np.float64).reshape(self.count, 3))
+        force = np.asarray(force, dtype=np.float64).reshape(self.count, 3)
+        if self.motion_name == "plane" and force[:, 1].any():
+            raise ValueError("motion 'plane' cannot apply a force along y; use motion 'space'")
+        self.external_force.assign(force)
         self.update_body_forces()
 
     def update_body_forces(self) -> None:
