@@ -384,6 +384,22 @@ class GranularModel:
         """The current list and a spare of the same capacity that the next build writes into."""
         self.neighbor_count, self.neighbors, self.history = self._new_lists(capacity)
         self._spare_lists = self._new_lists(capacity)
+        self._build_launch = None
+
+    def _list_build(self, capacity: int, target):
+        """The recorded launch that builds the list from the current one into ``target``."""
+        return wp.launch(
+            kernels.build_neighbor_list,
+            dim=self.threads,
+            inputs=[
+                self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
+                self.domain, self.wall_point, self.wall_normal,
+                self.neighbor_count, self.neighbors, self.history, self.capacity, capacity,
+            ],
+            outputs=[*target, self.near_walls, self.x_reference, self._most_neighbors, self.per_thread],
+            device=self.device,
+            record_cmd=True,
+        )
 
     def build_neighbor_list(self) -> None:
         """Rebuild the Verlet list into the spare buffers, carrying contact histories over, and
@@ -392,24 +408,18 @@ class GranularModel:
         self._grid.build(self.x, self.search_radius)
         capacity = self.capacity
         spare = self._spare_lists
+        if self._build_launch is None:
+            self._build_launch = self._list_build(capacity, spare)
+        build = self._build_launch
         while True:
             self._most_neighbors.zero_()
-            wp.launch(
-                kernels.build_neighbor_list,
-                dim=self.threads,
-                inputs=[
-                    self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
-                    self.domain, self.wall_point, self.wall_normal,
-                    self.neighbor_count, self.neighbors, self.history, self.capacity, capacity,
-                ],
-                outputs=[*spare, self.near_walls, self.x_reference, self._most_neighbors, self.per_thread],
-                device=self.device,
-            )
+            build.launch()
             most = int(self._most_neighbors.numpy()[0])
             if most <= capacity:
                 break
             capacity = max(2 * capacity, most)
             spare = self._new_lists(capacity)
+            build = self._list_build(capacity, spare)
         self.rebuilds += 1
         self._counters.zero_()
         if capacity == self.capacity:
@@ -419,6 +429,7 @@ class GranularModel:
         self.capacity = capacity
         self.neighbor_count, self.neighbors, self.history = spare
         self._spare_lists = self._new_lists(capacity)
+        self._build_launch = None
         if self._recorded_dt is not None:
             # the recorded launches point at the old lists: record them again, mid-call too
             self._record(self._recorded_dt)
