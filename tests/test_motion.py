@@ -71,6 +71,20 @@ def test_the_recorded_step_loop_gives_the_launched_steps_numbers_to_the_bit():
         assert np.array_equal(getattr(recorded, name).numpy(), getattr(roomy, name).numpy()), name
 
 
+def test_loading_a_state_into_a_model_that_has_run_continues_from_that_state():
+    # the recorded step must follow the lists a state load replaces, not keep the old ones
+    used, dt = loose_bed()
+    used.step(dt, 1500)
+    saved = used.state_dict()
+    used.step(dt, 1000)
+    used.load_state_dict(saved)
+    fresh, _ = loose_bed()
+    fresh.load_state_dict(saved)
+    for model in (used, fresh):
+        model.step(dt, 1500)
+    assert_same_state(used, fresh)
+
+
 @pytest.mark.parametrize("motion", motions.names())
 def test_every_motion_restitutes_a_head_on_collision_as_the_analytic_oscillator(motion):
     # e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m_eff)²) (Schäfer, Dippel & Wolf 1996); 1 %

@@ -713,6 +713,7 @@ class GranularModel:
             )
         self.capacity = int(state["capacity"])
         self._allocate_lists(self.capacity)
+        self._recorded_dt = None  # the recorded step pointed at the lists just replaced
         for name in self._STATE:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
