@@ -8,7 +8,8 @@ convert between it and the stored 3-vectors:
   Positions, velocities and forces are 2-vectors (x, z), the angular velocity and the torque the
   scalars ω_y and τ_y. Nothing is lost: for a planar state every y component of a force and every
   x, z component of a torque is exactly zero, and the plane kernels give the same numbers as the
-  space ones to the last bit (tested), at about two thirds of the cost.
+  space ones to the last bit (tested); a step costs 0.75–0.9 of the space one (measured on the
+  paper's bed and on 20,000 grains).
 * ``space``: general 3-vectors, for out-of-plane motion.
 
 A motion is a set of small Warp functions, registered under its name; the kernels in
