@@ -64,6 +64,7 @@ def test_the_recorded_step_loop_gives_the_launched_steps_numbers_to_the_bit():
     for model in (recorded, launched, roomy):
         for chunk in (1, 2, 7, 500, 1, 2490):
             model.step(dt, chunk)
+    assert recorded.capture and recorded._graph is not None and not launched.capture
     assert recorded.rebuilds == launched.rebuilds == roomy.rebuilds > 3
     assert recorded.capacity > 2 and roomy.capacity == 64
     assert_same_state(recorded, launched)
