@@ -631,18 +631,14 @@ def porosity_at(eps: wp.array(dtype=f64), pos: vec3, grid: Grid) -> f64:
 
 
 @wp.func
-def fluid_velocity_at(u: wp.array(dtype=f64), w: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d) -> vec3:
+def faces_at(on_u: wp.array(dtype=f64), on_w: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d) -> vec3:
+    """A face-centred vector (x part on x-faces, z part on z-faces) at a point, bilinear on its
+    stencils: the fluid velocity, or ∇p' from the face gradients the projection used."""
     return vec3(
-        cu[0] * u[fu[0]] + cu[1] * u[fu[1]] + cu[2] * u[fu[2]] + cu[3] * u[fu[3]],
+        cu[0] * on_u[fu[0]] + cu[1] * on_u[fu[1]] + cu[2] * on_u[fu[2]] + cu[3] * on_u[fu[3]],
         f64(0.0),
-        cw[0] * w[fw[0]] + cw[1] * w[fw[1]] + cw[2] * w[fw[2]] + cw[3] * w[fw[3]],
+        cw[0] * on_w[fw[0]] + cw[1] * on_w[fw[1]] + cw[2] * on_w[fw[2]] + cw[3] * on_w[fw[3]],
     )
-
-
-@wp.func
-def pressure_gradient_at(gradient_u: wp.array(dtype=f64), gradient_w: wp.array(dtype=f64), fu: wp.vec4i, cu: wp.vec4d, fw: wp.vec4i, cw: wp.vec4d) -> vec3:
-    """∇p' at a point, from the face gradients the projection used (zero on faces of fixed flux)."""
-    return fluid_velocity_at(gradient_u, gradient_w, fu, cu, fw, cw)
 
 
 def make_exchange_kernel(drag_law):
@@ -686,8 +682,8 @@ def make_exchange_kernel(drag_law):
             fu, cu = u_stencil(pos, grid)
             fw, cw = w_stencil(pos, grid)
             if inside:
-                fluid = fluid_velocity_at(u, w, fu, cu, fw, cw)
-                gradient = pressure_gradient_at(gradient_u, gradient_w, fu, cu, fw, cw)
+                fluid = faces_at(u, w, fu, cu, fw, cw)
+                gradient = faces_at(gradient_u, gradient_w, fu, cu, fw, cw)
                 porosity = porosity_at(eps, pos, grid)
             else:
                 fluid = wave_velocity(wave, pos[0], pos[2])
