@@ -345,24 +345,23 @@ class GranularModel:
                     f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"
                 )
 
-    def _check_motion(self, particles: ParticleSet, gravity) -> None:
-        """Refuse a state the chosen motion cannot follow exactly (for ``plane``: anything out of
-        the x–z plane, in the grains, the gravity or a wall normal)."""
-        if self.motion_name != "plane":
-            return
-        if not self.motion.in_motion(particles.position, particles.velocity, particles.angular_velocity):
-            raise InitialStateError(
-                "motion 'plane' needs every grain at y = 0 with v_y = 0 and spin about y only; "
-                "use motion 'space' for out-of-plane grains"
+    def _refuse_leaving_motion(self, what: str, *, vectors=(), spins=(), error=InitialStateError) -> None:
+        """Refuse what the chosen motion cannot follow exactly instead of dropping a part of it."""
+        if self.motion.leaves(vectors, spins):
+            raise error(
+                f"{what} leaves the motion {self.motion_name!r}, which needs {self.motion.requirement}; "
+                f"known motions: {', '.join(motions.names())}"
             )
-        if gravity[1] != 0.0 or any(np.asarray(w.normal)[1] != 0.0 for w in self.box.walls):
-            raise InitialStateError("motion 'plane' needs gravity and wall normals in the x–z plane")
+
+    def _check_motion(self, particles: ParticleSet, gravity) -> None:
+        self._refuse_leaving_motion("the grains' state", vectors=[particles.position, particles.velocity], spins=[particles.angular_velocity])
+        self._refuse_leaving_motion("the gravity", vectors=[gravity])
+        self._refuse_leaving_motion("a wall normal", vectors=[w.normal for w in self.box.walls])
 
     def set_external_force(self, force: np.ndarray) -> None:
         """Apply a constant extra force [N] to each grain, shape (N, 3), from the next step on."""
         force = np.asarray(force, dtype=np.float64).reshape(self.count, 3)
-        if self.motion_name == "plane" and force[:, 1].any():
-            raise ValueError("motion 'plane' cannot apply a force along y; use motion 'space'")
+        self._refuse_leaving_motion("an external force", vectors=[force], error=ValueError)
         self.external_force.assign(force)
         self.update_body_forces()
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import warp as wp
 
 from wavebed.registry import Registry
@@ -36,7 +37,9 @@ class Motion:
     ``local(a)``: stored 3-vector → local vector; ``stored(a)``: back. ``local_spin(ω)`` and
     ``stored_spin(s)``: the same for angular velocity and torque. ``spin_cross(s, n)`` = s × n,
     ``moment(n, f)`` = n × f, in local types. ``zero_vector()``/``zero_spin()``: local zeros.
-    ``in_motion(x, v, ω)``: whether a stored state can be followed by this motion exactly.
+    ``leaves(vectors, spins)``: whether any of the host (N, 3) arrays of translational quantities
+    (positions, velocities, forces, gravity, wall normals) or of spins would leave the motion;
+    ``requirement`` says in words what the motion needs.
     """
 
     description: str
@@ -48,7 +51,8 @@ class Motion:
     moment: object
     zero_vector: object
     zero_spin: object
-    in_motion: object
+    leaves: object
+    requirement: str
 
 
 motions: Registry[Motion] = Registry("grain motion")
@@ -99,15 +103,19 @@ def plane_zero_spin() -> f64:
     return f64(0.0)
 
 
-def plane_in_motion(position, velocity, angular_velocity) -> bool:
-    return not (position[:, 1].any() or velocity[:, 1].any() or angular_velocity[:, [0, 2]].any())
+def plane_leaves(vectors, spins) -> bool:
+    return any(np.asarray(v).reshape(-1, 3)[:, 1].any() for v in vectors) or any(
+        np.asarray(w).reshape(-1, 3)[:, [0, 2]].any() for w in spins
+    )
 
 
 motions.register("plane")(
     Motion(
         "spheres in the x–z plane spinning about y (2-vector positions, scalar spin)",
         plane_local, plane_stored, plane_local_spin, plane_stored_spin,
-        plane_spin_cross, plane_moment, plane_zero_vector, plane_zero_spin, plane_in_motion,
+        plane_spin_cross, plane_moment, plane_zero_vector, plane_zero_spin, plane_leaves,
+        "every vector (positions, velocities, forces, gravity, wall normals) in the x–z plane, y = 0, "
+        "with no part along y, and each grain's spin about y only",
     )
 )
 
@@ -130,14 +138,14 @@ def space_zero() -> vec3:
     return vec3(f64(0.0))
 
 
-def space_in_motion(position, velocity, angular_velocity) -> bool:
-    return True
+def space_leaves(vectors, spins) -> bool:
+    return False
 
 
 motions.register("space")(
     Motion(
         "spheres moving and spinning freely in 3D (3-vectors throughout)",
         space_identity, space_identity, space_identity, space_identity,
-        space_cross, space_cross, space_zero, space_zero, space_in_motion,
+        space_cross, space_cross, space_zero, space_zero, space_leaves, "nothing",
     )
 )
