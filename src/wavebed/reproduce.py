@@ -152,14 +152,15 @@ def onset_text(below: float, onset: float) -> str:
     return f"at or below H/L = {_fraction(onset)}"
 
 
-def write_report(output: Path, rows: list[dict], settings: Settings) -> Path:
+def write_report(output: Path, every_bed: list[dict], settings: Settings) -> Path:
+    """The report from the rows of every run (every bed realisation); figures and the paper's
+    findings come from the first bed's runs of the paper's steepnesses."""
     from wavebed.analysis import figures
     from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots, trajectory_roughness, velocity_profile
     from wavebed.output.netcdf import open_particles
 
     figures_dir = output / "figures"
     figures_dir.mkdir(exist_ok=True)
-    every_bed = rows
     first_bed = [r for r in every_bed if r["bed_seed"] == 1]
     rows = [r for r in first_bed if r["steepness"] in STEEPNESS[r["case"]]]
     data = {row["run"]: open_particles(output / row["run"]).load() for row in every_bed}
