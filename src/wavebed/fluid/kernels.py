@@ -425,6 +425,20 @@ def mobile_face_z(mobile_fraction: wp.array(dtype=f64), i: wp.int32, k: wp.int32
     return f64(0.5) * (below + mobile_fraction[cell(i, k, grid)])
 
 
+@wp.func
+def pressure_stencil(
+    coefficient_u: wp.array(dtype=f64), coefficient_w: wp.array(dtype=f64), i: wp.int32, k: wp.int32, grid: Grid
+) -> wp.vec4d:
+    """Weights of the west, east, south and north neighbours of cell (i, k) in the pressure
+    equation: zero across faces of fixed flux (open sides, the bottom) and across the top face,
+    whose Dirichlet value goes into the diagonal and the right-hand side instead."""
+    west = wp.where(grid.periodic != 0 or i > 0, coefficient_u[u_face(i, k, grid)], f64(0.0))
+    east = wp.where(grid.periodic != 0 or i < grid.nx - 1, coefficient_u[u_face(i + 1, k, grid)], f64(0.0))
+    south = wp.where(k > 0, coefficient_w[w_face(i, k, grid)], f64(0.0))
+    north = wp.where(k < grid.nz - 1, coefficient_w[w_face(i, k + 1, grid)], f64(0.0))
+    return wp.vec4d(west, east, south, north)
+
+
 @wp.kernel
 def solve_pressure(
     u_star: wp.array(dtype=f64),
@@ -441,6 +455,7 @@ def solve_pressure(
     relaxation: f64,
     rhs: wp.array(dtype=f64),
     inverse_diagonal: wp.array(dtype=f64),
+    weights: wp.array(dtype=wp.vec4d),
     p: wp.array(dtype=f64),
     status: wp.array(dtype=f64),
 ):
@@ -454,8 +469,8 @@ def solve_pressure(
     out, the explicit feedback of ∂ε/∂t on the grains is unstable where pores are narrow (ε ≈ 0.1
     of the area scheme): the fluid displaced by a moving grain then weighs several times the grain.
     Faces with a fixed flux (bottom, open sides) carry no pressure term; the top face is Dirichlet
-    half a cell above the top centres; it is folded into ``rhs``, and the diagonal is
-    inverted, before the sweeps. status = [sweeps, largest change of the last sweep, its cell]."""
+    half a cell above the top centres; it is folded into ``rhs``; the neighbour weights
+    and the inverted diagonal are set once, before the sweeps. status = [sweeps, largest change of the last sweep, its cell]."""
     wave = wave_at(wave_shape, clock)
     nx = grid.nx
     nz = grid.nz
@@ -471,19 +486,13 @@ def solve_pressure(
                 - w_face_porosity(eps, i, k, grid) * w_star[w_face(i, k, grid)]
                 + solid_flux_z(eps, grain_velocity, i, k + 1, grid) - solid_flux_z(eps, grain_velocity, i, k, grid)
             ) / grid.dz
-            total = f64(0.0)
-            if grid.periodic != 0 or i > 0:
-                total += coefficient_u[u_face(i, k, grid)]
-            if grid.periodic != 0 or i < nx - 1:
-                total += coefficient_u[u_face(i + 1, k, grid)]
-            if k > 0:
-                total += coefficient_w[w_face(i, k, grid)]
-            a = coefficient_w[w_face(i, k + 1, grid)]
-            if k < nz - 1:
-                total += a
-            else:
-                total += f64(2.0) * a
-                divergence -= f64(2.0) * a * top_pressure(grid, wave, i)
+            a = pressure_stencil(coefficient_u, coefficient_w, i, k, grid)
+            weights[c] = a
+            total = a[0] + a[1] + a[2] + a[3]
+            if k == nz - 1:
+                top = coefficient_w[w_face(i, k + 1, grid)]
+                total += f64(2.0) * top
+                divergence -= f64(2.0) * top * top_pressure(grid, wave, i)
             inverse_diagonal[c] = f64(1.0) / total
             rhs[c] = divergence
     sweeps = int(0)
@@ -495,15 +504,12 @@ def solve_pressure(
         for k in range(nz):
             for i in range(nx):
                 c = i + nx * k
-                neighbours = f64(0.0)
-                if grid.periodic != 0 or i > 0:
-                    neighbours += coefficient_u[u_face(i, k, grid)] * p[cell(i - 1, k, grid)]
-                if grid.periodic != 0 or i < nx - 1:
-                    neighbours += coefficient_u[u_face(i + 1, k, grid)] * p[cell(i + 1, k, grid)]
-                if k > 0:
-                    neighbours += coefficient_w[w_face(i, k, grid)] * p[cell(i, k - 1, grid)]
-                if k < nz - 1:
-                    neighbours += coefficient_w[w_face(i, k + 1, grid)] * p[cell(i, k + 1, grid)]
+                a = weights[c]
+                # cell() clamps, so an absent neighbour is read in range and weighted by zero
+                neighbours = (
+                    a[0] * p[cell(i - 1, k, grid)] + a[1] * p[cell(i + 1, k, grid)]
+                    + a[2] * p[cell(i, k - 1, grid)] + a[3] * p[cell(i, k + 1, grid)]
+                )
                 delta = relaxation * ((neighbours - rhs[c]) * inverse_diagonal[c] - p[c])
                 p[c] = p[c] + delta
                 if wp.abs(delta) > change:

@@ -121,6 +121,7 @@ class FluidModel:
         self.p = wp.zeros(cells, dtype=wp.float64, device=d)
         self.rhs = wp.zeros(cells, dtype=wp.float64, device=d)
         self.inverse_diagonal = wp.zeros(cells, dtype=wp.float64, device=d)
+        self.pressure_weights = wp.zeros(cells, dtype=wp.vec4d, device=d)  # west, east, south, north
         self.eps = wp.ones(cells, dtype=wp.float64, device=d)
         self.eps_old = wp.ones(cells, dtype=wp.float64, device=d)
         self.grain_velocity = wp.zeros(cells, dtype=vec3, device=d)
@@ -200,7 +201,7 @@ class FluidModel:
             kernels.solve_pressure, dim=1,
             inputs=[self.u_star, self.w_star, self.eps, self.grain_velocity, self.coefficient_u, self.coefficient_w,
                     grid, self.wave_shape, self.clock, s.pressure_tolerance, s.max_pressure_iterations, s.relaxation],
-            outputs=[self.rhs, self.inverse_diagonal, self.p, self.status], device=d, record_cmd=True,
+            outputs=[self.rhs, self.inverse_diagonal, self.pressure_weights, self.p, self.status], device=d, record_cmd=True,
         )
         self._launches["project"] = wp.launch(
             kernels.project, dim=faces,
