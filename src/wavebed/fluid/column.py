@@ -1,0 +1,339 @@
+"""The water column: a horizontally averaged fluid (1DV) from the floor, through the bed, to a top
+above the wave boundary layer, driven by a forcing and closed by a turbulence closure.
+
+``ColumnModel`` holds the column's state and advances it (``step``/``advance``); coupled to grains
+it has the interface :class:`wavebed.fluid.model.CoupledModel` uses (``attach``,
+``update_porosity``, ``advance``, ``exchange``). Alone (no grains) it is a boundary-layer model
+over a smooth or rough floor, verified against Stokes' second problem, Couette and Poiseuille
+flow, the log law and a rough turbulent oscillatory boundary layer (``tests/test_column.py``).
+The equations are in :mod:`wavebed.fluid.column_kernels` and ``docs/model.md``.
+
+Because the average runs over the whole horizontal plane, the cells may be finer than a grain;
+plane (x–z) grains fill a slab one grain thick, 3D grains the box. All time-step limits are
+absent: the diffusion and the drag are implicit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from wavebed.dem.model import resolve_device
+from wavebed.errors import InstabilityError
+from wavebed.fluid import column_kernels as kernels
+from wavebed.physics import closures as closure_laws
+from wavebed.physics.drag import drag_laws
+from wavebed.physics.forcing import Forcing
+
+vec3 = wp.vec3d
+
+
+def stretched_faces(top: float, cell_size: float, *, uniform_height: float = 0.0, stretching: float = 1.0, first_cell: float | None = None) -> np.ndarray:
+    """Face heights from 0 to ``top`` [m]. Cells of ``cell_size`` up to ``uniform_height``, each
+    above it ``stretching`` times the one below; or, with ``first_cell``, cells that grow by
+    ``stretching`` from that size at the floor up to ``cell_size`` and stay there. The last cell
+    ends exactly at ``top``."""
+    if not (top > 0 and cell_size > 0 and stretching >= 1.0 and (first_cell is None or first_cell > 0)):
+        raise ValueError("column faces need top > 0, cell_size > 0, first_cell > 0 and stretching >= 1")
+    faces = [0.0]
+    size = cell_size if first_cell is None else first_cell
+    while faces[-1] < top * (1.0 - 1e-12):
+        faces.append(faces[-1] + size)
+        if first_cell is not None:
+            size = min(size * stretching, max(cell_size, first_cell))
+        elif faces[-1] >= uniform_height * (1.0 - 1e-12):
+            size *= stretching
+        if len(faces) > 100_000:
+            raise ValueError("column faces: more than 100000 cells")
+    faces = np.array(faces)
+    if len(faces) > 2 and (faces[-1] - top) > 0.5 * (faces[-1] - faces[-2]):
+        faces = faces[:-1]
+    faces[-1] = top
+    return faces
+
+
+@dataclass(frozen=True)
+class ColumnSettings:
+    faces: tuple[float, ...]  # z of the faces [m], 0 first
+    area: float  # horizontal area the grains are averaged over [m²]
+    length_x: float = 1.0  # the grains' box length [m] (output coordinates)
+    density: float = 1000.0
+    kinematic_viscosity: float = 1.0e-6
+    closure: str = "mixing_length"
+    kappa: float = closure_laws.KAPPA
+    floor_roughness: float = 0.0  # Nikuradse k_s of the floor [m]; 0: smooth
+    max_solid_fraction: float = 0.0  # Li & Sawamoto's φ_max; 0: the column's largest φ
+    drag: str = "oda1995"
+    min_porosity: float = 0.05
+    inflow_velocity: float = 0.0  # superficial upward velocity through the floor [m/s]
+    implicitness: float = 1.0  # θ of the diffusion: 1 backward Euler (robust with ν_t lagged), ½ Crank–Nicolson
+    top_stress: float = 0.0  # shear stress on the top face along x [Pa] (0: free slip; a constant stress gives Couette flow)
+
+
+class ColumnModel:
+    """State of the water column on one device and the step that advances it."""
+
+    FIELDS = {
+        "u": ("m s-1", "interstitial fluid velocity, x component (horizontal average)"),
+        "w": ("m s-1", "interstitial fluid velocity, z component (horizontal average)"),
+        "p": ("Pa", "dynamic pressure of the vertical flow (p' = 0 at the top)"),
+        "porosity": ("1", "porosity (fluid volume fraction), horizontal average"),
+        "eddy_viscosity": ("m2 s-1", "turbulent eddy viscosity"),
+    }
+
+    def __init__(self, settings: ColumnSettings, forcing: Forcing, *, gravity: float = 9.81, device: str = "cpu"):
+        faces = np.asarray(settings.faces, dtype=np.float64)
+        if faces.ndim != 1 or faces.size < 3 or faces[0] != 0.0 or not np.all(np.diff(faces) > 0):
+            raise ValueError("column faces must start at 0 and rise strictly, with at least 2 cells")
+        self.closure = closure_laws.closures[settings.closure]
+        drag_laws[settings.drag]
+        self.settings = settings
+        self.forcing = forcing
+        self.gravity = gravity
+        self.device = d = resolve_device(device)
+        n = faces.size - 1
+        self.nz = n
+        self.nx = 1
+        self.height = float(faces[-1])
+        self.faces = faces
+        self.centres = 0.5 * (faces[1:] + faces[:-1])
+        column = closure_laws.Column()
+        column.nz = n
+        column.z_face = wp.array(faces, dtype=wp.float64, device=d)
+        column.z_centre = wp.array(self.centres, dtype=wp.float64, device=d)
+        column.u = wp.full(n, float(forcing.free_stream_at(0.0)), dtype=wp.float64, device=d)
+        column.eps = wp.ones(n, dtype=wp.float64, device=d)
+        column.drag = wp.zeros(n, dtype=wp.float64, device=d)
+        column.nu_t = wp.zeros(n + 1, dtype=wp.float64, device=d)
+        # k–ω starts from a weak turbulence, k = 1e-6 U², ω = 1/(10 T) ... bounded below
+        scale = max(forcing.velocity_amplitude, 0.01)
+        column.k = wp.full(n, 1.0e-6 * scale * scale, dtype=wp.float64, device=d)
+        column.omega = wp.full(n, 1.0 if not math.isfinite(forcing.period) else 2.0 * math.pi / forcing.period, dtype=wp.float64, device=d)
+        column.status = wp.zeros(2, dtype=wp.float64, device=d)
+        for name in ("lower", "diagonal", "upper", "right"):
+            setattr(column, name, wp.zeros(n, dtype=wp.float64, device=d))
+        self.column = column
+        parameters = closure_laws.ClosureParameters()
+        parameters.viscosity = settings.kinematic_viscosity
+        parameters.density = settings.density
+        parameters.kappa = settings.kappa
+        parameters.floor_roughness = settings.floor_roughness
+        parameters.max_solid_fraction = settings.max_solid_fraction
+        self.parameters = parameters
+        constants = kernels.ColumnConstants()
+        constants.area = settings.area
+        constants.density = settings.density
+        constants.viscosity = settings.kinematic_viscosity
+        constants.min_porosity = settings.min_porosity
+        constants.inflow = settings.inflow_velocity
+        constants.implicitness = settings.implicitness
+        constants.top_stress = settings.top_stress
+        self.constants = constants
+        table = kernels.ForcingTable()
+        table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
+        table.acceleration = wp.array(forcing.acceleration, dtype=wp.float64, device=d)
+        table.step = forcing.table_step
+        table.periodic = int(forcing.periodic)
+        table.pressure_acceleration = forcing.pressure_acceleration
+        table.slope_acceleration = gravity * forcing.bed_slope
+        self.table = table
+        self.solid = wp.zeros(n, dtype=wp.float64, device=d)
+        self.solid_momentum = wp.zeros(n, dtype=vec3, device=d)
+        self.grain_velocity = wp.zeros(n, dtype=vec3, device=d)
+        self.source = wp.zeros(n, dtype=vec3, device=d)
+        self.w = wp.zeros(n, dtype=wp.float64, device=d)
+        self.pressure_gradient = wp.zeros(n, dtype=wp.float64, device=d)
+        self.p = wp.zeros(n, dtype=wp.float64, device=d)
+        self.clock = wp.zeros(1, dtype=wp.float64, device=d)
+        self._clock_host = self.clock.numpy() if d.is_cpu else None
+        self._step_kernel = _step_kernel(settings.closure)
+        self._exchange_kernel = _exchange_kernel(settings.drag)
+        self._launches: dict[str, object] = {}
+        self._recorded_dt: float | None = None
+        self._grains = None
+
+    # --- the state the output and the tests read ------------------------------------------------
+
+    @property
+    def u(self):
+        return self.column.u
+
+    @property
+    def eps(self):
+        return self.column.eps
+
+    def velocity(self) -> np.ndarray:
+        """u at the cell centres [m/s]."""
+        return self.column.u.numpy().copy()
+
+    def porosity(self) -> np.ndarray:
+        return self.column.eps.numpy().copy()
+
+    def eddy_viscosity(self) -> np.ndarray:
+        """ν_t on the faces [m²/s]."""
+        return self.column.nu_t.numpy().copy()
+
+    def floor_shear_stress(self) -> float:
+        """τ_0 [Pa] of the last step: the fluid's stress on the floor along x."""
+        return float(self.column.status.numpy()[0])
+
+    def free_stream(self, time: float) -> float:
+        return float(self.forcing.free_stream_at(time))
+
+    # --- stepping -------------------------------------------------------------------------------
+
+    def set_time(self, time: float) -> None:
+        if self._clock_host is not None:
+            self._clock_host[0] = time
+        else:
+            self.clock.assign(np.array([time]))
+
+    def _record(self, dt: float) -> None:
+        self._launches["step"] = wp.launch(
+            self._step_kernel, dim=1,
+            inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
+            outputs=[self.source, self.w, self.pressure_gradient, self.p], device=self.device, record_cmd=True,
+        )
+        self._recorded_dt = dt
+
+    def prepare(self, dt: float) -> None:
+        """Record the launches of a step of ``dt`` (once per dt; before a graph capture)."""
+        if self._recorded_dt != dt:
+            self._record(dt)
+
+    def advance(self, dt: float) -> None:
+        """A step to the time the clock holds (what a recorded graph replays)."""
+        self.prepare(dt)
+        self._launches["step"].launch()
+
+    def step(self, dt: float, time: float) -> None:
+        """Advance the column to ``time`` over dt."""
+        self.set_time(time)
+        self.advance(dt)
+
+    def run(self, dt: float, steps: int, start_time: float = 0.0, *, every: int = 0, callback=None) -> float:
+        """``steps`` steps of dt from ``start_time`` (a column without grains); ``callback(time)``
+        every ``every`` steps. Returns the end time."""
+        time = start_time
+        for n in range(1, steps + 1):
+            time = start_time + n * dt
+            self.step(dt, time)
+            if every and callback is not None and n % every == 0:
+                callback(time)
+        return time
+
+    # --- coupling to grains ---------------------------------------------------------------------
+
+    def attach(self, granular) -> None:
+        """Record the porosity deposit and the exchange on a GranularModel's arrays."""
+        g, d = granular, self.device
+        self._grains = g
+        threads = -(-g.count // g.per_thread)
+        self._launches["deposit"] = wp.launch(
+            kernels.deposit_solid, dim=threads,
+            inputs=[g.x, g.v, g.radius, self.column.z_face, self.nz, g.per_thread],
+            outputs=[self.solid, self.solid_momentum], device=d, record_cmd=True,
+        )
+        self._launches["finish"] = wp.launch(
+            kernels.finish_porosity, dim=self.nz,
+            inputs=[self.solid, self.solid_momentum, self.column.z_face, self.constants],
+            outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
+        )
+        self._launches["exchange"] = wp.launch(
+            self._exchange_kernel, dim=threads,
+            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock, self.w,
+                    self.pressure_gradient, g.per_thread],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source], device=d, record_cmd=True,
+        )
+
+    def update_porosity(self, *, keep_old: bool = True) -> None:
+        """ε and ū_p from the attached grains (the column needs no previous ε)."""
+        self._launches["deposit"].launch()
+        self._launches["finish"].launch()
+
+    def exchange(self) -> None:
+        self._launches["exchange"].launch()
+
+    def drag_on_fluid(self) -> np.ndarray:
+        """Σ_k A Δz_k (S_k − K_k u_k) [N]: the grains' drag on the fluid, as deposited by the last
+        exchange (before the next step uses and clears it)."""
+        volume = self.settings.area * np.diff(self.faces)
+        drag, source = self.column.drag.numpy(), self.source.numpy()
+        u, w = self.column.u.numpy(), self.w.numpy()
+        return np.array([
+            np.sum(volume * (source[:, 0] - drag * u)), np.sum(volume * source[:, 1]), np.sum(volume * (source[:, 2] - drag * w)),
+        ])
+
+    def momentum_exchange(self, granular) -> tuple[np.ndarray, np.ndarray]:
+        """(drag of the fluid on all grains, drag of the grains on the fluid) [N] at the last
+        exchange; every grain is in the column, so they cancel to round-off."""
+        g = granular
+        drag = g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())
+        return drag.sum(axis=0), self.drag_on_fluid()
+
+    # --- checks ---------------------------------------------------------------------------------
+
+    def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
+        """Stop on a value that is not finite, naming the quantity and the cell."""
+        for name, values in (("u", self.column.u.numpy()), ("w", self.w.numpy()), ("eddy viscosity", self.column.nu_t.numpy()[:-1])):
+            bad = ~np.isfinite(values)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise InstabilityError(
+                    f"t = {time:.6g} s (step {iteration}): column {name} is not finite in cell {k} "
+                    f"(z = {self.centres[k]:.4g} m)",
+                    time=time, iteration=iteration, quantity=f"fluid {name}", index=k,
+                )
+
+    # --- state and output -----------------------------------------------------------------------
+
+    def _state_arrays(self) -> dict[str, object]:
+        c = self.column
+        return {
+            "u": c.u, "eps": c.eps, "drag": c.drag, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
+            "grain_velocity": self.grain_velocity, "source": self.source, "w": self.w,
+            "pressure_gradient": self.pressure_gradient, "p": self.p,
+        }
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {name: array.numpy().copy() for name, array in self._state_arrays().items()}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        for name, target in self._state_arrays().items():
+            wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([0.5 * self.settings.length_x]), self.centres.copy()
+
+    def cell_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([0.0, self.settings.length_x]), self.faces.copy()
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """(nz, 1) fields at the centres, keyed as in FIELDS."""
+        nu_t = self.column.nu_t.numpy()
+        return {
+            "u": self.column.u.numpy()[:, None].copy(),
+            "w": self.w.numpy()[:, None].copy(),
+            "p": self.p.numpy()[:, None].copy(),
+            "porosity": self.column.eps.numpy()[:, None].copy(),
+            "eddy_viscosity": 0.5 * (nu_t[1:] + nu_t[:-1])[:, None],
+        }
+
+
+_STEP_KERNELS: dict[str, object] = {}
+_EXCHANGE_KERNELS: dict[str, object] = {}
+
+
+def _step_kernel(closure: str):
+    if closure not in _STEP_KERNELS:
+        _STEP_KERNELS[closure] = kernels.make_column_step(closure_laws.closures[closure].update)
+    return _STEP_KERNELS[closure]
+
+
+def _exchange_kernel(drag: str):
+    if drag not in _EXCHANGE_KERNELS:
+        _EXCHANGE_KERNELS[drag] = kernels.make_column_exchange(drag_laws[drag])
+    return _EXCHANGE_KERNELS[drag]

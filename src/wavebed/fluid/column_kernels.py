@@ -1,0 +1,315 @@
+"""Warp kernels of the horizontally averaged water column (1DV) and its coupling to the grains.
+
+The column is nz horizontal slabs between faces z_0 = 0 (the floor) < z_1 < … < z_nz (the top), of
+horizontal area A (the grains' box length × its thickness). For the interstitial velocity u(z, t)
+along x, with the porosity ε(z) of the slab averages (Revil-Baudard & Chauchat 2013, J. Geophys.
+Res. 118, 619, eq. 4; Maurin et al. 2015, Comput. Fluids 111, 48; without the grains' Reynolds
+stresses):
+
+    ε ∂u/∂t = ε (dU∞/dt + G) + ∂/∂z [ε (ν + ν_t) ∂u/∂z] + (S_x − K u)/ρ,
+
+θ-implicit in the diffusion (θ = 1, backward Euler, by default: ν_t is lagged a step, and
+Crank–Nicolson then lets the floor stress ring) and fully implicit in the drag K. At the floor
+the stress is the closure's C_0 u_0 (no slip resolved, or a rough-wall law); the top is free slip
+or carries a given stress. K = Σ_i w_ik c_i / (A Δz_k) and S = Σ_i w_ik c_i u_p,i/(A Δz_k)
+are the grains' drag coefficients c_i = β V_p/(1 − ε_i) spread with the weights w_ik that also
+sample the fluid at grain i: the share of the grain's volume in slab k (the exact volume of a
+sphere between two planes, so cells may be finer than a grain). The porosity a grain sees is its
+own volume's average, ε_i = Σ_k w_ik ε_k, so a grain at the top of the bed sees the bed's
+porosity around it and not that of the clear water above.
+
+Vertically, the mixture conserves volume, ε w + φ w̄_p = q (q the superficial inflow through the
+floor, 0 for a wall), and its momentum is taken quasi-steady: ε ∂p'/∂z = S_z − K w, p' = 0 at the
+top. The grains feel c_i (u_f − u_p) and −V_p ∂p'/∂z, and V_p ρ (dU∞/dt + G_p) along x, the
+pressure gradient that drives the free stream (MODEL.md §4 in the paper's mode, here with the
+forcing's part of the pressure). Buoyancy, the hydrostatic part, is a reduced gravity.
+"""
+
+from __future__ import annotations
+
+import math
+
+import warp as wp
+
+from wavebed.dem.kernels import MODULE_OPTIONS
+from wavebed.physics import closures
+from wavebed.physics.closures import Column, solve_tridiagonal
+
+f64 = wp.float64
+vec3 = wp.vec3d
+
+wp.set_module_options(MODULE_OPTIONS)
+
+
+@wp.struct
+class ForcingTable:
+    """U∞ and dU∞/dt tabulated at ``step`` from t = 0 (see :mod:`wavebed.physics.forcing`)."""
+
+    free_stream: wp.array(dtype=f64)
+    acceleration: wp.array(dtype=f64)
+    step: f64
+    periodic: wp.int32
+    pressure_acceleration: f64  # G_p [m/s²]: the steady pressure gradient's part, felt by grains too
+    slope_acceleration: f64  # g S [m/s²]: gravity along a sloping bed, on the fluid
+
+
+@wp.struct
+class ColumnConstants:
+    area: f64  # horizontal area A of the column [m²]
+    density: f64
+    viscosity: f64
+    min_porosity: f64
+    inflow: f64  # superficial velocity q through the floor [m/s]
+    implicitness: f64  # θ of the diffusion term
+    top_stress: f64  # τ_top [Pa] on the top face
+
+
+@wp.func
+def table_value(values: wp.array(dtype=f64), forcing: ForcingTable, time: f64) -> f64:
+    n = values.shape[0]
+    position = time / forcing.step
+    last = f64(float(n - 1))
+    if forcing.periodic != 0:
+        position = position - last * wp.floor(position / last)
+    position = wp.clamp(position, f64(0.0), last)
+    i = wp.min(int(wp.floor(position)), n - 2)
+    s = position - f64(float(i))
+    return (f64(1.0) - s) * values[i] + s * values[i + 1]
+
+
+@wp.func
+def sphere_slice_volume(a: f64, b: f64, z: f64, r: f64) -> f64:
+    """Volume [m³] of the sphere of radius r centred at height z between the planes a < b."""
+    lo = wp.max(a, z - r) - z
+    hi = wp.min(b, z + r) - z
+    if hi <= lo:
+        return f64(0.0)
+    return f64(math.pi) * (r * r * (hi - lo) - (hi * hi * hi - lo * lo * lo) / f64(3.0))
+
+
+@wp.func
+def locate(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64) -> wp.int32:
+    """The cell k with z_face[k] ≤ z < z_face[k+1], clamped to 0..nz−1 (bisection)."""
+    lo = int(0)
+    hi = nz
+    while hi - lo > 1:
+        mid = (lo + hi) / 2
+        if z_face[mid] <= z:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@wp.kernel
+def deposit_solid(
+    x: wp.array(dtype=vec3),
+    v: wp.array(dtype=vec3),
+    radius: wp.array(dtype=f64),
+    z_face: wp.array(dtype=f64),
+    nz: wp.int32,
+    per_thread: wp.int32,
+    solid: wp.array(dtype=f64),
+    solid_momentum: wp.array(dtype=vec3),
+):
+    """Each grain's volume (and volume × velocity) in every slab it crosses."""
+    first = wp.tid() * per_thread
+    for g in range(first, wp.min(first + per_thread, x.shape[0])):
+        z = x[g][2]
+        r = radius[g]
+        k = locate(z_face, nz, z - r)
+        while k < nz and z_face[k] < z + r:
+            m = sphere_slice_volume(z_face[k], z_face[k + 1], z, r)
+            if m > f64(0.0):
+                wp.atomic_add(solid, k, m)
+                wp.atomic_add(solid_momentum, k, m * v[g])
+            k += 1
+
+
+@wp.kernel
+def finish_porosity(
+    solid: wp.array(dtype=f64),
+    solid_momentum: wp.array(dtype=vec3),
+    z_face: wp.array(dtype=f64),
+    constants: ColumnConstants,
+    eps: wp.array(dtype=f64),
+    grain_velocity: wp.array(dtype=vec3),
+):
+    """ε = 1 − Σ V / (A Δz) (not below min_porosity) and ū_p = Σ V u_p / Σ V; clears the sums."""
+    k = wp.tid()
+    volume = constants.area * (z_face[k + 1] - z_face[k])
+    eps[k] = wp.max(f64(1.0) - solid[k] / volume, constants.min_porosity)
+    if solid[k] > f64(0.0):
+        grain_velocity[k] = solid_momentum[k] / solid[k]
+    else:
+        grain_velocity[k] = vec3(f64(0.0))
+    solid[k] = f64(0.0)
+    solid_momentum[k] = vec3(f64(0.0))
+
+
+@wp.func
+def diffusivity(column: Column, constants: ColumnConstants, f: wp.int32) -> f64:
+    """ε (ν + ν_t) on an interior face f (the floor's stress is the closure's C_0 u_0)."""
+    return f64(0.5) * (column.eps[f - 1] + column.eps[f]) * (constants.viscosity + column.nu_t[f])
+
+
+@wp.func
+def advance_velocity(column: Column, constants: ColumnConstants, source: wp.array(dtype=vec3), drive: f64, dt: f64):
+    """One θ-step of the x-momentum equation (module docstring); writes τ_0 to status[0]."""
+    n = column.nz
+    theta = constants.implicitness
+    rho = constants.density
+    u_floor_old = column.u[0]
+    for c in range(n):
+        dz = column.z_face[c + 1] - column.z_face[c]
+        if c == 0:
+            below = dt * column.status[1] / dz
+            below_old = -column.u[0]
+        else:
+            below = dt * diffusivity(column, constants, c) / ((column.z_centre[c] - column.z_centre[c - 1]) * dz)
+            below_old = column.u[c - 1] - column.u[c]
+        above = f64(0.0)
+        above_old = f64(0.0)
+        if c < n - 1:
+            above = dt * diffusivity(column, constants, c + 1) / ((column.z_centre[c + 1] - column.z_centre[c]) * dz)
+            above_old = column.u[c + 1] - column.u[c]
+        eps = column.eps[c]
+        column.lower[c] = wp.where(c > 0, -theta * below, f64(0.0))
+        column.upper[c] = -theta * above
+        column.diagonal[c] = eps + dt * column.drag[c] / rho + theta * (below + above)
+        column.right[c] = (
+            eps * column.u[c] + dt * eps * drive + dt * source[c][0] / rho
+            + (f64(1.0) - theta) * (above * above_old + below * below_old)
+        )
+        if c == n - 1:
+            # the top face's stress is given: free slip (0) or a driving stress (Couette)
+            column.right[c] = column.right[c] + dt * constants.top_stress / (rho * dz)
+    solve_tridiagonal(column, column.u)
+    # the floor stress of this step, θ-weighted as the scheme used it
+    column.status[0] = rho * column.status[1] * (theta * column.u[0] + (f64(1.0) - theta) * u_floor_old)
+
+
+def make_column_step(closure_update):
+    """The fluid step of one closure: forcing, eddy viscosity, x-momentum, vertical flow."""
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def column_step(
+        column: Column,
+        parameters: closures.ClosureParameters,
+        constants: ColumnConstants,
+        forcing: ForcingTable,
+        clock: wp.array(dtype=f64),
+        dt: f64,
+        grain_velocity: wp.array(dtype=vec3),
+        source: wp.array(dtype=vec3),
+        w: wp.array(dtype=f64),
+        pressure_gradient: wp.array(dtype=f64),
+        pressure: wp.array(dtype=f64),
+    ):
+        """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells);
+        the drag K, S of the last exchange are used, then cleared for the next one."""
+        # the driving pressure gradient where the θ-scheme weighs the step: its end for backward
+        # Euler, its middle for Crank–Nicolson
+        weighted = clock[0] - (f64(1.0) - constants.implicitness) * dt
+        drive = table_value(forcing.acceleration, forcing, weighted) + forcing.pressure_acceleration + forcing.slope_acceleration
+        wp.static(closure_update)(column, parameters, dt)
+        advance_velocity(column, constants, source, drive, dt)
+        n = column.nz
+        for c in range(n):
+            eps = column.eps[c]
+            wc = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
+            w[c] = wc
+            pressure_gradient[c] = (source[c][2] - column.drag[c] * wc) / eps
+        pressure[n - 1] = -pressure_gradient[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
+        for j in range(n - 1):
+            c = n - 2 - j
+            pressure[c] = pressure[c + 1] - f64(0.5) * (pressure_gradient[c] + pressure_gradient[c + 1]) * (
+                column.z_centre[c + 1] - column.z_centre[c]
+            )
+        for c in range(n):
+            column.drag[c] = f64(0.0)
+            source[c] = vec3(f64(0.0))
+
+    return column_step
+
+
+@wp.func
+def grain_span(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> wp.vec2i:
+    """First and one-past-last cell that hold part of a grain; a grain wholly outside the column
+    is given to its nearest cell."""
+    first = locate(z_face, nz, z - r)
+    last = locate(z_face, nz, z + r)
+    if z + r <= z_face[0]:
+        return wp.vec2i(0, 1)
+    return wp.vec2i(first, last + 1)
+
+
+@wp.func
+def grain_weight(z_face: wp.array(dtype=f64), span: wp.vec2i, k: wp.int32, z: f64, r: f64, inside: f64) -> f64:
+    """w_ik: the share of the grain's in-column volume in cell k (1 for a grain outside)."""
+    if inside <= f64(0.0):
+        return f64(1.0) / f64(float(span[1] - span[0]))
+    return sphere_slice_volume(z_face[k], z_face[k + 1], z, r) / inside
+
+
+def make_column_exchange(drag_law):
+    """The grain–column exchange of one drag law, run after each fluid step."""
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def column_exchange(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        column: Column,
+        constants: ColumnConstants,
+        forcing: ForcingTable,
+        clock: wp.array(dtype=f64),
+        w: wp.array(dtype=f64),
+        pressure_gradient: wp.array(dtype=f64),
+        per_thread: wp.int32,
+        drag_coefficient: wp.array(dtype=f64),
+        fluid_velocity: wp.array(dtype=vec3),
+        pressure_force: wp.array(dtype=vec3),
+        source: wp.array(dtype=vec3),
+    ):
+        """For every grain: u_f, w_f, ε and ∂p'/∂z averaged over its volume, c_i = β V_p/(1 − ε_i)
+        from its own slip, the pressure-gradient force; c_i and c_i u_p spread back with the same
+        weights for the fluid's implicit drag."""
+        acceleration = table_value(forcing.acceleration, forcing, clock[0]) + forcing.pressure_acceleration
+        nz = column.nz
+        mu = constants.density * constants.viscosity
+        first = wp.tid() * per_thread
+        for g in range(first, wp.min(first + per_thread, x.shape[0])):
+            z = x[g][2]
+            r = radius[g]
+            volume = f64(4.0 * math.pi / 3.0) * r * r * r
+            span = grain_span(column.z_face, nz, z, r)
+            inside = f64(0.0)
+            for k in range(span[0], span[1]):
+                inside += sphere_slice_volume(column.z_face[k], column.z_face[k + 1], z, r)
+            u_f = f64(0.0)
+            w_f = f64(0.0)
+            eps = f64(0.0)
+            gradient = f64(0.0)
+            for k in range(span[0], span[1]):
+                share = grain_weight(column.z_face, span, k, z, r, inside)
+                u_f += share * column.u[k]
+                w_f += share * w[k]
+                eps += share * column.eps[k]
+                gradient += share * pressure_gradient[k]
+            eps = wp.min(eps, f64(1.0) - f64(1.0e-9))
+            fluid = vec3(u_f, f64(0.0), w_f)
+            vg = v[g]
+            beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
+            c = beta * volume / (f64(1.0) - eps)
+            drag_coefficient[g] = c
+            fluid_velocity[g] = fluid
+            pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * gradient)
+            for k in range(span[0], span[1]):
+                share = grain_weight(column.z_face, span, k, z, r, inside) * c / (
+                    constants.area * (column.z_face[k + 1] - column.z_face[k])
+                )
+                wp.atomic_add(column.drag, k, share)
+                wp.atomic_add(source, k, share * vg)
+
+    return column_exchange

@@ -1,0 +1,203 @@
+"""What drives the water column: an oscillating free stream, waves, a current, or waves with a current.
+
+A forcing is the free-stream velocity U∞(t) far above the bed and a steady body acceleration G.
+The fluid of a horizontally uniform column is driven by the pressure gradient that accelerates
+the free stream, −(1/ρ) ∂p/∂x = dU∞/dt (an oscillating water tunnel: Sleath 1984, *Sea Bed
+Mechanics*, §2.4; Jensen, Sumer & Fredsøe 1989), plus G: a steady pressure gradient, G = −(1/ρ)
+dp_s/dx, or gravity along a sloping bed, G = g S. A grain feels the same pressure gradient as
+the force V_p ρ_f (dU∞/dt + G_p) along x (Maxey & Riley 1983; G_p the pressure-driven part of G);
+a slope acts on it through gravity instead.
+
+Free-stream laws are pure functions of the phase θ = ω t + φ, registered by name:
+
+* ``sine``: U∞ = U₁ sin θ;
+* ``stokes2``: U∞ = U₁ sin θ − U₂ cos 2θ, the near-bed velocity of second-order Stokes waves
+  (crest U₁ + U₂ at θ = π/2, trough −U₁ + U₂): velocity-skewed;
+* ``skewed``: Abreu, Michallet, Silva, Sancho, van der A & Ruessink (2010), Coastal Eng. 57, 656,
+  eq. 7: U∞ = U₁ f [sin θ + r sin ψ /(1 + f)] / (1 − r cos(θ + ψ)), f = √(1 − r²); ψ = 0 is
+  acceleration-skewed (sawtooth-like, as in the tunnel experiments of van der A et al. 2010),
+  ψ = −π/2 velocity-skewed; r = 0 is the sine.
+
+A time series read from a CSV file (``tunnel`` with ``free_stream = "csv"``) is the fourth kind of
+free stream. The device reads a forcing from a table of U∞ and dU∞/dt over one period (or over
+the series), interpolated linearly at the clock's time, so that recorded launches follow it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from wavebed.physics import waves
+from wavebed.registry import Registry
+
+free_stream_laws: Registry[object] = Registry("free-stream law")
+
+TABLE_POINTS_PER_PERIOD = 4096
+"""Linear interpolation of a sine over 4096 points per period is exact to (2π/4096)²/8 ≈ 3e-7."""
+
+
+@free_stream_laws.register("sine")
+def sine(theta: np.ndarray, amplitude: float, **_: float) -> np.ndarray:
+    """U∞ = U₁ sin θ [m/s]."""
+    return amplitude * np.sin(theta)
+
+
+@free_stream_laws.register("stokes2")
+def stokes2(theta: np.ndarray, amplitude: float, second_harmonic: float = 0.0, **_: float) -> np.ndarray:
+    """U∞ = U₁ sin θ − U₂ cos 2θ [m/s]: second-order Stokes near-bed velocity with its crest at
+    θ = π/2 (Dean & Dalrymple 1991, *Water Wave Mechanics*, eq. 11.31 at z = −h)."""
+    return amplitude * np.sin(theta) - second_harmonic * np.cos(2.0 * theta)
+
+
+@free_stream_laws.register("skewed")
+def skewed(theta: np.ndarray, amplitude: float, skewness: float = 0.0, skewness_phase: float = 0.0, **_: float) -> np.ndarray:
+    """Abreu et al. (2010), eq. 7: U∞ = U₁ f [sin θ + r sin ψ/(1 + f)]/(1 − r cos(θ + ψ)),
+    f = √(1 − r²), 0 ≤ r < 1 [m/s]."""
+    r, psi = skewness, skewness_phase
+    f = math.sqrt(1.0 - r * r)
+    return amplitude * f * (np.sin(theta) + r * math.sin(psi) / (1.0 + f)) / (1.0 - r * np.cos(theta + psi))
+
+
+def _derivative(function, t: np.ndarray, step: float) -> np.ndarray:
+    """dU/dt by the fourth-order central difference (exact to ~(ω step)⁴)."""
+    return (8.0 * (function(t + step) - function(t - step)) - (function(t + 2 * step) - function(t - 2 * step))) / (12.0 * step)
+
+
+@dataclass(frozen=True)
+class Forcing:
+    """A forcing as the device reads it: U∞ and dU∞/dt tabulated at ``table_step`` from t = 0,
+    repeated with the table's length when ``periodic``; the steady acceleration G [m/s²] of a
+    current, split into its pressure-driven part and the bed slope S (G = G_p + g S)."""
+
+    name: str
+    period: float  # the oscillation's period (or the series' length) [s]; math.inf for a steady current
+    free_stream: np.ndarray  # U∞ at t = k·table_step [m/s]
+    acceleration: np.ndarray  # dU∞/dt at the same times [m/s²]
+    table_step: float
+    periodic: bool = True
+    pressure_acceleration: float = 0.0  # G_p = −(1/ρ) dp_s/dx [m/s²]
+    bed_slope: float = 0.0  # S = sin(bed angle); gravity along x is g S
+    description: str = ""
+    velocity_amplitude: float = field(default=0.0)  # U₁, for the orbital excursion and Shields numbers
+
+    def steady_acceleration(self, gravity: float) -> float:
+        """G = G_p + g S [m/s²]: the body acceleration of the fluid that drives the current."""
+        return self.pressure_acceleration + gravity * self.bed_slope
+
+    def _index(self, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        position = np.asarray(time, dtype=np.float64) / self.table_step
+        n = self.free_stream.shape[0]
+        if self.periodic:
+            position = np.mod(position, n - 1)
+        else:
+            position = np.clip(position, 0.0, n - 1)
+        i = np.minimum(np.floor(position).astype(np.int64), n - 2)
+        return i, position - i
+
+    def free_stream_at(self, time) -> np.ndarray:
+        """U∞(t) [m/s] as the device interpolates it."""
+        i, s = self._index(time)
+        return (1.0 - s) * self.free_stream[i] + s * self.free_stream[i + 1]
+
+    def acceleration_at(self, time) -> np.ndarray:
+        """dU∞/dt [m/s²] as the device interpolates it."""
+        i, s = self._index(time)
+        return (1.0 - s) * self.acceleration[i] + s * self.acceleration[i + 1]
+
+
+def oscillation(
+    name: str, law: str, period: float, amplitude: float, *, phase: float = 0.0, description: str = "", **parameters: float
+) -> Forcing:
+    """Tabulate a registered free-stream law over one period."""
+    function = free_stream_laws[law]
+    omega = 2.0 * math.pi / period
+
+    def velocity(t):
+        return function(omega * t + phase, amplitude, **parameters)
+
+    n = TABLE_POINTS_PER_PERIOD
+    step = period / n
+    t = np.arange(n + 1) * step
+    return Forcing(
+        name=name, period=period, free_stream=velocity(t), acceleration=_derivative(velocity, t, step * 1e-2),
+        table_step=step, description=description, velocity_amplitude=amplitude,
+    )
+
+
+def steady() -> Forcing:
+    """No oscillation (a current alone)."""
+    return Forcing("current", math.inf, np.zeros(2), np.zeros(2), 1.0, description="steady current")
+
+
+def with_current(forcing: Forcing, *, pressure_gradient: float = 0.0, bed_slope: float = 0.0, density: float = 1000.0) -> Forcing:
+    """The forcing with a steady current added: a pressure gradient dp_s/dx [Pa/m] (G_p =
+    −(dp_s/dx)/ρ) and/or a bed slope S."""
+    return replace(forcing, pressure_acceleration=-pressure_gradient / density, bed_slope=bed_slope)
+
+
+class ForcingFileError(ValueError):
+    """A free-stream time series that cannot be used; the message names the file."""
+
+
+def read_series(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """A CSV of two columns, time [s] and U∞ [m/s], with one header line; times strictly rising."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError) as error:
+        raise ForcingFileError(f"{path}: cannot read the free-stream series ({error})") from None
+    try:
+        data = np.array([[float(v) for v in row[:2]] for row in rows[1:] if row], dtype=np.float64)
+    except (ValueError, IndexError):
+        raise ForcingFileError(f"{path}: expected a header line, then rows 'time_s, velocity_m_s' of numbers") from None
+    if data.ndim != 2 or data.shape[0] < 3 or data.shape[1] != 2:
+        raise ForcingFileError(f"{path}: needs at least 3 rows of 'time_s, velocity_m_s'")
+    if not np.all(np.isfinite(data)):
+        raise ForcingFileError(f"{path}: holds a value that is not a finite number")
+    time, velocity = data[:, 0], data[:, 1]
+    if time[0] != 0.0 or not np.all(np.diff(time) > 0.0):
+        raise ForcingFileError(f"{path}: times must start at 0 and rise strictly")
+    return time, velocity
+
+
+def series(path: str | Path, *, repeat: bool) -> Forcing:
+    """A measured free stream: resampled to a uniform table (linear), dU/dt by second-order
+    differences of the resampled series; repeated with its length when ``repeat``."""
+    time, velocity = read_series(path)
+    step = float(np.min(np.diff(time)))
+    n = int(math.ceil(time[-1] / step))
+    step = time[-1] / n
+    t = np.arange(n + 1) * step
+    u = np.interp(t, time, velocity)
+    if repeat:
+        # periodic differences, so that the table wraps without a kink at its end
+        du = (np.roll(u[:-1], -1) - np.roll(u[:-1], 1)) / (2.0 * step)
+        acceleration = np.append(du, du[0])
+    else:
+        acceleration = np.gradient(u, step)
+    amplitude = 0.5 * float(u.max() - u.min())
+    return Forcing(
+        name="tunnel", period=float(time[-1]), free_stream=u, acceleration=acceleration, table_step=step,
+        periodic=repeat, description=f"free stream from {Path(path).name}", velocity_amplitude=amplitude,
+    )
+
+
+def stokes_waves(height: float, period: float, depth: float, gravity: float, *, second_order: bool) -> Forcing:
+    """The near-bed free stream under waves of height H and period T over depth h, where the crest
+    passes at ωt = π/2: U∞ = U₁ sin ωt (− U₂ cos 2ωt for second order), U₁ = πH/(T sinh kh)."""
+    k = waves.wavenumber(depth, period, gravity)
+    u1 = waves.near_bed_velocity_amplitude(height, depth, period, gravity)
+    omega = 2.0 * math.pi / period
+    # second-order Stokes at z = −h: (3/16) H² ω k / sinh⁴ kh (Dean & Dalrymple 1991, eq. 11.31)
+    u2 = 3.0 / 16.0 * height**2 * omega * k / math.sinh(k * depth) ** 4 if second_order else 0.0
+    law = "stokes2" if second_order else "sine"
+    return oscillation(
+        "waves", law, period, u1, second_harmonic=u2,
+        description=f"{'second-order Stokes' if second_order else 'linear'} waves H = {height:g} m, T = {period:g} s, h = {depth:g} m",
+    )
