@@ -109,9 +109,12 @@ def fluid_model(case: Case, bed_surface: float):
 
 
 def coupled_model(case: Case, granular: GranularModel, bed_surface: float):
-    """Grains and fluid together when ``coupling.mode = "two_way"``, else the grains alone."""
+    """Grains and fluid together when ``coupling.mode = "two_way"``, else the grains alone; the
+    fluid of the case's discretisation (``coupling.fluid``)."""
     if case.coupling.mode == "none":
         return granular
+    from wavebed.fluid.discretisations import fluid_discretisations
     from wavebed.fluid.model import CoupledModel
 
-    return CoupledModel(granular, fluid_model(case, bed_surface), fluid_every=case.coupling.fluid_every)
+    fluid = fluid_discretisations[case.coupling.fluid].build(case, granular, bed_surface)
+    return CoupledModel(granular, fluid, fluid_every=case.coupling.fluid_every)

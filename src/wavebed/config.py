@@ -17,8 +17,11 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr,
 from wavebed import units
 from wavebed.errors import CaseFileError
 from wavebed.output import output_writers
+from wavebed.fluid.discretisations import fluid_discretisations
+from wavebed.physics.closures import closures
 from wavebed.physics.contact import damping_models, normal_models, tangential_models
 from wavebed.physics.drag import drag_laws
+from wavebed.physics.forcing import free_stream_laws, forcing_kinds
 from wavebed.physics.porosity import porosity_schemes
 
 
@@ -45,6 +48,8 @@ Rate = Annotated[float, _quantity(units.RATE), Field(ge=0), SIUnit("1/s")]
 Acceleration = Annotated[float, _quantity(units.ACCELERATION), Field(gt=0), SIUnit("m/s^2")]
 KinematicViscosity = Annotated[float, _quantity(units.KINEMATIC_VISCOSITY), Field(gt=0), SIUnit("m^2/s")]
 Ratio = Annotated[float, _quantity(units.DIMENSIONLESS), SIUnit("1")]
+Velocity = Annotated[float, _quantity(units.VELOCITY), SIUnit("m/s")]
+PressureGradient = Annotated[float, _quantity(units.PRESSURE_GRADIENT), SIUnit("Pa/m")]
 
 
 def _registered(registry):
@@ -157,8 +162,8 @@ class FluidConfig(Section):
 class WavesConfig(Section):
     """The waves over the bed."""
 
-    theory: Literal["linear"] = "linear"
-    """Wave theory imposed above the bed."""
+    theory: Literal["linear", "stokes2"] = "linear"
+    """Wave theory: imposed above the bed in the in-bed mode (linear only), the near-bed free stream of the water column ("stokes2": second-order Stokes, velocity-skewed)."""
     depth: Length = 0.05
     """Still-water depth h above the bed surface."""
     period: Time = 2.0
@@ -171,7 +176,9 @@ class CouplingConfig(Section):
     """How grains and fluid act on each other, and the fluid solver in the bed (MODEL.md §1–§4)."""
 
     mode: Literal["none", "two_way"] = "two_way"
-    """"two_way": the volume-averaged fluid in the bed and the grains exchange drag and pressure forces, wave theory above; "none": grains alone under their buoyant weight."""
+    """"two_way": the volume-averaged fluid and the grains exchange drag and pressure forces; "none": grains alone under their buoyant weight."""
+    fluid: Annotated[str, _registered(fluid_discretisations), fluid_discretisations] = "in_bed"
+    """The fluid's discretisation: "in_bed", the paper's x–z grid in the bed with linear wave theory imposed above it; "column", the water column from the floor through the bed to above the boundary layer, horizontally averaged, driven by [forcing] with the closure of [column]."""
     drag: Annotated[str, _registered(drag_laws), drag_laws] = "oda1995"
     """Drag law β(ε, |u_f − u_p|)."""
     porosity: Annotated[str, _registered(porosity_schemes), porosity_schemes] = "area"
@@ -200,6 +207,76 @@ class CouplingConfig(Section):
     """More sweeps than this stops the run as a diverging pressure solve."""
     relaxation: Annotated[float, Field(gt=0, lt=2)] = 1.7
     """Over-relaxation factor of the pressure iteration (SOR)."""
+
+
+class ForcingConfig(Section):
+    """What drives the water column (coupling.fluid = "column"): an oscillating tunnel, the waves of [waves], or a steady current; a current can be added to the first two. A key the kind does not read must keep its default."""
+
+    kind: Annotated[str, _registered(forcing_kinds), forcing_kinds] = "waves"
+    """"tunnel": an oscillating water tunnel's free stream (the keys below); "waves": the near-bed orbital velocity of [waves]; "current": a steady current alone (pressure_gradient or bed_slope)."""
+    free_stream: str = "sine"
+    """Tunnel free stream U∞(t): "sine" U1 sin ωt, "stokes2" U1 sin ωt − U2 cos 2ωt (velocity-skewed), "skewed" Abreu et al. (2010) with skewness and skewness_phase (acceleration-skewed at phase 0), "csv" a time series from `file`."""
+    velocity_amplitude: Annotated[Velocity, Field(gt=0, le=10)] = 1.0
+    """Tunnel free-stream amplitude U1."""
+    period: Annotated[Time, Field(le=1000)] = 5.0
+    """Tunnel oscillation period T."""
+    second_harmonic: Annotated[Velocity, Field(ge=0, le=10)] = 0.0
+    """U2 of the "stokes2" free stream."""
+    skewness: Annotated[float, _quantity(units.DIMENSIONLESS), Field(ge=0, le=0.9), SIUnit("1")] = 0.0
+    """Abreu et al.'s r of the "skewed" free stream (0: a sine)."""
+    skewness_phase: Annotated[float, _quantity(units.DIMENSIONLESS), Field(ge=-math.pi, le=math.pi), SIUnit("rad")] = 0.0
+    """Abreu et al.'s φ: 0 acceleration-skewed, "-90 deg" velocity-skewed."""
+    file: str | None = None
+    """CSV of the "csv" free stream, relative to the case file: a header line, then rows `time_s, velocity_m_s`, times from 0."""
+    repeat: bool = True
+    """Repeat the CSV series with its length as period (else it holds its last value)."""
+    pressure_gradient: PressureGradient = 0.0
+    """A steady pressure gradient dp/dx that drives a current (negative for a current in +x); grains feel it too."""
+    bed_slope: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=-0.2, lt=0.2), SIUnit("1")] = 0.0
+    """Sine of the bed's slope, positive downhill along +x: gravity drives a current and pulls the grains along x."""
+
+    @model_validator(mode="after")
+    def _keys_of_the_kind(self) -> "ForcingConfig":
+        reads = forcing_kinds[self.kind].keys
+        # a written-out case holds every key at its default: only a changed one is refused
+        for key in sorted(self.model_fields_set - {"kind"}):
+            if key not in reads and getattr(self, key) != type(self).model_fields[key].default:
+                raise ValueError(
+                    f"forcing.{key} = {getattr(self, key)!r} is not read by forcing kind {self.kind!r}; it reads: {', '.join(reads)}"
+                )
+        allowed = free_stream_laws.names() + ["csv"]
+        if self.free_stream not in allowed:
+            raise ValueError(f"forcing.free_stream = {self.free_stream!r}: unknown; known: {', '.join(allowed)}")
+        if (self.free_stream == "csv") != (self.file is not None):
+            raise ValueError("forcing.file is given exactly when forcing.free_stream = 'csv'")
+        return self
+
+
+class ColumnConfig(Section):
+    """The water column (coupling.fluid = "column"): its cells, its top and its turbulence closure."""
+
+    closure: Annotated[str, _registered(closures), closures] = "mixing_length"
+    """Turbulence closure of the column."""
+    top: Annotated[Length, Field(le=100)] | None = None
+    """Top of the column above the floor (free slip); default: bed surface + max(10 δ_w, 20 d), δ_w the wave boundary layer's thickness, at most the water depth for waves; needed for a current alone."""
+    cell_size: Annotated[Length, Field(le=0.1)] | None = None
+    """Cell height up to uniform_height (default d/10; cells may be finer than a grain)."""
+    uniform_height: Annotated[Length, Field(le=100)] | None = None
+    """Cells are cell_size up to this height above the floor, then grow by `stretching` (default: bed surface + 5 d)."""
+    stretching: Annotated[float, Field(ge=1.0, le=1.5)] = 1.1
+    """Ratio of each cell's height to the one below it above uniform_height."""
+    floor_roughness: Annotated[float, _quantity(units.LENGTH), Field(ge=0, le=1), SIUnit("m")] | None = None
+    """Nikuradse k_s of the floor under the bed (0: smooth, van Driest damping); default the grain diameter."""
+    max_solid_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    """φ_max of the mixing length's damping in the bed (Li & Sawamoto 1995); 0: the column's largest solid fraction."""
+    smoothing: Annotated[float, Field(ge=0.5, le=5)] | None = None
+    """Half-width of the cosine bell over which a grain sees the bed's porosity, in largest grain diameters (default 1.25: each layer of a packed bed, the top one included, then feels Ergun's drag within 6 %)."""
+    bed_solid_fraction: Annotated[float, Field(gt=0, lt=0.7)] = 0.3
+    """φ_c: within the bell a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
+    kappa: Annotated[float, Field(gt=0.2, lt=0.6)] = 0.41
+    """von Kármán's constant κ of the mixing length."""
+    implicitness: Annotated[float, Field(ge=0.5, le=1)] = 1.0
+    """θ of the column's diffusion: 1 backward Euler (robust), 0.5 Crank–Nicolson (laminar cases)."""
 
 
 class TimeConfig(Section):
@@ -257,6 +334,8 @@ class Case(Section):
     fluid: FluidConfig = FluidConfig()
     waves: WavesConfig = WavesConfig()
     coupling: CouplingConfig = CouplingConfig()
+    forcing: ForcingConfig = ForcingConfig()
+    column: ColumnConfig = ColumnConfig()
     time: TimeConfig = TimeConfig()
     output: OutputConfig = OutputConfig()
 

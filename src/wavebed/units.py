@@ -7,6 +7,7 @@ dimension the key expects and converted to SI once, on load.
 
 from __future__ import annotations
 
+import math
 import re
 from fractions import Fraction
 
@@ -25,6 +26,7 @@ DAMPING: Dimension = (0, 1, -1)  # kg/s = N s/m
 RATE: Dimension = (0, 0, -1)
 KINEMATIC_VISCOSITY: Dimension = (2, 0, -1)
 PRESSURE: Dimension = (-1, 1, -2)
+PRESSURE_GRADIENT: Dimension = (-2, 1, -2)
 
 DIMENSION_NAMES = {
     DIMENSIONLESS: "a pure number",
@@ -39,6 +41,7 @@ DIMENSION_NAMES = {
     RATE: "a rate (1/s, Hz)",
     KINEMATIC_VISCOSITY: "a kinematic viscosity (m^2/s, cm^2/s, St)",
     PRESSURE: "a pressure (Pa, kPa)",
+    PRESSURE_GRADIENT: "a pressure gradient (Pa/m)",
 }
 
 _PREFIXES = {"": 1.0, "k": 1e3, "c": 1e-2, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "n": 1e-9}
@@ -55,6 +58,8 @@ _UNITS: dict[str, tuple[float, Dimension, bool]] = {
     "Hz": (1.0, RATE, True),
     "St": (1e-4, KINEMATIC_VISCOSITY, True),
     "1": (1.0, DIMENSIONLESS, False),
+    "rad": (1.0, DIMENSIONLESS, False),
+    "deg": (math.pi / 180.0, DIMENSIONLESS, False),
 }
 
 _TOKEN = re.compile(r"^([A-Za-zµ]+|1)(?:\^?(-?\d+))?$")

@@ -71,11 +71,14 @@ class ColumnSettings:
     inflow_velocity: float = 0.0  # superficial upward velocity through the floor [m/s]
     implicitness: float = 1.0  # θ of the diffusion: 1 backward Euler (robust with ν_t lagged), ½ Crank–Nicolson
     top_stress: float = 0.0  # shear stress on the top face along x [Pa] (0: free slip; a constant stress gives Couette flow)
+    smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a cosine bell of this half-width [m] (1.25 d of 2 mm grains)
+    bed_solid_fraction: float = 0.3  # φ_c: a cell counts fully as bed from this solid fraction up
 
 
 class ColumnModel:
     """State of the water column on one device and the step that advances it."""
 
+    DESCRIPTION = "water column: horizontal averages at the cell centres"
     FIELDS = {
         "u": ("m s-1", "interstitial fluid velocity, x component (horizontal average)"),
         "w": ("m s-1", "interstitial fluid velocity, z component (horizontal average)"),
@@ -131,6 +134,8 @@ class ColumnModel:
         constants.inflow = settings.inflow_velocity
         constants.implicitness = settings.implicitness
         constants.top_stress = settings.top_stress
+        constants.smoothing = settings.smoothing
+        constants.bed_solid_fraction = settings.bed_solid_fraction
         self.constants = constants
         table = kernels.ForcingTable()
         table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
@@ -143,9 +148,10 @@ class ColumnModel:
         self.solid = wp.zeros(n, dtype=wp.float64, device=d)
         self.solid_momentum = wp.zeros(n, dtype=vec3, device=d)
         self.grain_velocity = wp.zeros(n, dtype=vec3, device=d)
-        self.source = wp.zeros(n, dtype=vec3, device=d)
+        self.source = wp.zeros(n, dtype=wp.float64, device=d)  # S_x of the implicit drag
+        self.vertical_force = wp.zeros(n, dtype=wp.float64, device=d)  # f_z on the fluid, being deposited
+        self.vertical_force_last = wp.zeros(n, dtype=wp.float64, device=d)  # f_z of the last exchange
         self.w = wp.zeros(n, dtype=wp.float64, device=d)
-        self.pressure_gradient = wp.zeros(n, dtype=wp.float64, device=d)
         self.p = wp.zeros(n, dtype=wp.float64, device=d)
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
@@ -195,7 +201,7 @@ class ColumnModel:
         self._launches["step"] = wp.launch(
             self._step_kernel, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
-            outputs=[self.source, self.w, self.pressure_gradient, self.p], device=self.device, record_cmd=True,
+            outputs=[self.source, self.vertical_force, self.vertical_force_last, self.w, self.p], device=self.device, record_cmd=True,
         )
         self._recorded_dt = dt
 
@@ -244,9 +250,10 @@ class ColumnModel:
         )
         self._launches["exchange"] = wp.launch(
             self._exchange_kernel, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock, self.w,
-                    self.pressure_gradient, g.per_thread],
-            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source], device=d, record_cmd=True,
+            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock, self.grain_velocity,
+                    self.vertical_force_last, g.per_thread],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source, self.vertical_force],
+            device=d, record_cmd=True,
         )
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
@@ -258,14 +265,11 @@ class ColumnModel:
         self._launches["exchange"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:
-        """Σ_k A Δz_k (S_k − K_k u_k) [N]: the grains' drag on the fluid, as deposited by the last
-        exchange (before the next step uses and clears it)."""
+        """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag on the fluid, as deposited by
+        the last exchange (before the next step uses and clears it)."""
         volume = self.settings.area * np.diff(self.faces)
-        drag, source = self.column.drag.numpy(), self.source.numpy()
-        u, w = self.column.u.numpy(), self.w.numpy()
-        return np.array([
-            np.sum(volume * (source[:, 0] - drag * u)), np.sum(volume * source[:, 1]), np.sum(volume * (source[:, 2] - drag * w)),
-        ])
+        drag, source, u = self.column.drag.numpy(), self.source.numpy(), self.column.u.numpy()
+        return np.array([np.sum(volume * (source - drag * u)), 0.0, np.sum(volume * self.vertical_force.numpy())])
 
     def momentum_exchange(self, granular) -> tuple[np.ndarray, np.ndarray]:
         """(drag of the fluid on all grains, drag of the grains on the fluid) [N] at the last
@@ -294,8 +298,8 @@ class ColumnModel:
         c = self.column
         return {
             "u": c.u, "eps": c.eps, "drag": c.drag, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
-            "grain_velocity": self.grain_velocity, "source": self.source, "w": self.w,
-            "pressure_gradient": self.pressure_gradient, "p": self.p,
+            "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force": self.vertical_force,
+            "vertical_force_last": self.vertical_force_last, "w": self.w, "p": self.p,
         }
 
     def state_dict(self) -> dict[str, np.ndarray]:

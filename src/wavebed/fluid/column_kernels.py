@@ -62,6 +62,8 @@ class ColumnConstants:
     inflow: f64  # superficial velocity q through the floor [m/s]
     implicitness: f64  # θ of the diffusion term
     top_stress: f64  # τ_top [Pa] on the top face
+    smoothing: f64  # half-width H of the bell over which a grain sees the bed [m]
+    bed_solid_fraction: f64  # φ_c: a cell counts fully as bed from this solid fraction up
 
 
 @wp.func
@@ -154,7 +156,7 @@ def diffusivity(column: Column, constants: ColumnConstants, f: wp.int32) -> f64:
 
 
 @wp.func
-def advance_velocity(column: Column, constants: ColumnConstants, source: wp.array(dtype=vec3), drive: f64, dt: f64):
+def advance_velocity(column: Column, constants: ColumnConstants, source: wp.array(dtype=f64), drive: f64, dt: f64):
     """One θ-step of the x-momentum equation (module docstring); writes τ_0 to status[0]."""
     n = column.nz
     theta = constants.implicitness
@@ -178,7 +180,7 @@ def advance_velocity(column: Column, constants: ColumnConstants, source: wp.arra
         column.upper[c] = -theta * above
         column.diagonal[c] = eps + dt * column.drag[c] / rho + theta * (below + above)
         column.right[c] = (
-            eps * column.u[c] + dt * eps * drive + dt * source[c][0] / rho
+            eps * column.u[c] + dt * eps * drive + dt * source[c] / rho
             + (f64(1.0) - theta) * (above * above_old + below * below_old)
         )
         if c == n - 1:
@@ -201,13 +203,15 @@ def make_column_step(closure_update):
         clock: wp.array(dtype=f64),
         dt: f64,
         grain_velocity: wp.array(dtype=vec3),
-        source: wp.array(dtype=vec3),
+        source: wp.array(dtype=f64),
+        vertical_force: wp.array(dtype=f64),
+        vertical_force_last: wp.array(dtype=f64),
         w: wp.array(dtype=f64),
-        pressure_gradient: wp.array(dtype=f64),
         pressure: wp.array(dtype=f64),
     ):
-        """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells);
-        the drag K, S of the last exchange are used, then cleared for the next one."""
+        """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells).
+        The drag K, S_x and the vertical force of the last exchange are used, then cleared for the
+        next one; the vertical force is kept for the grains' pressure gradient."""
         # the driving pressure gradient where the θ-scheme weighs the step: its end for backward
         # Euler, its middle for Crank–Nicolson
         weighted = clock[0] - (f64(1.0) - constants.implicitness) * dt
@@ -217,39 +221,55 @@ def make_column_step(closure_update):
         n = column.nz
         for c in range(n):
             eps = column.eps[c]
-            wc = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
-            w[c] = wc
-            pressure_gradient[c] = (source[c][2] - column.drag[c] * wc) / eps
-        pressure[n - 1] = -pressure_gradient[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
+            w[c] = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
+            vertical_force_last[c] = vertical_force[c]
+        # p' from ε ∂p'/∂z = f_z, p' = 0 at the top
+        pressure[n - 1] = -vertical_force_last[n - 1] / column.eps[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
         for j in range(n - 1):
             c = n - 2 - j
-            pressure[c] = pressure[c + 1] - f64(0.5) * (pressure_gradient[c] + pressure_gradient[c + 1]) * (
-                column.z_centre[c + 1] - column.z_centre[c]
-            )
+            gradient = f64(0.5) * (vertical_force_last[c] / column.eps[c] + vertical_force_last[c + 1] / column.eps[c + 1])
+            pressure[c] = pressure[c + 1] - gradient * (column.z_centre[c + 1] - column.z_centre[c])
         for c in range(n):
             column.drag[c] = f64(0.0)
-            source[c] = vec3(f64(0.0))
+            source[c] = f64(0.0)
+            vertical_force[c] = f64(0.0)
 
     return column_step
 
 
 @wp.func
 def grain_span(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> wp.vec2i:
-    """First and one-past-last cell that hold part of a grain; a grain wholly outside the column
-    is given to its nearest cell."""
-    first = locate(z_face, nz, z - r)
-    last = locate(z_face, nz, z + r)
+    """First and one-past-last cell that hold part of [z − r, z + r]; a span wholly outside the
+    column is given to its nearest cell."""
     if z + r <= z_face[0]:
         return wp.vec2i(0, 1)
-    return wp.vec2i(first, last + 1)
+    return wp.vec2i(locate(z_face, nz, z - r), locate(z_face, nz, z + r) + 1)
 
 
 @wp.func
 def grain_weight(z_face: wp.array(dtype=f64), span: wp.vec2i, k: wp.int32, z: f64, r: f64, inside: f64) -> f64:
-    """w_ik: the share of the grain's in-column volume in cell k (1 for a grain outside)."""
+    """w_ik: the share of the grain's in-column volume in cell k (equal shares for a grain outside)."""
     if inside <= f64(0.0):
         return f64(1.0) / f64(float(span[1] - span[0]))
     return sphere_slice_volume(z_face[k], z_face[k + 1], z, r) / inside
+
+
+@wp.func
+def bell_share(a: f64, b: f64, z: f64, width: f64) -> f64:
+    """∫_a^b of the cosine bell (1 + cos(π s/H))/(2H), s = ζ − z, |s| ≤ H = width."""
+    lo = wp.clamp(a - z, -width, width)
+    hi = wp.clamp(b - z, -width, width)
+    scale = width / f64(math.pi)
+    return (hi - lo + scale * (wp.sin(hi / scale) - wp.sin(lo / scale))) / (f64(2.0) * width)
+
+
+@wp.func
+def bed_weight(column: Column, constants: ColumnConstants, k: wp.int32, z: f64) -> f64:
+    """The weight of cell k in what a grain at z sees of the bed: the cosine bell of half-width
+    H around the grain, times min(φ_k/φ_c, 1), so that the clear water over a bed and the sparse
+    caps of its top grains do not dilute the bed's porosity (module docstring of ColumnModel)."""
+    phi = f64(1.0) - column.eps[k]
+    return bell_share(column.z_face[k], column.z_face[k + 1], z, constants.smoothing) * wp.min(phi / constants.bed_solid_fraction, f64(1.0))
 
 
 def make_column_exchange(drag_law):
@@ -264,17 +284,19 @@ def make_column_exchange(drag_law):
         constants: ColumnConstants,
         forcing: ForcingTable,
         clock: wp.array(dtype=f64),
-        w: wp.array(dtype=f64),
-        pressure_gradient: wp.array(dtype=f64),
+        grain_velocity: wp.array(dtype=vec3),
+        vertical_force_last: wp.array(dtype=f64),
         per_thread: wp.int32,
         drag_coefficient: wp.array(dtype=f64),
         fluid_velocity: wp.array(dtype=vec3),
         pressure_force: wp.array(dtype=vec3),
-        source: wp.array(dtype=vec3),
+        source: wp.array(dtype=f64),
+        vertical_force: wp.array(dtype=f64),
     ):
-        """For every grain: u_f, w_f, ε and ∂p'/∂z averaged over its volume, c_i = β V_p/(1 − ε_i)
-        from its own slip, the pressure-gradient force; c_i and c_i u_p spread back with the same
-        weights for the fluid's implicit drag."""
+        """For every grain: u_f over its own volume; ε, the solid flux and the vertical force
+        density f_z over the bed around it (bed_weight); w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε
+        there; c_i = β V_p/(1 − ε) from its own slip; the pressure-gradient force. c_i, c_i u_p,x and
+        its vertical drag are spread back over its own volume, so the exchange conserves momentum."""
         acceleration = table_value(forcing.acceleration, forcing, clock[0]) + forcing.pressure_acceleration
         nz = column.nz
         mu = constants.density * constants.viscosity
@@ -288,28 +310,40 @@ def make_column_exchange(drag_law):
             for k in range(span[0], span[1]):
                 inside += sphere_slice_volume(column.z_face[k], column.z_face[k + 1], z, r)
             u_f = f64(0.0)
-            w_f = f64(0.0)
-            eps = f64(0.0)
-            gradient = f64(0.0)
             for k in range(span[0], span[1]):
-                share = grain_weight(column.z_face, span, k, z, r, inside)
-                u_f += share * column.u[k]
-                w_f += share * w[k]
-                eps += share * column.eps[k]
-                gradient += share * pressure_gradient[k]
+                u_f += grain_weight(column.z_face, span, k, z, r, inside) * column.u[k]
+            around = grain_span(column.z_face, nz, z, constants.smoothing)
+            total = f64(0.0)
+            eps = f64(0.0)
+            solid_flux = f64(0.0)
+            force = f64(0.0)
+            for k in range(around[0], around[1]):
+                b = bed_weight(column, constants, k, z)
+                total += b
+                eps += b * column.eps[k]
+                solid_flux += b * (f64(1.0) - column.eps[k]) * grain_velocity[k][2]
+                force += b * vertical_force_last[k]
+            if total > f64(0.0):
+                eps = eps / total
+                solid_flux = solid_flux / total
+                force = force / total
+            else:
+                # nothing solid around: a grain outside the column sees clear water
+                eps = f64(1.0)
             eps = wp.min(eps, f64(1.0) - f64(1.0e-9))
-            fluid = vec3(u_f, f64(0.0), w_f)
+            fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
             vg = v[g]
             beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
             c = beta * volume / (f64(1.0) - eps)
             drag_coefficient[g] = c
             fluid_velocity[g] = fluid
-            pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * gradient)
+            pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * force / eps)
             for k in range(span[0], span[1]):
                 share = grain_weight(column.z_face, span, k, z, r, inside) * c / (
                     constants.area * (column.z_face[k + 1] - column.z_face[k])
                 )
                 wp.atomic_add(column.drag, k, share)
-                wp.atomic_add(source, k, share * vg)
+                wp.atomic_add(source, k, share * vg[0])
+                wp.atomic_add(vertical_force, k, -share * (fluid[2] - vg[2]))
 
     return column_exchange

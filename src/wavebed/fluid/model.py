@@ -85,6 +85,14 @@ class FluidSettings:
 class FluidModel:
     """Fluid state on the staggered grid of the computed (in-bed) region, one device."""
 
+    DESCRIPTION = "computed in-bed region, cell centres"
+    FIELDS = {
+        "u": ("m s-1", "interstitial fluid velocity, x component"),
+        "w": ("m s-1", "interstitial fluid velocity, z component"),
+        "p": ("Pa", "dynamic pressure p' (less hydrostatic)"),
+        "porosity": ("1", "porosity (fluid volume fraction)"),
+    }
+
     def __init__(self, settings: FluidSettings, wave: LinearWave | None, device: str = "cpu"):
         if settings.top not in TOPS or settings.bottom not in BOTTOMS or settings.sides not in ("open", "periodic"):
             raise ValueError(f"fluid boundaries: top in {list(TOPS)}, bottom in {list(BOTTOMS)}, sides in ['open', 'periodic']")
@@ -157,12 +165,25 @@ class FluidModel:
         else:
             self.clock.assign(np.array([time]))
 
-    def attach(self, x, v, radius, fixed, per_thread: int) -> None:
-        """The grain arrays the porosity is made from, and their launch shape (a GranularModel's)."""
-        self._grains = (x, v, radius, fixed)
-        self._per_thread = per_thread
-        self._reach = self.scheme.reach(float(radius.numpy().max()) if radius.shape[0] else 0.0, self.settings.smoothing_width)
+    def attach(self, granular) -> None:
+        """Record the porosity deposit and the exchange on a GranularModel's arrays."""
+        g = granular
+        self._grains = (g.x, g.v, g.radius, g.fixed)
+        self._per_thread = g.per_thread
+        self._reach = self.scheme.reach(float(g.radius.numpy().max()) if g.count else 0.0, self.settings.smoothing_width)
         self._record_porosity()
+        self._launches["exchange"] = wp.launch(
+            exchange_kernel(self.settings.drag), dim=-(-g.count // g.per_thread),
+            inputs=[g.x, g.v, g.radius, self.u, self.w, self.gradient_u, self.gradient_w, self.eps, self.grid,
+                    self.wave_shape, self.clock, self.settings.density * self.settings.kinematic_viscosity],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force,
+                     self.drag_u, self.source_u, self.drag_w, self.source_w, g.per_thread],
+            device=self.device, record_cmd=True,
+        )
+
+    def exchange(self) -> None:
+        """Sample the fluid at every grain (at the clock's time) and deposit the grains' drag."""
+        self._launches["exchange"].launch()
 
     def _record_porosity(self) -> None:
         d, (x, v, radius, fixed) = self.device, self._grains
@@ -237,6 +258,15 @@ class FluidModel:
         fz = np.sum(self.source_w.numpy() - self.drag_w.numpy() * self.w.numpy())
         return volume * np.array([fx, 0.0, fz])
 
+    def momentum_exchange(self, granular) -> tuple[np.ndarray, np.ndarray]:
+        """(total drag of the fluid on the grains inside the computed region, total drag of the
+        grains on the fluid) [N], both at the last exchange; they cancel to round-off. Grains
+        above the region feel the imposed wave, whose reaction is not modelled."""
+        g = granular
+        inside = g.x.numpy()[:, 2] < self.height
+        drag = g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())
+        return drag[inside].sum(axis=0), self.drag_on_fluid()
+
     # --- checks ---------------------------------------------------------------------------------
 
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
@@ -291,6 +321,9 @@ class FluidModel:
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
         return (np.arange(self.nx) + 0.5) * self.grid.dx, (np.arange(self.nz) + 0.5) * self.grid.dz
 
+    def cell_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.arange(self.nx + 1) * self.grid.dx, np.arange(self.nz + 1) * self.grid.dz
+
     def fields(self) -> dict[str, np.ndarray]:
         """Cell-centred (nz, nx) fields: u, w [m/s] (interstitial), p [Pa] (dynamic), porosity."""
         u = self.u.numpy().reshape(self.nz, self.nx + 1)
@@ -320,7 +353,10 @@ def exchange_kernel(name: str):
 
 
 class CoupledModel:
-    """Grains and fluid stepped together (MODEL.md §3–§4).
+    """Grains and a fluid stepped together (MODEL.md §3–§4): the in-bed grid (``FluidModel``) or
+    the water column (:class:`wavebed.fluid.column.ColumnModel`), which share this interface:
+    ``attach(granular)``, ``update_porosity(keep_old=)``, ``set_time``, ``prepare``/``advance(dt)``,
+    ``exchange()``, ``momentum_exchange(granular)``, ``check_health``, ``state_dict``.
 
     Every ``fluid_every`` grain steps: ε and ū_p are rebuilt from the grains, the fluid takes one
     step of fluid_every × Δt with the grains' drag implicit, and the exchange samples the new
@@ -338,7 +374,6 @@ class CoupledModel:
         self.fluid_every = int(fluid_every)
         self.iteration = 0  # grain steps taken; the time is iteration × dt, as in the Simulation
         self.dt = 0.0
-        self._exchange_kernel = exchange_kernel(fluid.settings.drag)
         self._started = False
         self._fluid_graph = None
         self._graph_dt: float | None = None
@@ -354,20 +389,11 @@ class CoupledModel:
     box = property(lambda self: self.granular.box)
 
     def _record(self) -> None:
-        f, g = self.fluid, self.granular
-        f.attach(g.x, g.v, g.radius, g.fixed, g.per_thread)
-        self._exchange_launch = wp.launch(
-            self._exchange_kernel, dim=-(-g.count // g.per_thread),
-            inputs=[g.x, g.v, g.radius, f.u, f.w, f.gradient_u, f.gradient_w, f.eps, f.grid, f.wave_shape, f.clock,
-                    f.settings.density * f.settings.kinematic_viscosity],
-            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force,
-                     f.drag_u, f.source_u, f.drag_w, f.source_w, g.per_thread],
-            device=g.device, record_cmd=True,
-        )
+        self.fluid.attach(self.granular)
 
     def _exchange(self) -> None:
         """Sample the fluid at every grain (at the time the fluid's clock holds)."""
-        self._exchange_launch.launch()
+        self.fluid.exchange()
         self.granular.update_body_forces()
 
     def _fluid_step(self, fluid_dt: float) -> None:
@@ -418,13 +444,8 @@ class CoupledModel:
                 self._advance_fluid(fluid_dt)
 
     def momentum_exchange(self) -> tuple[np.ndarray, np.ndarray]:
-        """(total drag of the fluid on the grains inside the computed region, total drag of the
-        grains on the fluid) [N], both at the last exchange; they cancel to round-off. Grains
-        above the region feel the imposed wave, whose reaction is not modelled."""
-        g = self.granular
-        inside = g.x.numpy()[:, 2] < self.fluid.height
-        drag = g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())
-        return drag[inside].sum(axis=0), self.fluid.drag_on_fluid()
+        """(drag of the fluid on the grains, drag of the grains on the fluid) [N] at the last exchange."""
+        return self.fluid.momentum_exchange(self.granular)
 
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         self.granular.check_health(dt, time, iteration, max_overlap)

@@ -73,7 +73,7 @@ class NetCDFParticleWriter:
 
     def _create_fluid(self, model) -> None:
         fluid = model.fluid
-        ds = self._new_file(self.fluid_path, "wavebed fluid output (computed in-bed region, cell centres)")
+        ds = self._new_file(self.fluid_path, f"wavebed fluid output ({fluid.DESCRIPTION})")
         x, z = fluid.cell_centres()
         ds.createDimension("z", len(z))
         ds.createDimension("x", len(x))
@@ -81,7 +81,7 @@ class NetCDFParticleWriter:
             var = ds.createVariable(name, "f8", (name,))
             var.units, var.long_name, var.axis = "m", long_name, axis
             var[:] = values
-        for name, (units, long_name) in FLUID_FIELDS.items():
+        for name, (units, long_name) in fluid.FIELDS.items():
             var = ds.createVariable(name, "f8", ("time", "z", "x"), zlib=True, complevel=1)
             var.units, var.long_name = units, long_name
         ds.sync()
@@ -96,7 +96,7 @@ class NetCDFParticleWriter:
         if coupled:
             self._create_fluid(model)
         for ds, old, names in ((self._dataset, kept, [n for f in PARTICLE_FIELDS for n in f.components] + ["image"]),
-                               (self._fluid_dataset, kept_fluid, list(FLUID_FIELDS))):
+                               (self._fluid_dataset, kept_fluid, list(model.fluid.FIELDS) if coupled else [])):
             if ds is None or old is None or not old.sizes["time"]:
                 continue
             n = old.sizes["time"]
@@ -128,14 +128,6 @@ class NetCDFParticleWriter:
             if ds is not None and ds.isopen():
                 ds.close()
         self._dataset = self._fluid_dataset = None
-
-
-FLUID_FIELDS = {
-    "u": ("m s-1", "interstitial fluid velocity, x component"),
-    "w": ("m s-1", "interstitial fluid velocity, z component"),
-    "p": ("Pa", "dynamic pressure (pressure less hydrostatic)"),
-    "porosity": ("1", "porosity (fluid volume fraction)"),
-}
 
 
 def _records_until(path: Path, restart_time: float | None):

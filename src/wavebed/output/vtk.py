@@ -127,11 +127,11 @@ class VTKParticleWriter:
         if hasattr(model, "fluid"):
             fluid = model.fluid
             name = f"vtk/fluid_{len(self.fluid_entries):06d}.vtr"
-            x_edges = np.arange(fluid.nx + 1) * fluid.grid.dx
-            z_edges = np.arange(fluid.nz + 1) * fluid.grid.dz
+            x_edges, z_edges = fluid.cell_edges()
             fields = fluid.fields()
             velocity = np.stack([fields["u"], np.zeros_like(fields["u"]), fields["w"]], axis=-1)
-            write_vtr(self.directory / name, x_edges, z_edges, {"velocity": velocity, "p": fields["p"], "porosity": fields["porosity"]})
+            scalars = {key: value for key, value in fields.items() if key not in ("u", "w")}
+            write_vtr(self.directory / name, x_edges, z_edges, {"velocity": velocity, **scalars})
             self.fluid_entries.append((clock.time, name))
             write_pvd(self.fluid_pvd, self.fluid_entries)
 

@@ -201,3 +201,55 @@ def stokes_waves(height: float, period: float, depth: float, gravity: float, *, 
         "waves", law, period, u1, second_harmonic=u2,
         description=f"{'second-order Stokes' if second_order else 'linear'} waves H = {height:g} m, T = {period:g} s, h = {depth:g} m",
     )
+
+
+@dataclass(frozen=True)
+class ForcingKind:
+    """How one kind of forcing is built from a case's [forcing] keys (and its [waves] for waves)."""
+
+    build: object  # build(forcing_section, waves_section, gravity, density) -> Forcing
+    keys: tuple[str, ...]  # the [forcing] keys it reads; setting any other one is an error
+    description: str
+
+
+forcing_kinds: Registry[ForcingKind] = Registry("forcing")
+
+CURRENT_KEYS = ("pressure_gradient", "bed_slope")
+
+
+def _add_current(forcing: Forcing, section, density: float) -> Forcing:
+    return with_current(forcing, pressure_gradient=section.pressure_gradient, bed_slope=section.bed_slope, density=density)
+
+
+def _tunnel(section, waves_section, gravity: float, density: float) -> Forcing:
+    if section.free_stream == "csv":
+        forcing = series(section.file, repeat=section.repeat)
+    else:
+        forcing = oscillation(
+            "tunnel", section.free_stream, section.period, section.velocity_amplitude,
+            second_harmonic=section.second_harmonic, skewness=section.skewness, skewness_phase=section.skewness_phase,
+            description=f"oscillating tunnel, {section.free_stream} free stream U1 = {section.velocity_amplitude:g} m/s, T = {section.period:g} s",
+        )
+    return _add_current(forcing, section, density)
+
+
+def _waves(section, waves_section, gravity: float, density: float) -> Forcing:
+    w = waves_section
+    height = waves.wave_height(w.steepness, w.depth, w.period, gravity)
+    forcing = stokes_waves(height, w.period, w.depth, gravity, second_order=w.theory == "stokes2")
+    return _add_current(forcing, section, density)
+
+
+def _current(section, waves_section, gravity: float, density: float) -> Forcing:
+    return _add_current(steady(), section, density)
+
+
+forcing_kinds.register("tunnel")(ForcingKind(
+    _tunnel,
+    ("free_stream", "velocity_amplitude", "period", "second_harmonic", "skewness", "skewness_phase", "file", "repeat") + CURRENT_KEYS,
+    "an oscillating water tunnel: the free stream of a registered law or a CSV series",
+))
+forcing_kinds.register("waves")(ForcingKind(
+    _waves, CURRENT_KEYS, "the near-bed orbital velocity of the [waves] section (linear or second-order Stokes)",
+))
+forcing_kinds.register("current")(ForcingKind(_current, CURRENT_KEYS, "a steady current alone"))

@@ -1,0 +1,118 @@
+"""The fluid's discretisations, registered by name (``coupling.fluid`` in a case file).
+
+* ``in_bed``: the paper's staggered x–z grid inside the bed, with linear wave theory imposed on
+  the grains above it (:mod:`wavebed.fluid.model`).
+* ``column``: the water column, horizontally averaged from the floor through the bed to a top
+  above the wave boundary layer, driven by a forcing, with a turbulence closure
+  (:mod:`wavebed.fluid.column`). It serves plane and 3D grains alike.
+
+Each entry builds its fluid model from a validated case, the grain model and the bed surface
+height; the heavy modules are imported only when a case uses them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from wavebed.registry import Registry
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    build: object  # build(case, granular, bed_surface) -> a fluid model
+    description: str
+
+
+fluid_discretisations: Registry[Discretisation] = Registry("fluid discretisation")
+
+
+def _in_bed(case, granular, bed_surface: float):
+    from wavebed.build import fluid_model
+
+    return fluid_model(case, bed_surface)
+
+
+def boundary_layer_thickness(case, forcing) -> float:
+    """δ_w [m]: the Stokes length √(2ν/ω) for a laminar closure; for a turbulent one the rough
+    turbulent wave boundary layer δ = 0.09 k_s (a/k_s)^0.82 (Fredsøe & Deigaard 1992, *Mechanics
+    of Coastal Sediment Transport*, ch. 2), a = U₁/ω the orbital excursion, k_s = 2.5 d. A
+    steady current has no wave boundary layer (0)."""
+    if not math.isfinite(forcing.period):
+        return 0.0
+    omega = 2.0 * math.pi / forcing.period
+    if case.column.closure == "laminar":
+        return math.sqrt(2.0 * case.fluid.kinematic_viscosity / omega)
+    roughness = 2.5 * case.grains.diameter
+    excursion = max(forcing.velocity_amplitude / omega, roughness)
+    return 0.09 * roughness * (excursion / roughness) ** 0.82
+
+
+def column_top(case, forcing, bed_surface: float) -> float:
+    """The column's top: ``column.top``, else the bed surface + max(10 δ_w, 20 d), no higher than
+    the water depth above the bed for waves."""
+    c = case.column
+    if c.top is not None:
+        return c.top
+    if not math.isfinite(forcing.period):
+        raise ValueError("column.top: a steady current needs the flow depth; give column.top")
+    above = max(10.0 * boundary_layer_thickness(case, forcing), 20.0 * case.grains.diameter)
+    if case.forcing.kind == "waves":
+        above = min(above, case.waves.depth)
+    return bed_surface + above
+
+
+def column_forcing(case):
+    from pathlib import Path
+
+    from wavebed.physics.forcing import forcing_kinds
+
+    section = case.forcing
+    if section.file is not None:
+        path = Path(section.file)
+        if not path.is_absolute() and case.source is not None:
+            path = case.source.parent / path
+        section = section.model_copy(update={"file": str(path)})
+    return forcing_kinds[section.kind].build(section, case.waves, case.fluid.gravity, case.fluid.density)
+
+
+def _column(case, granular, bed_surface: float):
+    from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
+
+    c = case.column
+    d = case.grains.diameter
+    forcing = column_forcing(case)
+    top = column_top(case, forcing, bed_surface)
+    cell = c.cell_size if c.cell_size is not None else d / 10.0
+    uniform = c.uniform_height if c.uniform_height is not None else bed_surface + 5.0 * d
+    faces = stretched_faces(top, cell, uniform_height=uniform, stretching=c.stretching)
+    # plane grains fill a slab one (largest) grain thick
+    thickness = d * (1.0 + case.grains.polydispersity)
+    settings = ColumnSettings(
+        faces=tuple(faces),
+        area=case.domain.length * thickness,
+        length_x=case.domain.length,
+        density=case.fluid.density,
+        kinematic_viscosity=case.fluid.kinematic_viscosity,
+        closure=c.closure,
+        kappa=c.kappa,
+        floor_roughness=c.floor_roughness if c.floor_roughness is not None else d,
+        max_solid_fraction=c.max_solid_fraction,
+        drag=case.coupling.drag,
+        min_porosity=case.coupling.min_porosity,
+        inflow_velocity=case.coupling.inflow_velocity if case.coupling.bottom == "inflow" else 0.0,
+        implicitness=c.implicitness,
+        smoothing=(c.smoothing if c.smoothing is not None else 1.25) * thickness,
+        bed_solid_fraction=c.bed_solid_fraction,
+    )
+    if forcing.bed_slope != 0.0:
+        # along a slope gravity pulls the grains down it in full; buoyancy acts normal to the bed
+        g = case.fluid.gravity
+        reduced = g * (1.0 - case.fluid.density / case.grains.density)
+        cosine = math.sqrt(1.0 - forcing.bed_slope**2)
+        granular.set_body_force((g * forcing.bed_slope, 0.0, -reduced * cosine), 0.0)
+    return ColumnModel(settings, forcing, gravity=case.fluid.gravity, device=case.device)
+
+
+fluid_discretisations.register("in_bed")(Discretisation(_in_bed, "the paper's x–z grid in the bed, wave theory above"))
+fluid_discretisations.register("column")(Discretisation(_column, "the water column: floor to above the boundary layer, horizontally averaged"))

@@ -1,0 +1,196 @@
+"""Verification of the water column coupled to grains: drag through a fixed bed, fluidisation,
+momentum exchange. Expected values are computed here from their sources."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import DIAMETER, PAPER_LAW, small_case
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
+from wavebed.fluid.model import CoupledModel
+from wavebed.physics.forcing import oscillation, steady
+
+RHO, NU, RHO_S, G = 1000.0, 1.0e-6, 2650.0, 9.81
+MU = RHO * NU
+
+
+def hex_bed(columns: int, rows: int, *, fixed: bool = True) -> tuple[ParticleSet, np.ndarray]:
+    """Touching grains on a hexagonal lattice in the x–z plane, the lowest row on the floor; and
+    each grain's row."""
+    xs, zs, row = [], [], []
+    for r in range(rows):
+        for c in range(columns):
+            xs.append((c + 0.5 * (r % 2) + 0.25) * DIAMETER)
+            zs.append(0.5 * DIAMETER + r * DIAMETER * math.sqrt(3.0) / 2.0)
+            row.append(r)
+    n = len(xs)
+    particles = ParticleSet(position=np.stack([xs, np.zeros(n), zs], axis=1), diameter=np.full(n, DIAMETER), density=RHO_S, fixed=np.full(n, fixed))
+    return particles, np.array(row)
+
+
+def column_over(particles, length, forcing, *, cell=DIAMETER / 10, top=0.04, gravity=0.0, **settings) -> CoupledModel:
+    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, -gravity), skin=0.2 * DIAMETER)
+    column = ColumnModel(
+        ColumnSettings(faces=tuple(stretched_faces(top, cell)), area=length * DIAMETER, length_x=length, smoothing=1.25 * DIAMETER, **settings), forcing
+    )
+    return CoupledModel(grains, column)
+
+
+@pytest.mark.parametrize("cell", [DIAMETER / 10, DIAMETER / 20])
+def test_drag_on_every_layer_of_a_fixed_bed_is_ergun(cell):
+    """Upward flow at superficial q through a fixed bed of six hexagonal layers. Ergun (1952):
+    ΔP/L = 150 μ q φ²/(ε³ d²) + 1.75 ρ q² φ/(ε³ d), so each grain of a uniform bed carries
+    ΔP/L · V_p/φ. The bed's solid fraction in the one-grain slab is that of the lattice,
+    φ = (π d³/6)/(d · d · √3 d/2) = π/(3√3). Asked: the fluid force (drag + pressure gradient) on
+    every layer, the top and the bottom one included, within 10 % of that (the issue's figure)."""
+    particles, row = hex_bed(10, 6)
+    q = 0.02
+    model = column_over(particles, 10 * DIAMETER, steady(), cell=cell, closure="laminar", drag="gidaspow", inflow_velocity=q)
+    model.compute_forces(1e-5)
+    model.step(1e-5, 2)
+    g = model.granular
+    force = g.drag_coefficient.numpy() * g.fluid_velocity.numpy()[:, 2] + g.external_force.numpy()[:, 2]
+    phi = math.pi / (3.0 * math.sqrt(3.0))
+    eps = 1.0 - phi
+    gradient = 150 * MU * q * phi**2 / (eps**3 * DIAMETER**2) + 1.75 * RHO * q**2 * phi / (eps**3 * DIAMETER)
+    per_grain = gradient * math.pi * DIAMETER**3 / 6.0 / phi
+    for r in range(6):
+        assert force[row == r].mean() == pytest.approx(per_grain, rel=0.10), f"layer {r}"
+
+
+def test_grain_and_fluid_drag_cancel_in_a_tunnel():
+    """Mobile grains on a bed under an oscillating free stream: at each exchange the drag the
+    grains receive is what the fluid gives up (Newton's third law, to round-off)."""
+    particles, _ = hex_bed(10, 4, fixed=False)
+    particles.fixed[:10] = True
+    model = column_over(particles, 10 * DIAMETER, oscillation("tunnel", "sine", 2.0, 0.3), closure="mixing_length", gravity=G * (1 - RHO / RHO_S))
+    dt = 1e-5
+    model.compute_forces(dt)
+    for _ in range(5):
+        model.step(dt, 2000)
+        on_grains, on_fluid = model.momentum_exchange()
+        scale = np.abs(model.granular.drag_coefficient.numpy()).sum() * 0.3
+        assert np.allclose(on_grains, -on_fluid, atol=1e-12 * scale + 1e-15)
+    assert np.abs(model.velocities()[~particles.fixed, 0]).max() > 0.0  # the flow does move them
+
+
+def test_single_grain_settles_at_the_schiller_naumann_velocity():
+    """A 2 mm quartz grain falling through still water in a wide column (φ < 1 % around it):
+    terminal velocity (ρ_s − ρ) g V = ½ ρ C_D (π d²/4) w², C_D = 24(1 + 0.15 Re^0.687)/Re
+    (Schiller & Naumann 1933), solved here by bisection. Asked: within 2 %; the remaining
+    difference is the grain's own 1 % solid fraction in the drag law's ε."""
+    particles = ParticleSet(position=[[0.1, 0, 0.2]], diameter=[DIAMETER], density=RHO_S, fixed=[False])
+    model = column_over(particles, 0.4, steady(), top=0.3, cell=DIAMETER / 5, closure="laminar", drag="oda1995", gravity=G * (1 - RHO / RHO_S))
+    dt = 1e-5
+    model.compute_forces(dt)
+    model.step(dt, 30000)
+    volume, area = math.pi * DIAMETER**3 / 6, math.pi * DIAMETER**2 / 4
+    lo, hi = 1e-4, 2.0
+    for _ in range(100):
+        w = 0.5 * (lo + hi)
+        re = RHO * w * DIAMETER / MU
+        drag = 0.5 * RHO * 24 / re * (1 + 0.15 * re**0.687) * area * w * w
+        lo, hi = (w, hi) if drag < (RHO_S - RHO) * G * volume else (lo, w)
+    assert -model.velocities()[0, 2] == pytest.approx(0.5 * (lo + hi), rel=0.02)
+
+
+def wen_yu_minimum_fluidisation(diameter: float) -> float:
+    """Wen & Yu (1966): Re_mf = √(33.7² + 0.0408 Ar) − 33.7, Ar = d³ ρ (ρ_s − ρ) g/μ² [m/s]."""
+    archimedes = diameter**3 * RHO * (RHO_S - RHO) * G / MU**2
+    return (math.sqrt(33.7**2 + 0.0408 * archimedes) - 33.7) * MU / (RHO * diameter)
+
+
+@pytest.fixture(scope="module", params=[2.0e-3, 1.0e-3], ids=["2mm", "1mm"])
+def column_bed_case(request, tmp_path_factory):
+    """A settled bed of 150 grains, deposited without friction, in a 10 d periodic column."""
+    from wavebed.bed import make_bed
+
+    d = request.param
+    tmp = tmp_path_factory.mktemp(f"column{d}")
+    case = small_case(
+        tmp, domain={"length": 10 * d, "height": 100 * d}, grains={"count": 150, "diameter": d},
+        bed={"settling_friction": 0.0},
+        coupling={"fluid": "column", "drag": "gidaspow", "bottom": "inflow"},
+        forcing={"kind": "current"}, column={"closure": "laminar", "top": 30 * d},
+    )
+    make_bed(case)
+    return case
+
+
+def fluidise(case, superficial: float, seconds: float, cell: float):
+    """Upward flow at ``superficial`` through the bed for ``seconds``: (the fluid's upward force
+    on the mobile grains, drag and pressure gradient, over their buoyant weight, averaged over the
+    second half; the rise of the bed surface [m])."""
+    from wavebed.bed import bed_surface_height, load_bed, model_from_bed
+    from wavebed.build import buoyant_gravity, coupled_model
+    from wavebed.config import set_value
+
+    case = set_value(case, "coupling.inflow_velocity", superficial)
+    case = set_value(case, "column.cell_size", cell)
+    bed = load_bed(case.bed_path())
+    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    model.compute_forces(case.time.dt)
+    mobile = model.mobile
+    weight = np.sum((RHO_S - RHO) * math.pi * model.diameter[mobile] ** 3 / 6 * G)
+    g = model.granular
+    drops = []
+    for chunk in range(10):
+        model.step(case.time.dt, int(round(seconds / case.time.dt / 10)))
+        if chunk >= 5:
+            slip = g.fluid_velocity.numpy()[:, 2] - g.v.numpy()[:, 2]
+            force = g.drag_coefficient.numpy() * slip + g.external_force.numpy()[:, 2]
+            drops.append(force[mobile].sum())
+    rise = bed_surface_height(model.positions(), model.diameter, mobile, case.domain.length) - bed.surface_height
+    return np.mean(drops) / weight, rise
+
+
+def bed_porosity(case) -> float:
+    """ε of the settled bed between one diameter above the floor and one below its surface, from
+    the grains' exact sphere volumes in the one-grain slab (independent of the column code)."""
+    from wavebed.bed import load_bed
+
+    bed = load_bed(case.bed_path())
+    d = case.grains.diameter
+    low, high = d, bed.surface_height - d
+    z, r = bed.particles.position[:, 2], 0.5 * bed.particles.diameter
+    below = np.clip(low - z, -r, r)
+    above = np.clip(high - z, -r, r)
+    volume = math.pi * (r * r * (above - below) - (above**3 - below**3) / 3.0)
+    return 1.0 - volume.sum() / (case.domain.length * d * (high - low))
+
+
+def ergun_minimum_fluidisation(diameter: float, porosity: float) -> float:
+    """Wen & Yu's (1966) starting point, Ergun's law at the bed's own ε_mf: the buoyant weight per
+    volume (1 − ε)(ρ_s − ρ) g = 150 μ U (1 − ε)²/(ε³ d²) + 1.75 ρ U² (1 − ε)/(ε³ d), solved for U."""
+    e = porosity
+    a = 1.75 * RHO * (1 - e) / (e**3 * diameter)
+    b = 150 * MU * (1 - e) ** 2 / (e**3 * diameter**2)
+    c = -(1 - e) * (RHO_S - RHO) * G
+    return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+@pytest.mark.parametrize("cell_in_diameters", [0.1, pytest.param(0.05, marks=pytest.mark.slow)])
+def test_bed_fluidises_at_the_ergun_wen_yu_velocity(column_bed_case, cell_in_diameters):
+    """U_mf from Ergun's law at the bed's measured ε (Wen & Yu's own relation before their
+    constants): at 0.9 of it the bed stays (the fluid's force below its weight, no rise), at 1.1
+    it is fluidised (the fluid carries its buoyant weight within 5 %, and it expands); so the
+    simulated U_mf lies within 10 % of it, at two cell sizes (d/10; d/20 in the slow suite).
+    Wen & Yu's constants (Re_mf = √(33.7² + 0.0408 Ar) − 33.7) stand for ε_mf ≈ 0.38 in the
+    viscous regime and 0.415 in the inertial one; a frictionless deposit of plane grains has
+    ε ≈ 0.396, so for 1 mm grains (Re_mf ≈ 9, viscous) their U_mf is 8 % below Ergun's at the
+    bed's ε, for 2 mm 2 %: Ergun's U_mf at the bed's ε is asked to be within 10 % of Wen–Yu's."""
+    d = column_bed_case.grains.diameter
+    eps = bed_porosity(column_bed_case)
+    assert 0.37 < eps < 0.42
+    u_mf = ergun_minimum_fluidisation(d, eps)
+    assert u_mf == pytest.approx(wen_yu_minimum_fluidisation(d), rel=0.10)
+    cell = cell_in_diameters * d
+    held, rise_held = fluidise(column_bed_case, 0.9 * u_mf, 0.3, cell)
+    assert held < 0.97 and abs(rise_held) < 0.2 * d
+    carried, rise_carried = fluidise(column_bed_case, 1.1 * u_mf, 0.6, cell)
+    assert carried == pytest.approx(1.0, abs=0.05)
+    assert rise_carried > max(0.1 * d, 2 * abs(rise_held))
