@@ -60,14 +60,19 @@ def test_invalid_toml_is_reported(tmp_path):
 
 @pytest.mark.parametrize("name", presets.names())
 def test_every_preset_renders_to_an_annotated_file_that_loads_back_equal(tmp_path, name):
-    case = preset_case(name, steepness=1 / 60)
+    waves = "waves" in presets[name]
+    case = preset_case(name, steepness=1 / 60 if waves else None)
     text = render_case(case, "header")
     assert "[m]" in text and "# Normal spring constant" in text
     path = tmp_path / "case.toml"
     path.write_text(text)
     again = load_case(path)
     assert again.model_dump() == case.model_dump()
-    assert again.waves.steepness == pytest.approx(1 / 60)
+    if waves:
+        assert again.waves.steepness == pytest.approx(1 / 60)
+    else:
+        with pytest.raises(CaseFileError, match="not driven by waves"):
+            preset_case(name, steepness=1 / 60)
 
 
 def test_presets_match_the_paper_cases():

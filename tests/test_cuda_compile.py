@@ -8,6 +8,7 @@ import warp as wp
 from wavebed.dem import kernels
 from wavebed.dem.model import ContactLaw, force_kernel, kick_drift_kernel
 from wavebed.dem.motion import motions
+from wavebed.physics.closures import closures
 from wavebed.physics.contact import damping_models, normal_models, tangential_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
@@ -57,3 +58,23 @@ def test_porosity_kernel_of_every_scheme_compiles_for_cuda(tmp_path, name):
     from wavebed.fluid.model import _porosity_kernel
 
     compile_for_cuda(_porosity_kernel(name).module, tmp_path)
+
+
+def test_column_kernels_compile_for_cuda(tmp_path):
+    from wavebed.fluid import column_kernels
+
+    compile_for_cuda(column_kernels.deposit_solid.module, tmp_path)
+
+
+@pytest.mark.parametrize("closure", closures.names())
+def test_column_step_of_every_closure_compiles_for_cuda(tmp_path, closure):
+    from wavebed.fluid.column import step_kernel
+
+    compile_for_cuda(step_kernel(closure).module, tmp_path)
+
+
+@pytest.mark.parametrize("name", drag_laws.names())
+def test_column_exchange_of_every_drag_law_compiles_for_cuda(tmp_path, name):
+    from wavebed.fluid.column import exchange_kernel as column_exchange_kernel
+
+    compile_for_cuda(column_exchange_kernel(name).module, tmp_path)

@@ -9,6 +9,7 @@ import xarray as xr
 from conftest import small_case
 from wavebed.bed import make_bed
 from wavebed.errors import InstabilityError
+from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.output.checkpoint import latest_checkpoint, read_checkpoint
 from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.run import build_simulation, run_case
@@ -16,11 +17,21 @@ from wavebed.schedules import IterationInterval
 from wavebed.simulation import Callback
 
 
-@pytest.fixture(scope="module")
-def case(tmp_path_factory):
+FLUIDS = {
+    "in_bed": {},
+    # the water column under a tunnel's free stream strong enough to move the surface grains
+    "column": {"coupling": {"fluid": "column"}, "forcing": {"kind": "tunnel", "velocity_amplitude": 0.5, "period": 0.5},
+               "column": {"closure": "mixing_length"}},
+}
+
+
+@pytest.fixture(scope="module", params=fluid_discretisations.names())
+def case(request, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("run")
     # a loose bed still falling, so that grains collide, rebuild lists and carry springs
-    case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.03})
+    sections = {key: dict(value) for key, value in FLUIDS[request.param].items()}
+    sections.setdefault("coupling", {})
+    case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.03}, **sections)
     make_bed(case)
     return case
 
@@ -116,7 +127,9 @@ def test_an_unstable_run_stops_naming_the_grain_and_keeps_the_last_good_checkpoi
             grains.v.assign(v)
 
     simulation.callbacks["poison"] = Callback(poison, IterationInterval(1500))
-    with pytest.raises(InstabilityError, match="grain 42 has a non-finite state") as error:
+    # the column is shared by all grains, so there the bad grain has spoilt the others by the check
+    expected = "grain 42 has a non-finite state" if case.coupling.fluid == "in_bed" else r"grain \d+ has a non-finite state .*other grains too"
+    with pytest.raises(InstabilityError, match=expected) as error:
         simulation.run()
     assert error.value.time == pytest.approx(0.016)
     header, state = read_checkpoint(latest_checkpoint(tmp_path))

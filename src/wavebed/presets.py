@@ -38,10 +38,31 @@ presets.register("oda1995-b")(
     }
 )
 
+presets.register("tunnel")(
+    {
+        "name": "tunnel",
+        "description": (
+            "2 mm quartz in an oscillating water tunnel, U1 = 0.5 m/s, T = 5 s (Shields number about 0.09, "
+            "bedload): the water column from the floor through the bed to above the boundary layer, mixing length."
+        ),
+        "domain": {"length": 0.04, "height": 0.1},
+        "grains": {"layers": 8},
+        "coupling": {"fluid": "column", "fluid_every": 10},
+        "forcing": {"kind": "tunnel", "free_stream": "sine", "velocity_amplitude": 0.5, "period": 5.0},
+        "column": {"closure": "mixing_length"},
+        "time": {"end_time": 5.0},
+        "output": {"interval": 0.1},
+    }
+)
+
 
 def preset_case(name: str, steepness: float | None = None) -> Case:
     data = {key: dict(value) if isinstance(value, dict) else value for key, value in presets[name].items()}
     if steepness is not None:
+        if "waves" not in data:
+            from wavebed.errors import CaseFileError
+
+            raise CaseFileError(f"preset {name} is not driven by waves: --steepness does not apply (set its [forcing] keys instead)")
         data["waves"] = {**data["waves"], "steepness": steepness}
     return case_from_dict(data, f"preset {name}")
 
@@ -137,3 +158,28 @@ def describe_waves(case: Case) -> str:
     )
     warning = waves.breaking_warning(height, w.depth)
     return text + (f"\nwarning: {warning}" if warning else "")
+
+
+def describe_forcing(case: Case) -> str:
+    """The water column's forcing and its expected regime: the free stream, the orbital excursion,
+    Swart's friction factor and the Shields number (½ f_w convention) beside Soulsby–Whitehouse's
+    critical value."""
+    import math
+
+    from wavebed.fluid.discretisations import column_forcing
+    from wavebed.physics import thresholds
+
+    forcing = column_forcing(case)
+    text = f"forcing: {forcing.description}"
+    if forcing.steady_acceleration(case.fluid.gravity):
+        text += f"; steady current driven at G = {forcing.steady_acceleration(case.fluid.gravity):.4g} m/s^2"
+    if math.isfinite(forcing.period) and forcing.velocity_amplitude > 0:
+        d, s = case.grains.diameter, case.grains.density / case.fluid.density
+        u1, period = forcing.velocity_amplitude, forcing.period
+        shields = thresholds.shields_number(u1, period, d, s, case.fluid.kinematic_viscosity, law="swart", convention="half", gravity=case.fluid.gravity)
+        critical = thresholds.soulsby_whitehouse_critical_shields(d, s, case.fluid.kinematic_viscosity, case.fluid.gravity)
+        text += (
+            f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {thresholds.orbital_amplitude(u1, period):.4g} m; "
+            f"Shields number (Swart f_w, 1/2 f_w U1^2) {shields:.3g} against Soulsby-Whitehouse's critical {critical:.3g}"
+        )
+    return text

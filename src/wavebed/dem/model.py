@@ -597,10 +597,13 @@ class GranularModel:
         x, v = self.x.numpy(), self.v.numpy()
         finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
         if not finite.all():
-            i = int(np.flatnonzero(~finite)[0])
+            bad = np.flatnonzero(~finite)
+            i = int(bad[0])
+            # through a shared fluid one bad grain spoils the others within a fluid step
+            others = f"; {bad.size - 1} other grains too" if bad.size > 1 else ""
             raise InstabilityError(
                 f"t = {time:.6g} s (step {iteration}): grain {i} has a non-finite state "
-                f"(position {x[i]}, velocity {v[i]})",
+                f"(position {x[i]}, velocity {v[i]}){others}",
                 time=time, iteration=iteration, quantity="NaN", index=i,
             )
         overlap = self.overlaps()

@@ -155,8 +155,8 @@ class ColumnModel:
         self.p = wp.zeros(n, dtype=wp.float64, device=d)
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
-        self._step_kernel = _step_kernel(settings.closure)
-        self._exchange_kernel = _exchange_kernel(settings.drag)
+        self.step_kernel = step_kernel(settings.closure)
+        self.exchange_kernel = exchange_kernel(settings.drag)
         self._launches: dict[str, object] = {}
         self._recorded_dt: float | None = None
         self._grains = None
@@ -199,7 +199,7 @@ class ColumnModel:
 
     def _record(self, dt: float) -> None:
         self._launches["step"] = wp.launch(
-            self._step_kernel, dim=1,
+            self.step_kernel, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
             outputs=[self.source, self.vertical_force, self.vertical_force_last, self.w, self.p], device=self.device, record_cmd=True,
         )
@@ -249,7 +249,7 @@ class ColumnModel:
             outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
         )
         self._launches["exchange"] = wp.launch(
-            self._exchange_kernel, dim=threads,
+            self.exchange_kernel, dim=threads,
             inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock, self.grain_velocity,
                     self.vertical_force_last, g.per_thread],
             outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source, self.vertical_force],
@@ -331,13 +331,13 @@ _STEP_KERNELS: dict[str, object] = {}
 _EXCHANGE_KERNELS: dict[str, object] = {}
 
 
-def _step_kernel(closure: str):
+def step_kernel(closure: str):
     if closure not in _STEP_KERNELS:
         _STEP_KERNELS[closure] = kernels.make_column_step(closure_laws.closures[closure].update)
     return _STEP_KERNELS[closure]
 
 
-def _exchange_kernel(drag: str):
+def exchange_kernel(drag: str):
     if drag not in _EXCHANGE_KERNELS:
         _EXCHANGE_KERNELS[drag] = kernels.make_column_exchange(drag_laws[drag])
     return _EXCHANGE_KERNELS[drag]
