@@ -1,6 +1,7 @@
 """Benchmark: one wave period of the paper's case A (h = 5 cm, T = 2 s, H/L = 1/20), coupled
-(fluid every step, as the paper, and every 10 steps), against the same run with the fluid off.
-Prints wall time per period, µs per step and the coupled/grains-only ratio.
+(fluid every step, as the paper, and every 10 steps) in the paper's in-bed mode and in the
+water-column mode (the same waves as the column's forcing, mixing length), against the same run
+with the fluid off. Prints wall time per period, µs per step and the coupled/grains-only ratio.
 
     python benchmarks/wave_period.py            # one full period, 2·10⁵ steps per variant
     python benchmarks/wave_period.py --short    # 2,000 steps per variant
@@ -44,7 +45,9 @@ def main() -> None:
         make_bed(case)
         bed = load_bed(case.bed_path(), case)
         variants = [("grains only (fluid off)", set_value(case, "coupling.mode", "none"))]
-        variants += [(f"coupled, fluid every {n}", set_value(case, "coupling.fluid_every", n)) for n in (1, 10)]
+        variants += [(f"in-bed, fluid every {n}", set_value(case, "coupling.fluid_every", n)) for n in (1, 10)]
+        column = set_value(case, "coupling.fluid", "column")
+        variants += [(f"column, fluid every {n}", set_value(column, "coupling.fluid_every", n)) for n in (1, 10)]
         baseline = None
         print(f"{'variant':28s} {'steps':>7s} {'wall [s]':>9s} {'us/step':>8s} {'ratio':>6s}")
         for label, variant in variants:

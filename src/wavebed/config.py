@@ -270,9 +270,9 @@ class ColumnConfig(Section):
     max_solid_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
     """φ_max of the mixing length's damping in the bed (Li & Sawamoto 1995); 0: the column's largest solid fraction."""
     smoothing: Annotated[float, Field(ge=0.5, le=5)] | None = None
-    """Half-width of the cosine bell over which a grain sees the bed's porosity, in largest grain diameters (default 1.25: each layer of a packed bed, the top one included, then feels Ergun's drag within 6 %)."""
+    """Half-width of the biweight kernel over which a grain sees the bed's porosity, in largest grain diameters (default 1.25: each layer of a packed bed, the top one included, then feels Ergun's drag within 6 %)."""
     bed_solid_fraction: Annotated[float, Field(gt=0, lt=0.7)] = 0.3
-    """φ_c: within the bell a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
+    """φ_c: within the kernel a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
     kappa: Annotated[float, Field(gt=0.2, lt=0.6)] = 0.41
     """von Kármán's constant κ of the mixing length."""
     implicitness: Annotated[float, Field(ge=0.5, le=1)] = 1.0

@@ -71,7 +71,7 @@ class ColumnSettings:
     inflow_velocity: float = 0.0  # superficial upward velocity through the floor [m/s]
     implicitness: float = 1.0  # θ of the diffusion: 1 backward Euler (robust with ν_t lagged), ½ Crank–Nicolson
     top_stress: float = 0.0  # shear stress on the top face along x [Pa] (0: free slip; a constant stress gives Couette flow)
-    smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a cosine bell of this half-width [m] (1.25 d of 2 mm grains)
+    smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a biweight kernel of this half-width [m] (1.25 d of 2 mm grains)
     bed_solid_fraction: float = 0.3  # φ_c: a cell counts fully as bed from this solid fraction up
 
 
@@ -153,10 +153,14 @@ class ColumnModel:
         self.vertical_force_last = wp.zeros(n, dtype=wp.float64, device=d)  # f_z of the last exchange
         self.w = wp.zeros(n, dtype=wp.float64, device=d)
         self.p = wp.zeros(n, dtype=wp.float64, device=d)
+        # what a grain sees of the bed around each centre (kernels.smooth_bed)
+        self.seen_eps = wp.ones(n, dtype=wp.float64, device=d)
+        self.seen_flux = wp.zeros(n, dtype=wp.float64, device=d)
+        self.seen_force = wp.zeros(n, dtype=wp.float64, device=d)
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
-        self.step_kernel = step_kernel(settings.closure)
-        self.exchange_kernel = exchange_kernel(settings.drag)
+        self._step = step_kernel(settings.closure)
+        self._exchange = exchange_kernel(settings.drag)
         self._launches: dict[str, object] = {}
         self._recorded_dt: float | None = None
         self._grains = None
@@ -199,7 +203,7 @@ class ColumnModel:
 
     def _record(self, dt: float) -> None:
         self._launches["step"] = wp.launch(
-            self.step_kernel, dim=1,
+            self._step, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
             outputs=[self.source, self.vertical_force, self.vertical_force_last, self.w, self.p], device=self.device, record_cmd=True,
         )
@@ -248,10 +252,16 @@ class ColumnModel:
             inputs=[self.solid, self.solid_momentum, self.column.z_face, self.constants],
             outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
         )
+        self._launches["smooth"] = wp.launch(
+            kernels.smooth_bed, dim=self.nz,
+            inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.grain_velocity, self.vertical_force_last,
+                    self.constants],
+            outputs=[self.seen_eps, self.seen_flux, self.seen_force], device=d, record_cmd=True,
+        )
         self._launches["exchange"] = wp.launch(
-            self.exchange_kernel, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock, self.grain_velocity,
-                    self.vertical_force_last, g.per_thread],
+            self._exchange, dim=threads,
+            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock,
+                    self.seen_eps, self.seen_flux, self.seen_force, g.per_thread],
             outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source, self.vertical_force],
             device=d, record_cmd=True,
         )
@@ -262,6 +272,8 @@ class ColumnModel:
         self._launches["finish"].launch()
 
     def exchange(self) -> None:
+        """What the grains see of the bed, then the exchange with every grain."""
+        self._launches["smooth"].launch()
         self._launches["exchange"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:

@@ -62,7 +62,7 @@ class ColumnConstants:
     inflow: f64  # superficial velocity q through the floor [m/s]
     implicitness: f64  # θ of the diffusion term
     top_stress: f64  # τ_top [Pa] on the top face
-    smoothing: f64  # half-width H of the bell over which a grain sees the bed [m]
+    smoothing: f64  # half-width H of the biweight kernel over which a grain sees the bed [m]
     bed_solid_fraction: f64  # φ_c: a cell counts fully as bed from this solid fraction up
 
 
@@ -238,38 +238,98 @@ def make_column_step(closure_update):
 
 
 @wp.func
-def grain_span(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> wp.vec2i:
-    """First and one-past-last cell that hold part of [z − r, z + r]; a span wholly outside the
-    column is given to its nearest cell."""
-    if z + r <= z_face[0]:
-        return wp.vec2i(0, 1)
-    return wp.vec2i(locate(z_face, nz, z - r), locate(z_face, nz, z + r) + 1)
+def volume_below(h: f64, r: f64) -> f64:
+    """Volume [m³] of a sphere of radius r below the plane h above its centre (h clamped to ±r)."""
+    s = wp.clamp(h, -r, r)
+    return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
 
 
 @wp.func
-def grain_weight(z_face: wp.array(dtype=f64), span: wp.vec2i, k: wp.int32, z: f64, r: f64, inside: f64) -> f64:
-    """w_ik: the share of the grain's in-column volume in cell k (equal shares for a grain outside)."""
+def first_cell(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> wp.int32:
+    """The lowest cell holding part of the grain (the top cell for a grain above the column)."""
+    return locate(z_face, nz, z - r)
+
+
+@wp.func
+def share_of(z_face: wp.array(dtype=f64), nz: wp.int32, k: wp.int32, below: f64, above: f64, inside: f64, first: wp.int32) -> f64:
+    """w_ik from the grain's volume below the cell's faces; a grain wholly outside the column
+    goes whole to its nearest cell."""
     if inside <= f64(0.0):
-        return f64(1.0) / f64(float(span[1] - span[0]))
-    return sphere_slice_volume(z_face[k], z_face[k + 1], z, r) / inside
+        return wp.where(k == first, f64(1.0), f64(0.0))
+    return (above - below) / inside
 
 
 @wp.func
-def bell_share(a: f64, b: f64, z: f64, width: f64) -> f64:
-    """∫_a^b of the cosine bell (1 + cos(π s/H))/(2H), s = ζ − z, |s| ≤ H = width."""
-    lo = wp.clamp(a - z, -width, width)
-    hi = wp.clamp(b - z, -width, width)
-    scale = width / f64(math.pi)
-    return (hi - lo + scale * (wp.sin(hi / scale) - wp.sin(lo / scale))) / (f64(2.0) * width)
+def kernel_fraction(s: f64, width: f64) -> f64:
+    """∫_{−H}^{s} of the biweight kernel (15/16H)(1 − (ζ/H)²)², H = width: (8 + 15u − 10u³ + 3u⁵)/16,
+    u = s/H clamped to [−1, 1] (a polynomial, so a cell's share costs no transcendental)."""
+    u = wp.clamp(s / width, f64(-1.0), f64(1.0))
+    u2 = u * u
+    return (f64(8.0) + u * (f64(15.0) + u2 * (f64(-10.0) + f64(3.0) * u2))) / f64(16.0)
+
+
+@wp.kernel
+def smooth_bed(
+    z_face: wp.array(dtype=f64),
+    z_centre: wp.array(dtype=f64),
+    eps: wp.array(dtype=f64),
+    grain_velocity: wp.array(dtype=vec3),
+    vertical_force_last: wp.array(dtype=f64),
+    constants: ColumnConstants,
+    seen_eps: wp.array(dtype=f64),
+    seen_flux: wp.array(dtype=f64),
+    seen_force: wp.array(dtype=f64),
+):
+    """What a grain centred at cell centre c sees of the bed around it: ε, the solid flux φ w̄_p
+    and the vertical force density f_z averaged over a biweight kernel of half-width H, each cell
+    weighted also by min(φ_k/φ_c, 1). A packed bed's layers are thinner than H, so their
+    porosity is averaged out (each layer, the top one included, then feels Ergun's drag), and the
+    clear water over a bed, whose weight is zero, does not dilute what its top grains see. Where
+    no cell around holds grains, ε = 1."""
+    c = wp.tid()
+    nz = z_centre.shape[0]
+    z = z_centre[c]
+    width = constants.smoothing
+    k = locate(z_face, nz, z - width)
+    below = kernel_fraction(z_face[k] - z, width)
+    total = f64(0.0)
+    porosity = f64(0.0)
+    flux = f64(0.0)
+    force = f64(0.0)
+    while k < nz and z_face[k] < z + width:
+        above = kernel_fraction(z_face[k + 1] - z, width)
+        phi = f64(1.0) - eps[k]
+        weight = (above - below) * wp.min(phi / constants.bed_solid_fraction, f64(1.0))
+        total += weight
+        porosity += weight * eps[k]
+        flux += weight * phi * grain_velocity[k][2]
+        force += weight * vertical_force_last[k]
+        below = above
+        k += 1
+    if total > f64(0.0):
+        seen_eps[c] = porosity / total
+        seen_flux[c] = flux / total
+        seen_force[c] = force / total
+    else:
+        seen_eps[c] = f64(1.0)
+        seen_flux[c] = f64(0.0)
+        seen_force[c] = f64(0.0)
 
 
 @wp.func
-def bed_weight(column: Column, constants: ColumnConstants, k: wp.int32, z: f64) -> f64:
-    """The weight of cell k in what a grain at z sees of the bed: the cosine bell of half-width
-    H around the grain, times min(φ_k/φ_c, 1), so that the clear water over a bed and the sparse
-    caps of its top grains do not dilute the bed's porosity (module docstring of ColumnModel)."""
-    phi = f64(1.0) - column.eps[k]
-    return bell_share(column.z_face[k], column.z_face[k + 1], z, constants.smoothing) * wp.min(phi / constants.bed_solid_fraction, f64(1.0))
+def at_height(values: wp.array(dtype=f64), z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> f64:
+    """A centre-valued profile at height z, linear between the centres around it (k: the cell
+    holding z), held beyond the first and last centres."""
+    nz = z_centre.shape[0]
+    lo = k
+    if z < z_centre[k]:
+        lo = k - 1
+    if lo < 0:
+        return values[0]
+    if lo >= nz - 1:
+        return values[nz - 1]
+    s = (z - z_centre[lo]) / (z_centre[lo + 1] - z_centre[lo])
+    return (f64(1.0) - s) * values[lo] + s * values[lo + 1]
 
 
 def make_column_exchange(drag_law):
@@ -284,8 +344,9 @@ def make_column_exchange(drag_law):
         constants: ColumnConstants,
         forcing: ForcingTable,
         clock: wp.array(dtype=f64),
-        grain_velocity: wp.array(dtype=vec3),
-        vertical_force_last: wp.array(dtype=f64),
+        seen_eps: wp.array(dtype=f64),
+        seen_flux: wp.array(dtype=f64),
+        seen_force: wp.array(dtype=f64),
         per_thread: wp.int32,
         drag_coefficient: wp.array(dtype=f64),
         fluid_velocity: wp.array(dtype=vec3),
@@ -294,7 +355,7 @@ def make_column_exchange(drag_law):
         vertical_force: wp.array(dtype=f64),
     ):
         """For every grain: u_f over its own volume; ε, the solid flux and the vertical force
-        density f_z over the bed around it (bed_weight); w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε
+        density f_z of the bed around it (smooth_bed, at its centre); w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε
         there; c_i = β V_p/(1 − ε) from its own slip; the pressure-gradient force. c_i, c_i u_p,x and
         its vertical drag are spread back over its own volume, so the exchange conserves momentum."""
         acceleration = table_value(forcing.acceleration, forcing, clock[0]) + forcing.pressure_acceleration
@@ -305,31 +366,22 @@ def make_column_exchange(drag_law):
             z = x[g][2]
             r = radius[g]
             volume = f64(4.0 * math.pi / 3.0) * r * r * r
-            span = grain_span(column.z_face, nz, z, r)
-            inside = f64(0.0)
-            for k in range(span[0], span[1]):
-                inside += sphere_slice_volume(column.z_face[k], column.z_face[k + 1], z, r)
+            first = first_cell(column.z_face, nz, z, r)
+            inside = volume_below(column.z_face[nz] - z, r) - volume_below(column.z_face[0] - z, r)
             u_f = f64(0.0)
-            for k in range(span[0], span[1]):
-                u_f += grain_weight(column.z_face, span, k, z, r, inside) * column.u[k]
-            around = grain_span(column.z_face, nz, z, constants.smoothing)
-            total = f64(0.0)
-            eps = f64(0.0)
-            solid_flux = f64(0.0)
-            force = f64(0.0)
-            for k in range(around[0], around[1]):
-                b = bed_weight(column, constants, k, z)
-                total += b
-                eps += b * column.eps[k]
-                solid_flux += b * (f64(1.0) - column.eps[k]) * grain_velocity[k][2]
-                force += b * vertical_force_last[k]
-            if total > f64(0.0):
-                eps = eps / total
-                solid_flux = solid_flux / total
-                force = force / total
-            else:
-                # nothing solid around: a grain outside the column sees clear water
-                eps = f64(1.0)
+            home = first
+            k = first
+            below = volume_below(column.z_face[k] - z, r)
+            while k < nz and (k == first or column.z_face[k] < z + r):
+                above = volume_below(column.z_face[k + 1] - z, r)
+                u_f += share_of(column.z_face, nz, k, below, above, inside, first) * column.u[k]
+                if column.z_face[k] <= z:
+                    home = k
+                below = above
+                k += 1
+            eps = at_height(seen_eps, column.z_centre, home, z)
+            solid_flux = at_height(seen_flux, column.z_centre, home, z)
+            force = at_height(seen_force, column.z_centre, home, z)
             eps = wp.min(eps, f64(1.0) - f64(1.0e-9))
             fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
             vg = v[g]
@@ -338,12 +390,17 @@ def make_column_exchange(drag_law):
             drag_coefficient[g] = c
             fluid_velocity[g] = fluid
             pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * force / eps)
-            for k in range(span[0], span[1]):
-                share = grain_weight(column.z_face, span, k, z, r, inside) * c / (
+            k = first
+            below = volume_below(column.z_face[k] - z, r)
+            while k < nz and (k == first or column.z_face[k] < z + r):
+                above = volume_below(column.z_face[k + 1] - z, r)
+                share = share_of(column.z_face, nz, k, below, above, inside, first) * c / (
                     constants.area * (column.z_face[k + 1] - column.z_face[k])
                 )
                 wp.atomic_add(column.drag, k, share)
                 wp.atomic_add(source, k, share * vg[0])
                 wp.atomic_add(vertical_force, k, -share * (fluid[2] - vg[2]))
+                below = above
+                k += 1
 
     return column_exchange
