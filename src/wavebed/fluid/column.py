@@ -73,6 +73,7 @@ class ColumnSettings:
     top_stress: float = 0.0  # shear stress on the top face along x [Pa] (0: free slip; a constant stress gives Couette flow)
     smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a biweight kernel of this half-width [m] (1.25 d of 2 mm grains)
     bed_solid_fraction: float = 0.3  # φ_c: a cell counts fully as bed from this solid fraction up
+    spread_radius: float | None = None  # R̄ of the drag's spreading sphere [m]; None: the grains' mean radius
 
 
 class ColumnModel:
@@ -136,6 +137,7 @@ class ColumnModel:
         constants.top_stress = settings.top_stress
         constants.smoothing = settings.smoothing
         constants.bed_solid_fraction = settings.bed_solid_fraction
+        constants.spread_radius = settings.spread_radius or 1.0e-3  # without grains it spreads nothing
         self.constants = constants
         table = kernels.ForcingTable()
         table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
@@ -149,14 +151,18 @@ class ColumnModel:
         self.solid_momentum = wp.zeros(n, dtype=vec3, device=d)
         self.grain_velocity = wp.zeros(n, dtype=vec3, device=d)
         self.source = wp.zeros(n, dtype=wp.float64, device=d)  # S_x of the implicit drag
-        self.vertical_force = wp.zeros(n, dtype=wp.float64, device=d)  # f_z on the fluid, being deposited
         self.vertical_force_last = wp.zeros(n, dtype=wp.float64, device=d)  # f_z of the last exchange
+        # the exchange's deposits on the nodes (cell centres): c, c u_p,x and the vertical drag
+        self.node_drag = wp.zeros(n, dtype=wp.float64, device=d)
+        self.node_source = wp.zeros(n, dtype=wp.float64, device=d)
+        self.node_vertical = wp.zeros(n, dtype=wp.float64, device=d)
         self.w = wp.zeros(n, dtype=wp.float64, device=d)
         self.p = wp.zeros(n, dtype=wp.float64, device=d)
         # what a grain sees of the bed around each centre (kernels.smooth_bed)
         self.seen_eps = wp.ones(n, dtype=wp.float64, device=d)
         self.seen_flux = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_force = wp.zeros(n, dtype=wp.float64, device=d)
+        self.seen_u = wp.zeros(n, dtype=wp.float64, device=d)
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
         self._step = step_kernel(settings.closure)
@@ -205,7 +211,13 @@ class ColumnModel:
         self._launches["step"] = wp.launch(
             self._step, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
-            outputs=[self.source, self.vertical_force, self.vertical_force_last, self.w, self.p], device=self.device, record_cmd=True,
+            outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p],
+            device=self.device, record_cmd=True,
+        )
+        self._launches["spread"] = wp.launch(
+            kernels.spread_drag, dim=self.nz,
+            inputs=[self.column.z_face, self.column.z_centre, self.constants, self.node_drag, self.node_source, self.node_vertical],
+            outputs=[self.column.drag, self.source, self.vertical_force_last], device=self.device, record_cmd=True,
         )
         self._recorded_dt = dt
 
@@ -217,6 +229,7 @@ class ColumnModel:
     def advance(self, dt: float) -> None:
         """A step to the time the clock holds (what a recorded graph replays)."""
         self.prepare(dt)
+        self._launches["spread"].launch()
         self._launches["step"].launch()
 
     def step(self, dt: float, time: float) -> None:
@@ -252,17 +265,20 @@ class ColumnModel:
             inputs=[self.solid, self.solid_momentum, self.column.z_face, self.constants],
             outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
         )
+        if g.count and not self.settings.spread_radius:
+            self.constants.spread_radius = float(np.mean(g.radius.numpy()))
+            self._recorded_dt = None  # the step's launches carry the constants: record them again
         self._launches["smooth"] = wp.launch(
             kernels.smooth_bed, dim=self.nz,
-            inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.grain_velocity, self.vertical_force_last,
-                    self.constants],
-            outputs=[self.seen_eps, self.seen_flux, self.seen_force], device=d, record_cmd=True,
+            inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.grain_velocity,
+                    self.vertical_force_last, self.constants],
+            outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u], device=d, record_cmd=True,
         )
         self._launches["exchange"] = wp.launch(
             self._exchange, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.column, self.constants, self.table, self.clock,
-                    self.seen_eps, self.seen_flux, self.seen_force, g.per_thread],
-            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.source, self.vertical_force],
+            inputs=[g.x, g.v, g.radius, self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock,
+                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, g.per_thread],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical],
             device=d, record_cmd=True,
         )
 
@@ -277,11 +293,11 @@ class ColumnModel:
         self._launches["exchange"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:
-        """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag on the fluid, as deposited by
-        the last exchange (before the next step uses and clears it)."""
-        volume = self.settings.area * np.diff(self.faces)
-        drag, source, u = self.column.drag.numpy(), self.source.numpy(), self.column.u.numpy()
-        return np.array([np.sum(volume * (source - drag * u)), 0.0, np.sum(volume * self.vertical_force.numpy())])
+        """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag on the fluid as the last exchange
+        left it on the nodes (before the next step spreads and clears it); with W the spreading,
+        Σ_k A Δz_k K_k u_k = Σ_c N_c ū_c."""
+        drag, source, u = self.node_drag.numpy(), self.node_source.numpy(), self.seen_u.numpy()
+        return np.array([np.sum(source - drag * u), 0.0, np.sum(self.node_vertical.numpy())])
 
     def momentum_exchange(self, granular) -> tuple[np.ndarray, np.ndarray]:
         """(drag of the fluid on all grains, drag of the grains on the fluid) [N] at the last
@@ -310,8 +326,10 @@ class ColumnModel:
         c = self.column
         return {
             "u": c.u, "eps": c.eps, "drag": c.drag, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
-            "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force": self.vertical_force,
-            "vertical_force_last": self.vertical_force_last, "w": self.w, "p": self.p,
+            "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
+            "node_drag": self.node_drag, "node_source": self.node_source, "node_vertical": self.node_vertical,
+            "seen_eps": self.seen_eps, "seen_flux": self.seen_flux, "seen_force": self.seen_force, "seen_u": self.seen_u,
+            "w": self.w, "p": self.p,
         }
 
     def state_dict(self) -> dict[str, np.ndarray]:

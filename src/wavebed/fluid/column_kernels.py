@@ -64,6 +64,7 @@ class ColumnConstants:
     top_stress: f64  # τ_top [Pa] on the top face
     smoothing: f64  # half-width H of the biweight kernel over which a grain sees the bed [m]
     bed_solid_fraction: f64  # φ_c: a cell counts fully as bed from this solid fraction up
+    spread_radius: f64  # R̄: the grains' drag reaches the cells of a sphere of this radius around its node [m]
 
 
 @wp.func
@@ -80,16 +81,6 @@ def table_value(values: wp.array(dtype=f64), forcing: ForcingTable, time: f64) -
 
 
 @wp.func
-def sphere_slice_volume(a: f64, b: f64, z: f64, r: f64) -> f64:
-    """Volume [m³] of the sphere of radius r centred at height z between the planes a < b."""
-    lo = wp.max(a, z - r) - z
-    hi = wp.min(b, z + r) - z
-    if hi <= lo:
-        return f64(0.0)
-    return f64(math.pi) * (r * r * (hi - lo) - (hi * hi * hi - lo * lo * lo) / f64(3.0))
-
-
-@wp.func
 def locate(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64) -> wp.int32:
     """The cell k with z_face[k] ≤ z < z_face[k+1], clamped to 0..nz−1 (bisection)."""
     lo = int(0)
@@ -101,6 +92,13 @@ def locate(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64) -> wp.int32:
         else:
             hi = mid
     return lo
+
+
+@wp.func
+def volume_below(h: f64, r: f64) -> f64:
+    """Volume [m³] of a sphere of radius r below the plane h above its centre (h clamped to ±r)."""
+    s = wp.clamp(h, -r, r)
+    return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
 
 
 @wp.kernel
@@ -120,11 +118,14 @@ def deposit_solid(
         z = x[g][2]
         r = radius[g]
         k = locate(z_face, nz, z - r)
+        below = volume_below(z_face[k] - z, r)
         while k < nz and z_face[k] < z + r:
-            m = sphere_slice_volume(z_face[k], z_face[k + 1], z, r)
+            above = volume_below(z_face[k + 1] - z, r)
+            m = above - below
             if m > f64(0.0):
                 wp.atomic_add(solid, k, m)
                 wp.atomic_add(solid_momentum, k, m * v[g])
+            below = above
             k += 1
 
 
@@ -204,14 +205,16 @@ def make_column_step(closure_update):
         dt: f64,
         grain_velocity: wp.array(dtype=vec3),
         source: wp.array(dtype=f64),
-        vertical_force: wp.array(dtype=f64),
         vertical_force_last: wp.array(dtype=f64),
+        node_drag: wp.array(dtype=f64),
+        node_source: wp.array(dtype=f64),
+        node_vertical: wp.array(dtype=f64),
         w: wp.array(dtype=f64),
         pressure: wp.array(dtype=f64),
     ):
-        """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells).
-        The drag K, S_x and the vertical force of the last exchange are used, then cleared for the
-        next one; the vertical force is kept for the grains' pressure gradient."""
+        """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells),
+        with the drag K, S_x that spread_drag made of the last exchange; the nodes are cleared for
+        the next one, the vertical force kept for the grains' pressure gradient."""
         # the driving pressure gradient where the θ-scheme weighs the step: its end for backward
         # Euler, its middle for Crank–Nicolson
         weighted = clock[0] - (f64(1.0) - constants.implicitness) * dt
@@ -222,7 +225,6 @@ def make_column_step(closure_update):
         for c in range(n):
             eps = column.eps[c]
             w[c] = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
-            vertical_force_last[c] = vertical_force[c]
         # p' from ε ∂p'/∂z = f_z, p' = 0 at the top
         pressure[n - 1] = -vertical_force_last[n - 1] / column.eps[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
         for j in range(n - 1):
@@ -230,33 +232,11 @@ def make_column_step(closure_update):
             gradient = f64(0.5) * (vertical_force_last[c] / column.eps[c] + vertical_force_last[c + 1] / column.eps[c + 1])
             pressure[c] = pressure[c + 1] - gradient * (column.z_centre[c + 1] - column.z_centre[c])
         for c in range(n):
-            column.drag[c] = f64(0.0)
-            source[c] = f64(0.0)
-            vertical_force[c] = f64(0.0)
+            node_drag[c] = f64(0.0)
+            node_source[c] = f64(0.0)
+            node_vertical[c] = f64(0.0)
 
     return column_step
-
-
-@wp.func
-def volume_below(h: f64, r: f64) -> f64:
-    """Volume [m³] of a sphere of radius r below the plane h above its centre (h clamped to ±r)."""
-    s = wp.clamp(h, -r, r)
-    return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
-
-
-@wp.func
-def first_cell(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> wp.int32:
-    """The lowest cell holding part of the grain (the top cell for a grain above the column)."""
-    return locate(z_face, nz, z - r)
-
-
-@wp.func
-def share_of(z_face: wp.array(dtype=f64), nz: wp.int32, k: wp.int32, below: f64, above: f64, inside: f64, first: wp.int32) -> f64:
-    """w_ik from the grain's volume below the cell's faces; a grain wholly outside the column
-    goes whole to its nearest cell."""
-    if inside <= f64(0.0):
-        return wp.where(k == first, f64(1.0), f64(0.0))
-    return (above - below) / inside
 
 
 @wp.func
@@ -268,24 +248,34 @@ def kernel_fraction(s: f64, width: f64) -> f64:
     return (f64(8.0) + u * (f64(15.0) + u2 * (f64(-10.0) + f64(3.0) * u2))) / f64(16.0)
 
 
+@wp.func
+def in_column(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64, r: f64) -> f64:
+    """The volume of a sphere of radius r at height z inside the column [m³]."""
+    return volume_below(z_face[nz] - z, r) - volume_below(z_face[0] - z, r)
+
+
 @wp.kernel
 def smooth_bed(
     z_face: wp.array(dtype=f64),
     z_centre: wp.array(dtype=f64),
     eps: wp.array(dtype=f64),
+    u: wp.array(dtype=f64),
     grain_velocity: wp.array(dtype=vec3),
     vertical_force_last: wp.array(dtype=f64),
     constants: ColumnConstants,
     seen_eps: wp.array(dtype=f64),
     seen_flux: wp.array(dtype=f64),
     seen_force: wp.array(dtype=f64),
+    seen_u: wp.array(dtype=f64),
 ):
-    """What a grain centred at cell centre c sees of the bed around it: ε, the solid flux φ w̄_p
-    and the vertical force density f_z averaged over a biweight kernel of half-width H, each cell
-    weighted also by min(φ_k/φ_c, 1). A packed bed's layers are thinner than H, so their
-    porosity is averaged out (each layer, the top one included, then feels Ergun's drag), and the
-    clear water over a bed, whose weight is zero, does not dilute what its top grains see. Where
-    no cell around holds grains, ε = 1."""
+    """What a grain centred at cell centre c sees of the water and the bed around it.
+
+    u: the average over a sphere of radius R̄ (the spreading operator W of the drag, transposed:
+    ū_c = Σ_k W_ck u_k). ε, the solid flux φ w̄_p and the vertical force density f_z: averages over
+    a biweight kernel of half-width H, each cell weighted also by min(φ_k/φ_c, 1). A packed bed's
+    layers are thinner than H, so their porosity is averaged out (each layer, the top one
+    included, then feels Ergun's drag), and the clear water over a bed, whose weight is zero, does
+    not dilute what its top grains see. Where no cell around holds grains, ε = 1."""
     c = wp.tid()
     nz = z_centre.shape[0]
     z = z_centre[c]
@@ -314,22 +304,69 @@ def smooth_bed(
         seen_eps[c] = f64(1.0)
         seen_flux[c] = f64(0.0)
         seen_force[c] = f64(0.0)
+    r = constants.spread_radius
+    inside = in_column(z_face, nz, z, r)
+    k = locate(z_face, nz, z - r)
+    below = volume_below(z_face[k] - z, r)
+    average = f64(0.0)
+    while k < nz and z_face[k] < z + r:
+        above = volume_below(z_face[k + 1] - z, r)
+        average += (above - below) * u[k]
+        below = above
+        k += 1
+    seen_u[c] = average / inside
+
+
+@wp.kernel
+def spread_drag(
+    z_face: wp.array(dtype=f64),
+    z_centre: wp.array(dtype=f64),
+    constants: ColumnConstants,
+    node_drag: wp.array(dtype=f64),
+    node_source: wp.array(dtype=f64),
+    node_vertical: wp.array(dtype=f64),
+    drag: wp.array(dtype=f64),
+    source: wp.array(dtype=f64),
+    vertical_force_last: wp.array(dtype=f64),
+):
+    """K_k = Σ_c W_ck N_c /(A Δz_k), likewise S_x and f_z: the drag the exchange left on the nodes
+    (cell centres), spread over the cells of a sphere of radius R̄ around each node (W_ck: the
+    share of that sphere's in-column volume in cell k). A gather: each cell reads its nodes."""
+    k = wp.tid()
+    nz = z_centre.shape[0]
+    r = constants.spread_radius
+    a = z_face[k]
+    b = z_face[k + 1]
+    c = locate(z_face, nz, a - r)
+    k_sum = f64(0.0)
+    s_sum = f64(0.0)
+    f_sum = f64(0.0)
+    while c < nz and z_centre[c] < b + r:
+        zc = z_centre[c]
+        share = (volume_below(b - zc, r) - volume_below(a - zc, r)) / in_column(z_face, nz, zc, r)
+        k_sum += share * node_drag[c]
+        s_sum += share * node_source[c]
+        f_sum += share * node_vertical[c]
+        c += 1
+    volume = constants.area * (b - a)
+    drag[k] = k_sum / volume
+    source[k] = s_sum / volume
+    vertical_force_last[k] = f_sum / volume
 
 
 @wp.func
-def at_height(values: wp.array(dtype=f64), z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> f64:
-    """A centre-valued profile at height z, linear between the centres around it (k: the cell
-    holding z), held beyond the first and last centres."""
+def node_below(z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> wp.vec2d:
+    """(lower node, weight of the node above it) for linear weights between the centres around z
+    (k: the cell holding z); a height beyond the first or last centre goes whole to it."""
     nz = z_centre.shape[0]
     lo = k
     if z < z_centre[k]:
         lo = k - 1
     if lo < 0:
-        return values[0]
+        return wp.vec2d(f64(0.0), f64(0.0))
     if lo >= nz - 1:
-        return values[nz - 1]
-    s = (z - z_centre[lo]) / (z_centre[lo + 1] - z_centre[lo])
-    return (f64(1.0) - s) * values[lo] + s * values[lo + 1]
+        return wp.vec2d(f64(float(nz - 2)), f64(1.0))
+    return wp.vec2d(f64(float(lo)), (z - z_centre[lo]) / (z_centre[lo + 1] - z_centre[lo]))
 
 
 def make_column_exchange(drag_law):
@@ -340,49 +377,45 @@ def make_column_exchange(drag_law):
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
-        column: Column,
+        z_face: wp.array(dtype=f64),
+        z_centre: wp.array(dtype=f64),
         constants: ColumnConstants,
         forcing: ForcingTable,
         clock: wp.array(dtype=f64),
         seen_eps: wp.array(dtype=f64),
         seen_flux: wp.array(dtype=f64),
         seen_force: wp.array(dtype=f64),
+        seen_u: wp.array(dtype=f64),
         per_thread: wp.int32,
         drag_coefficient: wp.array(dtype=f64),
         fluid_velocity: wp.array(dtype=vec3),
         pressure_force: wp.array(dtype=vec3),
-        source: wp.array(dtype=f64),
-        vertical_force: wp.array(dtype=f64),
+        node_drag: wp.array(dtype=f64),
+        node_source: wp.array(dtype=f64),
+        node_vertical: wp.array(dtype=f64),
     ):
-        """For every grain: u_f over its own volume; ε, the solid flux and the vertical force
-        density f_z of the bed around it (smooth_bed, at its centre); w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε
-        there; c_i = β V_p/(1 − ε) from its own slip; the pressure-gradient force. c_i, c_i u_p,x and
-        its vertical drag are spread back over its own volume, so the exchange conserves momentum."""
+        """For every grain: what it sees (smooth_bed) at its height, linear between the two cell
+        centres around it: u_f, ε, the solid flux and f_z; w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε;
+        c_i = β V_p/(1 − ε) from its own slip; the pressure-gradient force. c_i, c_i u_p,x and the
+        vertical drag go back onto the same two nodes with the same weights, and spread_drag hands
+        them to the cells with the transpose of the operator that made u_f: the exchange conserves
+        momentum exactly and costs O(1) per grain, whatever the cell size."""
         acceleration = table_value(forcing.acceleration, forcing, clock[0]) + forcing.pressure_acceleration
-        nz = column.nz
+        nz = z_centre.shape[0]
         mu = constants.density * constants.viscosity
         first = wp.tid() * per_thread
         for g in range(first, wp.min(first + per_thread, x.shape[0])):
             z = x[g][2]
             r = radius[g]
             volume = f64(4.0 * math.pi / 3.0) * r * r * r
-            first = first_cell(column.z_face, nz, z, r)
-            inside = volume_below(column.z_face[nz] - z, r) - volume_below(column.z_face[0] - z, r)
-            u_f = f64(0.0)
-            home = first
-            k = first
-            below = volume_below(column.z_face[k] - z, r)
-            while k < nz and (k == first or column.z_face[k] < z + r):
-                above = volume_below(column.z_face[k + 1] - z, r)
-                u_f += share_of(column.z_face, nz, k, below, above, inside, first) * column.u[k]
-                if column.z_face[k] <= z:
-                    home = k
-                below = above
-                k += 1
-            eps = at_height(seen_eps, column.z_centre, home, z)
-            solid_flux = at_height(seen_flux, column.z_centre, home, z)
-            force = at_height(seen_force, column.z_centre, home, z)
-            eps = wp.min(eps, f64(1.0) - f64(1.0e-9))
+            node = node_below(z_centre, locate(z_face, nz, z), z)
+            lo = int(node[0])
+            t = node[1]
+            hi = wp.min(lo + 1, nz - 1)
+            u_f = (f64(1.0) - t) * seen_u[lo] + t * seen_u[hi]
+            eps = wp.min((f64(1.0) - t) * seen_eps[lo] + t * seen_eps[hi], f64(1.0) - f64(1.0e-9))
+            solid_flux = (f64(1.0) - t) * seen_flux[lo] + t * seen_flux[hi]
+            force = (f64(1.0) - t) * seen_force[lo] + t * seen_force[hi]
             fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
             vg = v[g]
             beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
@@ -390,17 +423,12 @@ def make_column_exchange(drag_law):
             drag_coefficient[g] = c
             fluid_velocity[g] = fluid
             pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * force / eps)
-            k = first
-            below = volume_below(column.z_face[k] - z, r)
-            while k < nz and (k == first or column.z_face[k] < z + r):
-                above = volume_below(column.z_face[k + 1] - z, r)
-                share = share_of(column.z_face, nz, k, below, above, inside, first) * c / (
-                    constants.area * (column.z_face[k + 1] - column.z_face[k])
-                )
-                wp.atomic_add(column.drag, k, share)
-                wp.atomic_add(source, k, share * vg[0])
-                wp.atomic_add(vertical_force, k, -share * (fluid[2] - vg[2]))
-                below = above
-                k += 1
+            vertical = -c * (fluid[2] - vg[2])
+            wp.atomic_add(node_drag, lo, (f64(1.0) - t) * c)
+            wp.atomic_add(node_source, lo, (f64(1.0) - t) * c * vg[0])
+            wp.atomic_add(node_vertical, lo, (f64(1.0) - t) * vertical)
+            wp.atomic_add(node_drag, hi, t * c)
+            wp.atomic_add(node_source, hi, t * c * vg[0])
+            wp.atomic_add(node_vertical, hi, t * vertical)
 
     return column_exchange
