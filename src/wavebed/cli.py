@@ -1,4 +1,4 @@
-"""The ``wavebed`` command: init, check, bed, run, sweep, reproduce, analyze, threshold."""
+"""The ``wavebed`` command: init, check, bed, run, sweep, reproduce, validate, analyze, threshold."""
 
 from __future__ import annotations
 
@@ -179,6 +179,14 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from wavebed.validate import Settings, validate
+
+    report = validate(Path(args.output), settings=Settings.quick() if args.quick else Settings(), scheduler=args.scheduler, workers=args.workers)
+    print(f"report: {report}")
+    return 0
+
+
 def cmd_analyze(args) -> int:
     from wavebed.analysis import figures
     from wavebed.analysis.runs import summarize
@@ -254,6 +262,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scheduler")
     p.add_argument("--workers", type=int)
     p.set_defaults(handler=cmd_reproduce)
+
+    p = commands.add_parser("validate", help="run the water column's validation cases against experiments and write a report")
+    p.add_argument("-o", "--output", default="validation", help="output folder (default: validation)")
+    p.add_argument("--quick", action="store_true", help="one period, three velocities, a small bed: a few minutes")
+    p.add_argument("--scheduler")
+    p.add_argument("--workers", type=int)
+    p.set_defaults(handler=cmd_validate)
 
     p = commands.add_parser("analyze", help="summarise a run's output and draw its figures")
     p.add_argument("output", help="a run's output folder")

@@ -149,3 +149,31 @@ def animation(path, ds, *, fps: int = 10, title: str = ""):
     movie.save(path, writer=PillowWriter(fps=fps))
     plt.close(figure)
     return Path(path)
+
+
+def onset_figure(path, tunnel: list[dict], paper: list[dict], critical: float, share: float) -> None:
+    """The share of surface grains that left their pockets against the Shields number (Swart's
+    f_w): the tunnel scans by period, and the paper's case A in both fluid modes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for period in sorted({r["period_s"] for r in tunnel}):
+        scan = sorted((r for r in tunnel if r["period_s"] == period), key=lambda r: r["shields_swart"])
+        axes[0].plot([r["shields_swart"] for r in scan], [r["surface_share"] for r in scan], "o-", label=f"tunnel, T = {period:g} s")
+    for fluid, marker in (("in_bed", "s--"), ("column", "o-")):
+        scan = sorted((r for r in paper if r["fluid"] == fluid), key=lambda r: r["shields_swart"])
+        axes[1].plot([r["shields_swart"] for r in scan], [r["surface_share"] for r in scan], marker, label=f"case A, {fluid}")
+    for ax, title in zip(axes, ("oscillating tunnel, 2 mm quartz", "the paper's case A, both modes")):
+        ax.axvline(critical, color="k", lw=0.8, ls=":", label=f"Soulsby–Whitehouse θ_cr = {critical:.3f}")
+        ax.axhline(share, color="grey", lw=0.8, ls="--", label=f"onset: {share:.0%} of the surface grains")
+        ax.set_xscale("log")
+        ax.set_xlabel("Shields number θ (½ f_w U₁², Swart's f_w)")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("surface grains that left their pockets in a period")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -195,3 +195,34 @@ def summarize(ds: xr.Dataset) -> RunSummary:
 
 def summary_dict(ds: xr.Dataset) -> dict:
     return asdict(summarize(ds))
+
+
+def surface_motion(ds: xr.Dataset, start_time: float, *, leave_d: float = 0.5, layer_d: float = 1.0) -> tuple[float, int]:
+    """(share of the surface grains that leave their pockets after ``start_time``, how many
+    surface grains there are). Surface grains: the mobile grains whose centre is within
+    ``layer_d`` diameters of the highest one at ``start_time``; leaving the pocket: moving more
+    than ``leave_d`` diameters from where they sat then: a counting criterion, like the visual
+    'some grains move' thresholds behind the Shields curve (reviewed by Buffington 1999, J. Hydraul.
+    Eng. 125, 376). Measuring from ``start_time``, after a period
+    of forcing, leaves out the compaction of a freshly deposited bed under the first waves."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    start = int(np.searchsorted(ds.time.values, start_time - 1e-9))
+    x, z = unwrapped_x(m), m.z.values
+    top = z[start] > z[start].max() - layer_d * d
+    displacement = np.hypot(x[start:] - x[start], z[start:] - z[start]).max(axis=0) / d
+    count = int(top.sum())
+    return (float((displacement[top] > leave_d).mean()) if count else 0.0), count
+
+
+def bed_shear_stress(fluid: xr.Dataset, bed_level: float, density: float, viscosity: float) -> np.ndarray:
+    """The fluid shear stress τ = ρ ε (ν + ν_t) ∂u/∂z [Pa] at ``bed_level`` over time, from a
+    water column's output (fluid.nc): the momentum flux that the flow above hands to the bed."""
+    z = fluid.z.values
+    u = fluid.u.values[:, :, 0]
+    eps = fluid.porosity.values[:, :, 0]
+    nu_t = fluid.eddy_viscosity.values[:, :, 0]
+    k = int(np.clip(np.searchsorted(z, bed_level), 1, len(z) - 1))
+    gradient = (u[:, k] - u[:, k - 1]) / (z[k] - z[k - 1])
+    face = 0.5 * (eps[:, k] + eps[:, k - 1]) * (viscosity + 0.5 * (nu_t[:, k] + nu_t[:, k - 1]))
+    return density * face * gradient

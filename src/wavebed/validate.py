@@ -1,0 +1,239 @@
+"""``wavebed validate``: the water column against experiments, in one command, with a report.
+
+Two validation cases (the issue "water column" lists the rest still to come):
+
+* **Onset of motion in an oscillating water tunnel.** 2 mm quartz, T = 2 s and 5 s, the free
+  stream's amplitude U₁ scanned around the threshold. Each run lasts two periods; a run moves when
+  at least ``ONSET_SHARE`` of the surface grains leave their pockets in the second period
+  (:func:`wavebed.analysis.runs.surface_motion`; the first period compacts the fresh bed). The
+  onset's Shields number, θ = ½ f_w U₁²/((s − 1) g d) with Swart's (1974) f_w at k_s = 2.5 d (the
+  convention of the data Soulsby & Whitehouse 1997 fitted), is reported beside their critical
+  value, 0.040 for 2 mm quartz, and Komar & Miller's (1973) critical orbital velocity; and the
+  simulated peak bed shear stress of the column, as a Shields number too.
+* **The paper's case A in both modes.** The steepness scan of ``wavebed reproduce`` (h = 5 cm,
+  T = 2 s), two periods from one bed, with the paper's imposed wave (``in_bed``) and with the
+  water column driven by the same waves (``column``), by the same criterion: where does the
+  onset move?
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from wavebed.bed import make_bed
+from wavebed.config import Case, set_value
+from wavebed.physics import thresholds, waves
+from wavebed.presets import preset_case
+from wavebed.sweep import run_jobs, write_table
+
+ONSET_SHARE = 0.05
+"""A run moves when at least this share of its surface grains leave their pockets in a period."""
+CRITICAL_SHIELDS_SCATTER = (0.02, 0.08)
+"""The spread of the measured thresholds around Soulsby & Whitehouse's curve, a factor 2 either
+way (Soulsby 1997, *Dynamics of Marine Sands*, fig. 11), within which the onset is asked to lie."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What ``validate`` runs; ``quick()`` is a smaller variant for a first look and the tests."""
+
+    length: float = 0.08
+    periods: tuple[float, ...] = (2.0, 5.0)
+    velocities: dict = field(default_factory=lambda: {2.0: (0.15, 0.2, 0.225, 0.25, 0.275, 0.3, 0.4), 5.0: (0.2, 0.25, 0.3, 0.35, 0.4, 0.5)})
+    """U₁ [m/s] scanned at each period T [s]."""
+    steepness: tuple[str, ...] = ("1/150", "1/100", "1/60", "1/40", "1/20")
+    case_a_length: float = 0.1
+    fluid_every: int = 10
+    snapshots_per_period: int = 32
+
+    @classmethod
+    def quick(cls) -> "Settings":
+        return cls(
+            length=0.04, periods=(2.0,), velocities={2.0: (0.15, 0.25, 0.4)}, steepness=("1/100", "1/40"), case_a_length=0.04,
+        )
+
+
+def _fraction(value: float) -> str:
+    f = Fraction(value).limit_denominator(200)
+    return f"{f.numerator}/{f.denominator}"
+
+
+def swart_shields(velocity: float, period: float, case: Case) -> float:
+    g = case.fluid
+    return thresholds.shields_number(
+        velocity, period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity,
+        law="swart", convention="half", gravity=g.gravity,
+    )
+
+
+def tunnel_cases(settings: Settings) -> dict[float, Case]:
+    """One base case per period: the tunnel preset, two periods, NetCDF output only."""
+    result = {}
+    for period in settings.periods:
+        case = preset_case("tunnel")
+        case = set_value(case, "domain.length", settings.length)
+        case = set_value(case, "forcing.period", period)
+        case = set_value(case, "coupling.fluid_every", settings.fluid_every)
+        case = set_value(case, "time.end_time", 2 * period)
+        case = set_value(case, "output.interval", period / settings.snapshots_per_period)
+        case = set_value(case, "output.formats", ["netcdf"])
+        case = set_value(case, "output.checkpoint.interval", 2 * period)
+        result[period] = case
+    return result
+
+
+def case_a(settings: Settings) -> Case:
+    case = preset_case("oda1995-a")
+    case = set_value(case, "domain.length", settings.case_a_length)
+    case = set_value(case, "coupling.fluid_every", settings.fluid_every)
+    period = case.waves.period
+    case = set_value(case, "time.end_time", 2 * period)
+    case = set_value(case, "output.interval", period / settings.snapshots_per_period)
+    case = set_value(case, "output.formats", ["netcdf"])
+    return set_value(case, "output.checkpoint.interval", 2 * period)
+
+
+def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
+    """Run the validation cases into ``output``; returns the report's path."""
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    warnings.simplefilter("ignore")
+    jobs, labels = [], []
+    for period, base in tunnel_cases(settings).items():
+        bed = output / "tunnel_bed.nc"
+        base.bed.file = str(bed)
+        if not bed.exists():
+            make_bed(base, bed)
+        for velocity in settings.velocities[period]:
+            case = set_value(base, "forcing.velocity_amplitude", velocity)
+            name = f"tunnel_T={period:g}_U={velocity:g}"
+            jobs.append((case, bed, output / name))
+            labels.append(("tunnel", name, case))
+    base = case_a(settings)
+    bed = output / "case_a_bed.nc"
+    base.bed.file = str(bed)
+    if not bed.exists():
+        make_bed(base, bed)
+    for fluid in ("in_bed", "column"):
+        for steepness in settings.steepness:
+            case = set_value(set_value(base, "coupling.fluid", fluid), "waves.steepness", steepness)
+            name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
+            jobs.append((case, bed, output / name))
+            labels.append(("case_a", name, case))
+    run_jobs(jobs, scheduler=scheduler, workers=workers)
+    rows = [measure(kind, output / name, case) for kind, name, case in labels]
+    write_table(output, rows)
+    return write_report(output, rows)
+
+
+def measure(kind: str, folder: Path, case: Case) -> dict:
+    """The numbers the report shows for one run."""
+    from wavebed.analysis.runs import bed_shear_stress, bed_surface, surface_motion
+    from wavebed.output.netcdf import open_fluid, open_particles
+
+    row = {"run": folder.name, "kind": kind, "fluid": case.coupling.fluid}
+    with open_particles(folder) as ds:
+        period = case.forcing.period if kind == "tunnel" else case.waves.period
+        share, count = surface_motion(ds, period)
+        surface = bed_surface(ds, int(np.searchsorted(ds.time.values, period - 1e-9)))
+    row.update(surface_share=share, surface_grains=count, moves=share >= ONSET_SHARE, period_s=period)
+    g = case.fluid
+    if kind == "tunnel":
+        u1 = case.forcing.velocity_amplitude
+        row["steepness"] = ""
+    else:
+        w = case.waves
+        height = w.steepness * waves.wavelength(w.depth, w.period, g.gravity)
+        u1 = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
+        row["steepness"] = _fraction(w.steepness)
+    row["velocity_amplitude_m_s"] = u1
+    row["shields_swart"] = swart_shields(u1, period, case)
+    simulated = math.nan
+    if case.coupling.fluid == "column":
+        with open_fluid(folder) as fluid:
+            last = fluid.time.values >= fluid.time.values[-1] - period + 1e-9
+            tau = bed_shear_stress(fluid.isel(time=np.flatnonzero(last)), surface, g.density, g.kinematic_viscosity)
+        simulated = float(np.abs(tau).max()) / ((case.grains.density - g.density) * g.gravity * case.grains.diameter)
+    row["shields_simulated"] = simulated
+    return row
+
+
+def onset(rows: list[dict], key: str) -> tuple[float, float]:
+    """(largest ``key`` of a run that does not move below the first that moves, smallest ``key``
+    of a run that moves); NaN where there is none."""
+    moving = [r[key] for r in rows if r["moves"]]
+    first = min(moving, default=math.nan)
+    below = max((r[key] for r in rows if not r["moves"] and r[key] < first), default=math.nan)
+    return below, first
+
+
+def write_report(output: Path, rows: list[dict]) -> Path:
+    from wavebed.analysis import figures
+
+    figures_dir = output / "figures"
+    figures_dir.mkdir(exist_ok=True)
+    tunnel = [r for r in rows if r["kind"] == "tunnel"]
+    paper = [r for r in rows if r["kind"] == "case_a"]
+    d, s = 2.0e-3, 2.65
+    critical = thresholds.soulsby_whitehouse_critical_shields(d, s)
+    lines = [
+        "# wavebed validation: the water column",
+        "",
+        f"Surface grains: the mobile grains within 1 d of the highest; a run *moves* when at least {ONSET_SHARE:.0%} of them",
+        "leave their pockets (move more than d/2) in the last period. θ: ½ f_w U₁²/((s − 1) g d), Swart's f_w at",
+        "k_s = 2.5 d; θ_sim: the column's peak shear stress at the bed surface over the last period, as a Shields number.",
+        "",
+        "## Onset of motion in an oscillating water tunnel (2 mm quartz)",
+        "",
+        f"Soulsby & Whitehouse (1997): θ_cr = {critical:.3f}; measured thresholds scatter about a factor 2 around it",
+        f"(the band {CRITICAL_SHIELDS_SCATTER[0]}–{CRITICAL_SHIELDS_SCATTER[1]} asked here).",
+        "",
+        "| T [s] | U₁ [m/s] | θ (Swart) | θ_sim | surface grains | share that left | moves |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    lines += [
+        f"| {r['period_s']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['shields_simulated']:.3f} | "
+        f"{r['surface_grains']} | {r['surface_share']:.0%} | {'yes' if r['moves'] else 'no'} |"
+        for r in tunnel
+    ]
+    lines.append("")
+    for period in sorted({r["period_s"] for r in tunnel}):
+        scan = [r for r in tunnel if r["period_s"] == period]
+        below, first = onset(scan, "shields_swart")
+        u_below, u_first = onset(scan, "velocity_amplitude_m_s")
+        komar_miller = thresholds.komar_miller_threshold_velocity(d, period, s)
+        inside = math.isfinite(first) and first >= CRITICAL_SHIELDS_SCATTER[0] and (
+            not math.isfinite(below) or below <= CRITICAL_SHIELDS_SCATTER[1]
+        )
+        lines.append(
+            f"- T = {period:g} s: motion starts between U₁ = {u_below:.3f} and {u_first:.3f} m/s, θ = {below:.3f}–{first:.3f} "
+            f"(Soulsby–Whitehouse {critical:.3f}; Komar–Miller's critical orbital velocity {komar_miller:.3f} m/s): "
+            f"{'inside' if inside else 'outside'} the experimental scatter."
+        )
+    lines += [
+        "",
+        "## The paper's case A (h = 5 cm, T = 2 s): imposed wave against the water column",
+        "",
+        "| H/L | U₁ [m/s] | θ (Swart) | mode | share that left | moves |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    lines += [
+        f"| {r['steepness']} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['fluid']} | {r['surface_share']:.0%} | {'yes' if r['moves'] else 'no'} |"
+        for r in sorted(paper, key=lambda r: (r["velocity_amplitude_m_s"], r["fluid"]))
+    ]
+    lines.append("")
+    for fluid in ("in_bed", "column"):
+        scan = [r for r in paper if r["fluid"] == fluid]
+        below, first = onset(scan, "shields_swart")
+        lines.append(f"- {fluid}: motion starts between θ = {below:.3f} and {first:.3f}.")
+    figures.onset_figure(figures_dir / "onset.png", tunnel, paper, critical, ONSET_SHARE)
+    lines += ["", "![onset](figures/onset.png)", ""]
+    report = output / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return report

@@ -1,0 +1,33 @@
+"""`wavebed validate --quick`: its key numbers, pinned (slow: about a minute on 2 cores)."""
+
+import math
+
+import pytest
+
+from wavebed.validate import CRITICAL_SHIELDS_SCATTER, Settings, onset, validate
+
+
+@pytest.mark.slow
+def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_path):
+    """The onset of motion of 2 mm quartz in a T = 2 s tunnel lies within the factor-2 scatter of
+    measured thresholds around Soulsby & Whitehouse's θ_cr = 0.040 (Soulsby 1997, fig. 11), and
+    on the paper's case A the water column moves no more surface grains than the imposed wave."""
+    import csv
+
+    report = validate(tmp_path, settings=Settings.quick(), workers=2)
+    rows = list(csv.DictReader(open(tmp_path / "summary.csv")))
+    for row in rows:
+        for key in ("surface_share", "shields_swart", "velocity_amplitude_m_s", "shields_simulated"):
+            row[key] = float(row[key])
+        row["moves"] = row["moves"] == "True"
+    tunnel = [r for r in rows if r["kind"] == "tunnel"]
+    below, first = onset(tunnel, "shields_swart")
+    assert math.isfinite(first) and first >= CRITICAL_SHIELDS_SCATTER[0]
+    assert math.isfinite(below) and below <= CRITICAL_SHIELDS_SCATTER[1]
+    # the column's own bed shear stress, as a Shields number, is of the order of Swart's estimate
+    for r in tunnel:
+        assert 0.3 * r["shields_swart"] < r["shields_simulated"] < 3.0 * r["shields_swart"]
+    paper = {(r["fluid"], r["steepness"]): r["surface_share"] for r in rows if r["kind"] == "case_a"}
+    for steepness in Settings.quick().steepness:
+        assert paper[("column", steepness)] <= paper[("in_bed", steepness)]
+    assert "inside the experimental scatter" in report.read_text()
