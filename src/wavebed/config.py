@@ -273,6 +273,10 @@ class ColumnConfig(Section):
     """Half-width of the biweight kernel over which a grain sees the bed's porosity, in largest grain diameters (default 1.25: each layer of a packed bed, the top one included, then feels Ergun's drag within 6 %)."""
     bed_solid_fraction: Annotated[float, Field(gt=0, lt=0.7)] = 0.3
     """φ_c: within the kernel a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
+    lift_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
+    """Shear lift on the grains, F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²) (Wiberg & Smith 1985 use 0.2); 0: none."""
+    added_mass_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
+    """Added mass C_A ρ V (∂u_f/∂t − du_p/dt) on the grains (a sphere: 0.5); 0: none. Its reaction on the fluid is left out."""
     kappa: Annotated[float, Field(gt=0.2, lt=0.6)] = 0.41
     """von Kármán's constant κ of the mixing length."""
     implicitness: Annotated[float, Field(ge=0.5, le=1)] = 1.0

@@ -358,6 +358,15 @@ class GranularModel:
         self._refuse_leaving_motion("the gravity", vectors=[gravity])
         self._refuse_leaving_motion("a wall normal", vectors=[w.normal for w in self.box.walls])
 
+    def set_added_mass(self, added_mass: np.ndarray) -> None:
+        """Translational inertia m + m_a [kg] per grain (the fluid a grain must accelerate with it,
+        m_a = C_A ρ_f V_p); forces, gravity and the rotation keep the grain's own mass. Fixed
+        grains stay fixed."""
+        added = np.asarray(added_mass, dtype=np.float64).reshape(self.count)
+        if np.any(added < 0) or not np.all(np.isfinite(added)):
+            raise ValueError("added mass must be finite and not negative")
+        self.inverse_mass.assign(np.where(self.mobile, 1.0 / (self.mass + added), 0.0))
+
     def set_external_force(self, force: np.ndarray) -> None:
         """Apply a constant extra force [N] to each grain, shape (N, 3), from the next step on."""
         force = np.asarray(force, dtype=np.float64).reshape(self.count, 3)

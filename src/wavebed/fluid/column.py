@@ -74,6 +74,8 @@ class ColumnSettings:
     smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a biweight kernel of this half-width [m] (1.25 d of 2 mm grains)
     bed_solid_fraction: float = 0.3  # φ_c: a cell counts fully as bed from this solid fraction up
     spread_radius: float | None = None  # R̄ of the drag's spreading sphere [m]; None: the grains' mean radius
+    lift_coefficient: float = 0.0  # C_L of the shear lift on grains (Wiberg & Smith 1985: 0.2); 0: none
+    added_mass_coefficient: float = 0.0  # C_A of the grains' added mass (a sphere: 0.5); 0: none
 
 
 class ColumnModel:
@@ -138,6 +140,8 @@ class ColumnModel:
         constants.smoothing = settings.smoothing
         constants.bed_solid_fraction = settings.bed_solid_fraction
         constants.spread_radius = settings.spread_radius or 1.0e-3  # without grains it spreads nothing
+        constants.lift_coefficient = settings.lift_coefficient
+        constants.added_mass_coefficient = settings.added_mass_coefficient
         self.constants = constants
         table = kernels.ForcingTable()
         table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
@@ -163,6 +167,7 @@ class ColumnModel:
         self.seen_flux = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_force = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_u = wp.zeros(n, dtype=wp.float64, device=d)
+        self.fluid_acceleration = wp.zeros(n, dtype=wp.float64, device=d)  # ∂u/∂t of the last step
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
         self._step = step_kernel(settings.closure)
@@ -211,7 +216,8 @@ class ColumnModel:
         self._launches["step"] = wp.launch(
             self._step, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
-            outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p],
+            outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p,
+                     self.fluid_acceleration],
             device=self.device, record_cmd=True,
         )
         self._launches["spread"] = wp.launch(
@@ -267,6 +273,9 @@ class ColumnModel:
         )
         if g.count and not self.settings.spread_radius:
             self.constants.spread_radius = float(np.mean(g.radius.numpy()))
+        if self.settings.added_mass_coefficient > 0.0:
+            volume = 4.0 / 3.0 * np.pi * g.radius.numpy() ** 3
+            g.set_added_mass(self.settings.added_mass_coefficient * self.settings.density * volume)
             self._recorded_dt = None  # the step's launches carry the constants: record them again
         self._launches["smooth"] = wp.launch(
             kernels.smooth_bed, dim=self.nz,
@@ -277,7 +286,8 @@ class ColumnModel:
         self._launches["exchange"] = wp.launch(
             self._exchange, dim=threads,
             inputs=[g.x, g.v, g.radius, self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock,
-                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, g.per_thread],
+                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.column.u, self.fluid_acceleration,
+                    g.per_thread],
             outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical],
             device=d, record_cmd=True,
         )
@@ -329,7 +339,7 @@ class ColumnModel:
             "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
             "node_drag": self.node_drag, "node_source": self.node_source, "node_vertical": self.node_vertical,
             "seen_eps": self.seen_eps, "seen_flux": self.seen_flux, "seen_force": self.seen_force, "seen_u": self.seen_u,
-            "w": self.w, "p": self.p,
+            "w": self.w, "p": self.p, "fluid_acceleration": self.fluid_acceleration,
         }
 
     def state_dict(self) -> dict[str, np.ndarray]:

@@ -65,6 +65,8 @@ class ColumnConstants:
     smoothing: f64  # half-width H of the biweight kernel over which a grain sees the bed [m]
     bed_solid_fraction: f64  # φ_c: a cell counts fully as bed from this solid fraction up
     spread_radius: f64  # R̄: the grains' drag reaches the cells of a sphere of this radius around its node [m]
+    lift_coefficient: f64  # C_L of the shear lift (0: none)
+    added_mass_coefficient: f64  # C_A of the added mass (0: none)
 
 
 @wp.func
@@ -211,6 +213,7 @@ def make_column_step(closure_update):
         node_vertical: wp.array(dtype=f64),
         w: wp.array(dtype=f64),
         pressure: wp.array(dtype=f64),
+        fluid_acceleration: wp.array(dtype=f64),
     ):
         """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells),
         with the drag K, S_x that spread_drag made of the last exchange; the nodes are cleared for
@@ -220,9 +223,12 @@ def make_column_step(closure_update):
         weighted = clock[0] - (f64(1.0) - constants.implicitness) * dt
         drive = table_value(forcing.acceleration, forcing, weighted) + forcing.pressure_acceleration + forcing.slope_acceleration
         wp.static(closure_update)(column, parameters, dt)
-        advance_velocity(column, constants, source, drive, dt)
         n = column.nz
         for c in range(n):
+            fluid_acceleration[c] = column.u[c]
+        advance_velocity(column, constants, source, drive, dt)
+        for c in range(n):
+            fluid_acceleration[c] = (column.u[c] - fluid_acceleration[c]) / dt
             eps = column.eps[c]
             w[c] = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
         # p' from ε ∂p'/∂z = f_z, p' = 0 at the top
@@ -355,6 +361,15 @@ def spread_drag(
 
 
 @wp.func
+def at_height(values: wp.array(dtype=f64), z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> f64:
+    """A centre-valued profile at height z, linear between the centres around it (k: the cell
+    holding z), held beyond the first and last centres."""
+    node = node_below(z_centre, k, z)
+    lo = int(node[0])
+    return (f64(1.0) - node[1]) * values[lo] + node[1] * values[wp.min(lo + 1, z_centre.shape[0] - 1)]
+
+
+@wp.func
 def node_below(z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> wp.vec2d:
     """(lower node, weight of the node above it) for linear weights between the centres around z
     (k: the cell holding z); a height beyond the first or last centre goes whole to it."""
@@ -386,6 +401,8 @@ def make_column_exchange(drag_law):
         seen_flux: wp.array(dtype=f64),
         seen_force: wp.array(dtype=f64),
         seen_u: wp.array(dtype=f64),
+        u: wp.array(dtype=f64),
+        fluid_acceleration: wp.array(dtype=f64),
         per_thread: wp.int32,
         drag_coefficient: wp.array(dtype=f64),
         fluid_velocity: wp.array(dtype=vec3),
@@ -422,8 +439,21 @@ def make_column_exchange(drag_law):
             c = beta * volume / (f64(1.0) - eps)
             drag_coefficient[g] = c
             fluid_velocity[g] = fluid
-            pressure_force[g] = vec3(volume * constants.density * acceleration, f64(0.0), -volume * force / eps)
-            vertical = -c * (fluid[2] - vg[2])
+            along = volume * constants.density * acceleration
+            lift = f64(0.0)
+            if constants.lift_coefficient > f64(0.0):
+                # Wiberg & Smith (1985): F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²), u_r the slip
+                # at the grain's top and bottom
+                top = at_height(u, z_centre, locate(z_face, nz, z + r), z + r) - vg[0]
+                bottom = at_height(u, z_centre, locate(z_face, nz, z - r), z - r) - vg[0]
+                lift = f64(0.5 * math.pi) * constants.density * constants.lift_coefficient * r * r * (top * top - bottom * bottom)
+            if constants.added_mass_coefficient > f64(0.0):
+                # the added mass's fluid part, C_A ρ V ∂u_f/∂t (its grain part, C_A ρ V du_p/dt, is
+                # in the grain's inertia: GranularModel.set_added_mass)
+                local = (f64(1.0) - t) * fluid_acceleration[lo] + t * fluid_acceleration[hi]
+                along += constants.added_mass_coefficient * constants.density * volume * local
+            pressure_force[g] = vec3(along, f64(0.0), lift - volume * force / eps)
+            vertical = -c * (fluid[2] - vg[2]) - lift
             wp.atomic_add(node_drag, lo, (f64(1.0) - t) * c)
             wp.atomic_add(node_source, lo, (f64(1.0) - t) * c * vg[0])
             wp.atomic_add(node_vertical, lo, (f64(1.0) - t) * vertical)

@@ -104,6 +104,8 @@ def _column(case, granular, bed_surface: float):
         implicitness=c.implicitness,
         smoothing=(c.smoothing if c.smoothing is not None else 1.25) * thickness,
         bed_solid_fraction=c.bed_solid_fraction,
+        lift_coefficient=c.lift_coefficient,
+        added_mass_coefficient=c.added_mass_coefficient,
     )
     if forcing.bed_slope != 0.0:
         # along a slope gravity pulls the grains down it in full; buoyancy acts normal to the bed
