@@ -186,3 +186,16 @@ def test_stretched_faces():
     # growth stops at cell_size; the last cell, fitted to the top, is at most 1.5 cell sizes
     sizes = np.diff(stretched_faces(0.1, 0.01, first_cell=1e-4, stretching=1.1))
     assert np.all(sizes[:-1] <= 0.01 + 1e-12) and sizes[-1] <= 0.015
+
+
+def test_side_walls_of_a_narrow_flume_hold_plane_poiseuille_flow():
+    """Far above the floor of a flume of width W the side walls alone balance the driving
+    gradient; laminar, that is plane Poiseuille flow of mean velocity G W²/(12ν) (Schlichting
+    §5.2), which the wall law's laminar branch f = 96/Re (D_h = 2W) gives exactly. Asked: 0.1 %."""
+    width, gradient = 2.0e-3, -5.0  # m, Pa/m: Re = ū 2W/ν ≈ 330, laminar
+    faces = stretched_faces(0.05, 5.0e-4)
+    forcing = with_current(steady(), pressure_gradient=gradient, density=RHO)
+    model = ColumnModel(ColumnSettings(faces=tuple(faces), area=1.0, closure="laminar", channel_width=width), forcing)
+    model.run(0.05, 4000)
+    expected = (-gradient / RHO) * width**2 / (12.0 * NU)
+    assert model.velocity()[-1] == pytest.approx(expected, rel=1e-3)

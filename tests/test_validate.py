@@ -31,3 +31,9 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
     for steepness in Settings.quick().steepness:
         assert paper[("column", steepness)] <= paper[("in_bed", steepness)]
     assert "inside the experimental scatter" in report.read_text()
+    # the flume's bed settles to the measured surface (Frey 2014, exp. 6: 7.06 d) within one bead
+    import json
+
+    flume = json.loads((tmp_path / "flume.json").read_text())
+    assert abs(flume["surface_simulated"] - flume["surface_measured"]) < 1.0
+    assert flume["transport_simulated"] > 0.0

@@ -32,7 +32,7 @@ def _load(args):
 
 
 def cmd_init(args) -> int:
-    from wavebed.presets import describe_waves, preset_case, presets, render_case
+    from wavebed.presets import describe_case, preset_case, presets, render_case
 
     if args.list:
         for name in presets:
@@ -46,7 +46,7 @@ def cmd_init(args) -> int:
         print(f"error: {path} exists; use --force to overwrite it", file=sys.stderr)
         return EXIT_INPUT
     case = preset_case(args.preset, args.steepness)
-    summary = describe_waves(case)
+    summary = describe_case(case)
     path.write_text(render_case(case, f"wavebed case from preset {args.preset!r}\n{summary}"))
     print(f"wrote {path}\n{summary}")
     return 0
@@ -56,7 +56,7 @@ def cmd_check(args) -> int:
     from wavebed.bed import initial_grains
     from wavebed.build import buoyant_gravity, granular_model
     from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
-    from wavebed.presets import describe_forcing, describe_waves
+    from wavebed.presets import describe_case
 
     case = _load(args)
     c, m = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6
@@ -66,9 +66,7 @@ def cmd_check(args) -> int:
         print(f"{label}: contact time {t_c * 1e3:.3f} ms = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
     particles = initial_grains(case)
     granular_model(case, particles, gravity=buoyant_gravity(case))
-    column = case.coupling.mode == "two_way" and case.coupling.fluid == "column"
-    print(f"{int((~particles.fixed).sum())} mobile grains, {int(particles.fixed.sum())} fixed; "
-          f"{describe_forcing(case) if column else describe_waves(case)}")
+    print(f"{int((~particles.fixed).sum())} mobile grains, {int(particles.fixed.sum())} fixed; {describe_case(case)}")
     print(f"{args.case}: valid")
     return 0
 

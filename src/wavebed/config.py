@@ -273,6 +273,8 @@ class ColumnConfig(Section):
     """Half-width of the biweight kernel over which a grain sees the bed's porosity, in largest grain diameters (default 1.25: each layer of a packed bed, the top one included, then feels Ergun's drag within 6 %)."""
     bed_solid_fraction: Annotated[float, Field(gt=0, lt=0.7)] = 0.3
     """φ_c: within the kernel a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
+    channel_width: Annotated[Length, Field(le=1)] | None = None
+    """Width of a narrow flume (a quasi-2D channel of plane grains, as Frey 2014's): the grains fill it, and its two smooth side walls drag on the water; default: no side walls, the grains fill a slab one grain thick."""
     lift_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
     """Shear lift on the grains, F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²) (Wiberg & Smith 1985 use 0.2); 0: none."""
     added_mass_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0

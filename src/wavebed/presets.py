@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import typing
 from fractions import Fraction
 
@@ -52,6 +53,28 @@ presets.register("tunnel")(
         "column": {"closure": "mixing_length"},
         "time": {"end_time": 5.0},
         "output": {"interval": 0.1},
+    }
+)
+
+presets.register("frey2014")(
+    {
+        "name": "frey2014",
+        "description": (
+            "Frey (2014) experiment 6, as Maurin et al. (2015) simulated it: 6 mm glass beads rolling and saltating "
+            "down a 10 % slope in a 6.5 mm wide channel (one bead wide), water 5.3 cm deep from the channel bottom; "
+            "measured bead velocity and concentration profiles in src/wavebed/data/frey2014_exp6.csv."
+        ),
+        "domain": {"length": 0.6, "height": 0.25},
+        "grains": {"diameter": 6.0e-3, "density": 2500.0, "layers": 7.08},
+        # near the rigid limit of Roux & Combe (2002), k_n = 1e4 d × the static pressure at the bed's base (Maurin
+        # et al. 2015); η_n gives restitution 0.50 grain–grain (0.62 on the floor), friction 0.4
+        "contact": {"normal_stiffness": 1.9e4, "tangential_stiffness": 4.75e3, "normal_damping": 0.7062,
+                    "tangential_damping": 0.3531, "friction": 0.4},
+        "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 10},
+        "forcing": {"kind": "current", "bed_slope": math.sin(0.1)},
+        "column": {"closure": "mixing_length", "top": 0.053, "channel_width": 6.5e-3, "max_solid_fraction": 0.51},
+        "time": {"dt": 1.0e-5, "end_time": 20.0},
+        "output": {"interval": 0.1, "checkpoint": {"interval": 5.0}},
     }
 )
 
@@ -164,8 +187,6 @@ def describe_forcing(case: Case) -> str:
     """The water column's forcing and its expected regime: the free stream, the orbital excursion,
     Swart's friction factor and the Shields number (½ f_w convention) beside Soulsby–Whitehouse's
     critical value."""
-    import math
-
     from wavebed.fluid.discretisations import column_forcing
     from wavebed.physics import thresholds
 
@@ -183,3 +204,10 @@ def describe_forcing(case: Case) -> str:
             f"Shields number (Swart f_w, 1/2 f_w U1^2) {shields:.3g} against Soulsby-Whitehouse's critical {critical:.3g}"
         )
     return text
+
+
+def describe_case(case: Case) -> str:
+    """What drives the case: the water column's forcing, or the waves imposed in the paper's mode."""
+    if case.coupling.mode == "two_way" and case.coupling.fluid == "column":
+        return describe_forcing(case)
+    return describe_waves(case)

@@ -1,6 +1,6 @@
 """``wavebed validate``: the water column against experiments, in one command, with a report.
 
-Two validation cases (the issue "water column" lists the rest still to come):
+Three validation cases:
 
 * **Onset of motion in an oscillating water tunnel.** 2 mm quartz, T = 2 s and 5 s, the free
   stream's amplitude U₁ scanned around the threshold. Each run lasts two periods; a run moves when
@@ -14,10 +14,15 @@ Two validation cases (the issue "water column" lists the rest still to come):
   T = 2 s), two periods from one bed, with the paper's imposed wave (``in_bed``) and with the
   water column driven by the same waves (``column``), by the same criterion: where does the
   onset move?
+* **Bedload in a quasi-2D flume**: Frey (2014), experiment 6, as Maurin et al. (2015) simulated
+  it (the ``frey2014`` preset): 6 mm glass beads one bead wide down a 10 % slope. The
+  time-averaged solid fraction and bead velocity profiles against the measured ones
+  (``wavebed/data/frey2014_exp6.csv``), and the transport rate q = ∫ φ u dz.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -51,12 +56,39 @@ class Settings:
     case_a_length: float = 0.1
     fluid_every: int = 10
     snapshots_per_period: int = 32
+    flume_time: float = 20.0
+    """Simulated seconds of the flume; its profiles are averaged over the second half."""
+    flume_length: float = 0.6
 
     @classmethod
     def quick(cls) -> "Settings":
         return cls(
             length=0.04, periods=(2.0,), velocities={2.0: (0.15, 0.25, 0.4)}, steepness=("1/100", "1/40"), case_a_length=0.04,
+            flume_time=2.0, flume_length=0.18,
         )
+
+
+FLUME_DATA = "frey2014_exp6.csv"
+FLUME_TRANSPORT_FACTOR = 2.0
+"""The simulated transport rate is asked to be within this factor of the measured one (the band
+within which bedload formulas are usually judged, e.g. Ribberink 1998)."""
+
+
+def flume_data() -> dict[str, np.ndarray]:
+    """Frey's (2014) measured profiles of experiment 6: z/d, solid fraction, bead velocity [m/s]."""
+    from importlib.resources import files
+
+    lines = [line for line in files("wavebed.data").joinpath(FLUME_DATA).read_text().splitlines() if line and not line.startswith("#")]
+    table = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])  # below its header line
+    return {"z_over_d": table[:, 0], "solid_fraction": table[:, 1], "particle_velocity": table[:, 2]}
+
+
+def flume_case(settings: Settings) -> Case:
+    case = preset_case("frey2014")
+    case = set_value(case, "domain.length", settings.flume_length)
+    case = set_value(case, "time.end_time", settings.flume_time)
+    case = set_value(case, "output.formats", ["netcdf"])
+    return set_value(case, "output.checkpoint.interval", settings.flume_time)
 
 
 def _fraction(value: float) -> str:
@@ -126,10 +158,20 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
             name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
             jobs.append((case, bed, output / name))
             labels.append(("case_a", name, case))
+    flume = flume_case(settings)
+    bed = output / "flume_bed.nc"
+    flume.bed.file = str(bed)
+    if not bed.exists():
+        make_bed(flume, bed)
+    # the longest run first, so that the others fill the workers around it
+    jobs.insert(0, (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers)
     rows = [measure(kind, output / name, case) for kind, name, case in labels]
     write_table(output, rows)
-    return write_report(output, rows)
+    measured = measure_flume(output / "flume_frey2014_exp6", flume)
+    scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
+    (output / "flume.json").write_text(json.dumps(scalars, indent=2))
+    return write_report(output, rows, measured)
 
 
 def measure(kind: str, folder: Path, case: Case) -> dict:
@@ -141,8 +183,10 @@ def measure(kind: str, folder: Path, case: Case) -> dict:
     with open_particles(folder) as ds:
         period = case.forcing.period if kind == "tunnel" else case.waves.period
         share, count = surface_motion(ds, period)
+        first_period, _ = surface_motion(ds, 0.0, end_time=period)
         surface = bed_surface(ds, int(np.searchsorted(ds.time.values, period - 1e-9)))
-    row.update(surface_share=share, surface_grains=count, moves=share >= ONSET_SHARE, period_s=period)
+    row.update(surface_share=share, surface_share_first_period=first_period, surface_grains=count, moves=share >= ONSET_SHARE,
+               period_s=period)
     g = case.fluid
     if kind == "tunnel":
         u1 = case.forcing.velocity_amplitude
@@ -164,6 +208,32 @@ def measure(kind: str, folder: Path, case: Case) -> dict:
     return row
 
 
+def measure_flume(folder: Path, case: Case) -> dict:
+    """The flume's time-averaged profiles over the second half, beside the data, and the
+    transport rates q = ∫ φ u dz [m²/s] of both."""
+    from wavebed.analysis.runs import grain_profiles
+    from wavebed.output.netcdf import open_particles
+
+    d = case.grains.diameter
+    with open_particles(folder) as ds:
+        z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * case.time.end_time)
+    data = flume_data()
+    simulated = float(np.nansum(fraction * np.nan_to_num(velocity)) * (z[1] - z[0]))
+    measured = float(np.trapezoid(data["solid_fraction"] * data["particle_velocity"], data["z_over_d"] * d))
+
+    def surface(z_over_d, phi):
+        """The bed surface: the highest height where the solid fraction is still 0.25."""
+        above = np.flatnonzero(phi >= 0.25)
+        return float(z_over_d[above[-1]]) if above.size else math.nan
+
+    return {
+        "z_over_d": z / d, "solid_fraction": fraction, "particle_velocity": velocity, "data": data,
+        "transport_simulated": simulated, "transport_measured": measured,
+        "surface_simulated": surface(z / d, fraction), "surface_measured": surface(data["z_over_d"], data["solid_fraction"]),
+        "time": case.time.end_time,
+    }
+
+
 def onset(rows: list[dict], key: str) -> tuple[float, float]:
     """(largest ``key`` of a run that does not move below the first that moves, smallest ``key``
     of a run that moves); NaN where there is none."""
@@ -173,7 +243,7 @@ def onset(rows: list[dict], key: str) -> tuple[float, float]:
     return below, first
 
 
-def write_report(output: Path, rows: list[dict]) -> Path:
+def write_report(output: Path, rows: list[dict], flume: dict) -> Path:
     from wavebed.analysis import figures
 
     figures_dir = output / "figures"
@@ -220,11 +290,15 @@ def write_report(output: Path, rows: list[dict]) -> Path:
         "",
         "## The paper's case A (h = 5 cm, T = 2 s): imposed wave against the water column",
         "",
-        "| H/L | U₁ [m/s] | θ (Swart) | mode | share that left | moves |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "The first period includes the fresh bed's compaction under the first waves (what `wavebed reproduce` counts);",
+        "the onset is judged on the second.",
+        "",
+        "| H/L | U₁ [m/s] | θ (Swart) | mode | share that left, first period | second period | moves |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [
-        f"| {r['steepness']} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['fluid']} | {r['surface_share']:.0%} | {'yes' if r['moves'] else 'no'} |"
+        f"| {r['steepness']} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['fluid']} | "
+        f"{r['surface_share_first_period']:.0%} | {r['surface_share']:.0%} | {'yes' if r['moves'] else 'no'} |"
         for r in sorted(paper, key=lambda r: (r["velocity_amplitude_m_s"], r["fluid"]))
     ]
     lines.append("")
@@ -234,6 +308,25 @@ def write_report(output: Path, rows: list[dict]) -> Path:
         lines.append(f"- {fluid}: motion starts between θ = {below:.3f} and {first:.3f}.")
     figures.onset_figure(figures_dir / "onset.png", tunnel, paper, critical, ONSET_SHARE)
     lines += ["", "![onset](figures/onset.png)", ""]
+    ratio = flume["transport_simulated"] / flume["transport_measured"]
+    within = 1.0 / FLUME_TRANSPORT_FACTOR <= ratio <= FLUME_TRANSPORT_FACTOR
+    lines += [
+        "## Bedload in a quasi-2D flume: Frey (2014), experiment 6",
+        "",
+        "6 mm glass beads in a 6.5 mm wide channel, slope 10 %, flow depth 5.3 cm (the `frey2014` preset, as Maurin et al.",
+        f"2015 set it up). {flume['time']:g} s simulated; profiles averaged over the second half.",
+        "",
+        "| | simulated | measured |",
+        "| --- | --- | --- |",
+        f"| transport rate q = ∫ φ u dz [m²/s] | {flume['transport_simulated']:.3g} | {flume['transport_measured']:.3g} |",
+        f"| bed surface (highest φ ≥ 0.25) [d] | {flume['surface_simulated']:.2f} | {flume['surface_measured']:.2f} |",
+        "",
+        f"- Transport {ratio:.2f} × the measured rate: {'within' if within else 'outside'} a factor {FLUME_TRANSPORT_FACTOR:g}.",
+        "",
+        "![flume](figures/flume.png)",
+        "",
+    ]
+    figures.flume_figure(figures_dir / "flume.png", flume)
     report = output / "report.md"
     report.write_text("\n".join(lines) + "\n")
     return report

@@ -177,3 +177,30 @@ def onset_figure(path, tunnel: list[dict], paper: list[dict], critical: float, s
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def flume_figure(path, flume: dict) -> None:
+    """Solid fraction and bead velocity against height: the simulation beside Frey's (2014) data."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = flume["data"]
+    fig, axes = plt.subplots(1, 3, figsize=(11, 4.5), sharey=True)
+    panels = (
+        (flume["solid_fraction"], data["solid_fraction"], "solid fraction φ"),
+        (flume["particle_velocity"], data["particle_velocity"], "bead velocity ⟨u_p⟩ [m/s]"),
+        (flume["solid_fraction"] * np.nan_to_num(flume["particle_velocity"]), data["solid_fraction"] * data["particle_velocity"], "transport density φ⟨u_p⟩ [m/s]"),
+    )
+    for ax, (simulated, measured, label) in zip(axes, panels):
+        ax.plot(measured, data["z_over_d"], "o", ms=3, color="k", label="Frey (2014), exp. 6")
+        ax.plot(simulated, flume["z_over_d"], "-", color="tab:blue", label="wavebed, water column")
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("height above the channel bottom z/d")
+    axes[0].set_ylim(max(0.0, data["z_over_d"].min() - 1.0), data["z_over_d"].max() + 1.0)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

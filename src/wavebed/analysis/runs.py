@@ -197,8 +197,8 @@ def summary_dict(ds: xr.Dataset) -> dict:
     return asdict(summarize(ds))
 
 
-def surface_motion(ds: xr.Dataset, start_time: float, *, leave_d: float = 0.5, layer_d: float = 1.0) -> tuple[float, int]:
-    """(share of the surface grains that leave their pockets after ``start_time``, how many
+def surface_motion(ds: xr.Dataset, start_time: float, *, end_time: float = np.inf, leave_d: float = 0.5, layer_d: float = 1.0) -> tuple[float, int]:
+    """(share of the surface grains that leave their pockets between ``start_time`` and ``end_time``, how many
     surface grains there are). Surface grains: the mobile grains whose centre is within
     ``layer_d`` diameters of the highest one at ``start_time``; leaving the pocket: moving more
     than ``leave_d`` diameters from where they sat then: a counting criterion, like the visual
@@ -208,9 +208,10 @@ def surface_motion(ds: xr.Dataset, start_time: float, *, leave_d: float = 0.5, l
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
     start = int(np.searchsorted(ds.time.values, start_time - 1e-9))
+    end = int(np.searchsorted(ds.time.values, end_time + 1e-9))
     x, z = unwrapped_x(m), m.z.values
     top = z[start] > z[start].max() - layer_d * d
-    displacement = np.hypot(x[start:] - x[start], z[start:] - z[start]).max(axis=0) / d
+    displacement = np.hypot(x[start:end] - x[start], z[start:end] - z[start]).max(axis=0) / d
     count = int(top.sum())
     return (float((displacement[top] > leave_d).mean()) if count else 0.0), count
 
@@ -226,3 +227,26 @@ def bed_shear_stress(fluid: xr.Dataset, bed_level: float, density: float, viscos
     gradient = (u[:, k] - u[:, k - 1]) / (z[k] - z[k - 1])
     face = 0.5 * (eps[:, k] + eps[:, k - 1]) * (viscosity + 0.5 * (nu_t[:, k] + nu_t[:, k - 1]))
     return density * face * gradient
+
+
+def grain_profiles(ds: xr.Dataset, width: float, *, bin_d: float = 0.1, start_time: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time-averaged depth profiles of the mobile grains after ``start_time``: (bin centres [m],
+    solid fraction in a channel of ``width`` [m] over the domain's length, volume-weighted mean
+    velocity along x [m/s]). Each grain counts with its exact sphere volume in each horizontal
+    bin, as the experiments' image analysis counts bead area (Frey 2014)."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    length = domain_length(ds)
+    keep = ds.time.values >= start_time - 1e-9
+    z, u = m.z.values[keep], m.u.values[keep]
+    r = 0.5 * m.diameter.values
+    edges = np.arange(0.0, z.max() + r.max() + bin_d * d, bin_d * d)
+    lower, upper = edges[:-1, None, None] - z[None], edges[1:, None, None] - z[None]
+    lower, upper = np.clip(lower, -r, r), np.clip(upper, -r, r)
+    volume = np.pi * (r * r * (upper - lower) - (upper**3 - lower**3) / 3.0)  # (bins, times, grains)
+    solid = volume.sum(axis=2)
+    fraction = solid.mean(axis=1) / (length * width * np.diff(edges))
+    moment = (volume * u[None]).sum(axis=2).sum(axis=1)
+    total = solid.sum(axis=1)
+    velocity = np.divide(moment, total, out=np.full_like(moment, np.nan), where=total > 0)
+    return 0.5 * (edges[1:] + edges[:-1]), fraction, velocity

@@ -74,6 +74,7 @@ class ColumnSettings:
     smoothing: float = 2.5e-3  # H: a grain sees the bed's porosity over a biweight kernel of this half-width [m] (1.25 d of 2 mm grains)
     bed_solid_fraction: float = 0.3  # φ_c: a cell counts fully as bed from this solid fraction up
     spread_radius: float | None = None  # R̄ of the drag's spreading sphere [m]; None: the grains' mean radius
+    channel_width: float = 0.0  # W of a narrow flume whose side walls drag on the water [m]; 0: none
     lift_coefficient: float = 0.0  # C_L of the shear lift on grains (Wiberg & Smith 1985: 0.2); 0: none
     added_mass_coefficient: float = 0.0  # C_A of the grains' added mass (a sphere: 0.5); 0: none
 
@@ -140,6 +141,7 @@ class ColumnModel:
         constants.smoothing = settings.smoothing
         constants.bed_solid_fraction = settings.bed_solid_fraction
         constants.spread_radius = settings.spread_radius or 1.0e-3  # without grains it spreads nothing
+        constants.channel_width = settings.channel_width
         constants.lift_coefficient = settings.lift_coefficient
         constants.added_mass_coefficient = settings.added_mass_coefficient
         self.constants = constants

@@ -65,6 +65,7 @@ class ColumnConstants:
     smoothing: f64  # half-width H of the biweight kernel over which a grain sees the bed [m]
     bed_solid_fraction: f64  # φ_c: a cell counts fully as bed from this solid fraction up
     spread_radius: f64  # R̄: the grains' drag reaches the cells of a sphere of this radius around its node [m]
+    channel_width: f64  # W of a narrow flume whose side walls rub on the water [m]; 0: no side walls
     lift_coefficient: f64  # C_L of the shear lift (0: none)
     added_mass_coefficient: f64  # C_A of the added mass (0: none)
 
@@ -153,6 +154,25 @@ def finish_porosity(
 
 
 @wp.func
+def side_wall_friction(u: f64, constants: ColumnConstants) -> f64:
+    """λ [1/s] of the two side walls' drag on the water of a flume of width W, λ u = (2/W) τ_w/ρ
+    with τ_w = ρ (f/8) u² (Darcy–Weisbach), f of a smooth channel at Re = |u| D_h/ν, D_h = 2W:
+    96/Re when laminar (Re < 2300; plane Poiseuille flow), else Prandtl's law
+    1/√f = 2 log₁₀(Re √f) − 0.8 (Prandtl's smooth-pipe law) by fixed-point iteration;
+    the wall-friction sink of Maurin et al. (2015) for the quasi-2D flume of Frey (2014)."""
+    if constants.channel_width <= f64(0.0):
+        return f64(0.0)
+    re = wp.max(wp.abs(u) * f64(2.0) * constants.channel_width / constants.viscosity, f64(1.0e-12))
+    f = f64(96.0) / re
+    if re > f64(2300.0):
+        f = f64(0.02)
+        for _ in range(8):
+            inverse = f64(2.0) * wp.log(re * wp.sqrt(f)) / wp.log(f64(10.0)) - f64(0.8)
+            f = f64(1.0) / (inverse * inverse)
+    return f64(2.0) / constants.channel_width * f64(0.125) * f * wp.abs(u)
+
+
+@wp.func
 def diffusivity(column: Column, constants: ColumnConstants, f: wp.int32) -> f64:
     """ε (ν + ν_t) on an interior face f (the floor's stress is the closure's C_0 u_0)."""
     return f64(0.5) * (column.eps[f - 1] + column.eps[f]) * (constants.viscosity + column.nu_t[f])
@@ -181,7 +201,8 @@ def advance_velocity(column: Column, constants: ColumnConstants, source: wp.arra
         eps = column.eps[c]
         column.lower[c] = wp.where(c > 0, -theta * below, f64(0.0))
         column.upper[c] = -theta * above
-        column.diagonal[c] = eps + dt * column.drag[c] / rho + theta * (below + above)
+        # the side walls' drag, implicit with its coefficient from the last velocity
+        column.diagonal[c] = eps * (f64(1.0) + dt * side_wall_friction(column.u[c], constants)) + dt * column.drag[c] / rho + theta * (below + above)
         column.right[c] = (
             eps * column.u[c] + dt * eps * drive + dt * source[c] / rho
             + (f64(1.0) - theta) * (above * above_old + below * below_old)

@@ -86,8 +86,8 @@ def _column(case, granular, bed_surface: float):
     cell = c.cell_size if c.cell_size is not None else d / 10.0
     uniform = c.uniform_height if c.uniform_height is not None else bed_surface + 5.0 * d
     faces = stretched_faces(top, cell, uniform_height=uniform, stretching=c.stretching)
-    # plane grains fill a slab one (largest) grain thick
-    thickness = d * (1.0 + case.grains.polydispersity)
+    # plane grains fill a slab one (largest) grain thick, or the flume's width
+    thickness = c.channel_width if c.channel_width is not None else d * (1.0 + case.grains.polydispersity)
     settings = ColumnSettings(
         faces=tuple(faces),
         area=case.domain.length * thickness,
@@ -102,8 +102,9 @@ def _column(case, granular, bed_surface: float):
         min_porosity=case.coupling.min_porosity,
         inflow_velocity=case.coupling.inflow_velocity if case.coupling.bottom == "inflow" else 0.0,
         implicitness=c.implicitness,
-        smoothing=(c.smoothing if c.smoothing is not None else 1.25) * thickness,
+        smoothing=(c.smoothing if c.smoothing is not None else 1.25) * d * (1.0 + case.grains.polydispersity),
         bed_solid_fraction=c.bed_solid_fraction,
+        channel_width=c.channel_width or 0.0,
         lift_coefficient=c.lift_coefficient,
         added_mass_coefficient=c.added_mass_coefficient,
     )

@@ -1,0 +1,96 @@
+"""Benchmark: the water column against a real peer, Yade's HydroForceEngine (DEM coupled to a 1DV
+volume-averaged fluid with a mixing length; Debian ``yade``), on the flume case of ``wavebed
+validate``: Frey's (2014) experiment 6, 6 mm glass beads one bead wide down a 10 % slope. Both
+codes run the same length of channel for the same coupled time with Δt = 1e-5 s on one core;
+printed side by side: wall time per simulated second, and the transport rate over the second half
+beside the measured one. The beds are made (wavebed) or deposited (Yade) outside the timing.
+
+    python benchmarks/column_vs_yade.py            # 100 d of channel, 5 s coupled (about 10 minutes)
+    python benchmarks/column_vs_yade.py --short    # 30 d, 0.2 s
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from wavebed.analysis.runs import grain_profiles
+from wavebed.bed import load_bed, make_bed, model_from_bed
+from wavebed.build import buoyant_gravity, coupled_model
+from wavebed.config import set_value
+from wavebed.output.netcdf import open_particles
+from wavebed.presets import preset_case
+from wavebed.run import run_case
+from wavebed.validate import flume_data
+
+YADE_SCRIPT = Path(__file__).parent / "peers" / "yade_frey2014.py"  # run by Yade, not by this Python
+
+
+def wavebed_run(length_d: float, seconds: float, folder: Path) -> dict:
+    case = preset_case("frey2014")
+    d = case.grains.diameter
+    case = set_value(case, "domain.length", length_d * d)
+    case = set_value(case, "time.end_time", seconds)
+    case = set_value(case, "output.interval", min(0.05, seconds / 4))
+    case = set_value(case, "output.formats", ["netcdf"])
+    case = set_value(case, "output.checkpoint.interval", seconds)
+    case.bed.file = str(folder / "bed.nc")
+    make_bed(case)
+    bed = load_bed(case.bed_path(), case)
+    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    model.compute_forces(case.time.dt)
+    model.step(case.time.dt, 10)  # compile outside the timing
+    start = time.perf_counter()
+    model.step(case.time.dt, int(round(seconds / case.time.dt)))
+    wall = time.perf_counter() - start
+    # the same run with its output, for the profiles (not timed)
+    run_case(case, folder / "out")
+    with open_particles(folder / "out") as ds:
+        z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * seconds)
+    transport = float(np.nansum(fraction * np.nan_to_num(velocity)) * (z[1] - z[0]))
+    return {"wall_s": wall, "simulated_s": seconds, "grains": int(model.mobile.sum()), "transport": transport}
+
+
+def yade_run(length_d: float, seconds: float, folder: Path) -> dict | None:
+    if shutil.which("yade") is None:
+        return None
+    out = folder / "yade.json"
+    env = dict(os.environ, WAVEBED_YADE_OUT=str(out), WAVEBED_YADE_LENGTH=str(length_d), WAVEBED_YADE_TIME=str(seconds))
+    subprocess.run(["yade", "-n", "-j1", "-x", str(YADE_SCRIPT)], env=env, capture_output=True, text=True, timeout=3600, check=False)
+    return json.loads(out.read_text()) if out.exists() else None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--short", action="store_true")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    length_d, seconds = (30.0, 0.2) if args.short else (100.0, 5.0)
+    data = flume_data()
+    measured = float(np.trapezoid(data["solid_fraction"] * data["particle_velocity"], data["z_over_d"] * 6.0e-3))
+    with tempfile.TemporaryDirectory() as folder:
+        ours = wavebed_run(length_d, seconds, Path(folder))
+        peer = yade_run(length_d, seconds, Path(folder))
+    print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, dt = 1e-5 s, one core")
+    print(f"{'code':28s} {'grains':>6s} {'wall [s]':>9s} {'wall / sim s':>12s} {'q [m2/s]':>10s} {'q / measured':>12s}")
+    rows = [("wavebed (water column)", ours)] + ([("Yade HydroForceEngine", peer)] if peer else [])
+    for label, r in rows:
+        print(f"{label:28s} {r['grains']:6d} {r['wall_s']:9.2f} {r['wall_s'] / r['simulated_s']:12.2f} {r['transport']:10.3g} {r['transport'] / measured:12.2f}")
+    print(f"{'measured (Frey 2014)':28s} {'':6s} {'':9s} {'':12s} {measured:10.3g} {1.0:12.2f}")
+    if peer:
+        print(f"ratio (Yade wall per simulated second / wavebed's): {peer['wall_s'] / peer['simulated_s'] / (ours['wall_s'] / ours['simulated_s']):.2f}")
+    else:
+        print("ratio: no peer figure (yade is not installed: apt-get install yade)")
+
+
+if __name__ == "__main__":
+    main()
