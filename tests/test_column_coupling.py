@@ -228,3 +228,41 @@ def test_shear_lift_on_a_grain_in_couette_flow():
     assert u[-1] == pytest.approx(gamma * model.fluid.centres[-1], rel=0.02)
     lift = 0.5 * RHO * 0.2 * math.pi * r * r * 4 * gamma**2 * z * r
     assert model.granular.external_force.numpy()[0, 2] == pytest.approx(lift, rel=0.03)
+
+
+def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum():
+    """With the discrete random walk on, a grain held in the log layer of a current sees u_f + u′
+    with u′ Gaussian of variance ν_t |∂u/∂z| (the Reynolds stress over ρ; Gosman & Ioannides
+    1983): its variance over many renewals within 15 % of the column's own ν_t |∂u/∂z| there, its
+    mean within 3 standard errors of u_f; and the drag the grains receive is still what the fluid
+    gives up."""
+    from wavebed.physics.forcing import with_current
+
+    # five grains in a 4 m long slab: their wake in the mean flow is small
+    particles = ParticleSet(position=[[0.5 + 0.5 * i, 0, 0.03] for i in range(5)], diameter=np.full(5, DIAMETER),
+                            density=RHO_S, fixed=np.full(5, True))
+    forcing = with_current(steady(), bed_slope=1e-3)
+    model = column_over(particles, 4.0, forcing, top=0.06, cell=DIAMETER / 2, closure="mixing_length",
+                        floor_roughness=DIAMETER, velocity_fluctuations=True)
+    dt = 1e-3
+    model.compute_forces(dt)
+    for n in range(1, 4001):  # the current, slowed by the grains' drag
+        model.fluid.step(0.01, n * 0.01)
+        model.fluid.exchange()
+    samples = []
+    for n in range(1, 3001):
+        model.fluid.step(dt, 40.0 + n * dt)
+        model.fluid.exchange()
+        samples.append(model.granular.fluid_velocity.numpy()[:, 0].copy())
+        if n % 500 == 0:
+            on_grains, on_fluid = model.momentum_exchange()
+            assert np.allclose(on_grains, -on_fluid, rtol=1e-10, atol=1e-15)
+    samples = np.array(samples)
+    fluid = model.fluid
+    z, u = fluid.centres, fluid.velocity()
+    nu_t = fluid.eddy_viscosity()
+    shear = np.abs(np.gradient(u, z))
+    variance = np.interp(0.03, z, 0.5 * (nu_t[1:] + nu_t[:-1]) * shear)
+    assert samples.var() == pytest.approx(variance, rel=0.15)
+    renewals = 3000 * dt * np.interp(0.03, z, shear) / 0.33 * 5  # independent draws over all grains
+    assert abs(samples.mean() - np.interp(0.03, z, fluid.velocity())) < 3 * np.sqrt(variance / renewals)

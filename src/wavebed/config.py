@@ -279,6 +279,8 @@ class ColumnConfig(Section):
     """Shear lift on the grains, F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²) (Wiberg & Smith 1985 use 0.2); 0: none."""
     added_mass_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
     """Added mass C_A ρ V (∂u_f/∂t − du_p/dt) on the grains (a sphere: 0.5); 0: none. Its reaction on the fluid is left out."""
+    velocity_fluctuations: bool = False
+    """Grains see turbulent velocity fluctuations: a discrete random walk of the Reynolds stress's scale √(ν_t |∂u/∂z|), renewed after the eddy time 0.33/|∂u/∂z|, at most 1 s (Maurin et al. 2015); seeded by bed.seed, so runs repeat and restart to the bit."""
     kappa: Annotated[float, Field(gt=0.2, lt=0.6)] = 0.41
     """von Kármán's constant κ of the mixing length."""
     implicitness: Annotated[float, Field(ge=0.5, le=1)] = 1.0

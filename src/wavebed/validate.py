@@ -131,6 +131,14 @@ def case_a(settings: Settings) -> Case:
     return set_value(case, "output.checkpoint.interval", 2 * period)
 
 
+def shared_bed(case: Case, path: Path) -> Path:
+    """The bed file at ``path`` that every variant of ``case`` starts from (made once)."""
+    case.bed.file = str(path)
+    if not path.exists():
+        make_bed(case, path)
+    return path
+
+
 def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
     """Run the validation cases into ``output``; returns the report's path."""
     output = Path(output)
@@ -138,20 +146,14 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     warnings.simplefilter("ignore")
     jobs, labels = [], []
     for period, base in tunnel_cases(settings).items():
-        bed = output / "tunnel_bed.nc"
-        base.bed.file = str(bed)
-        if not bed.exists():
-            make_bed(base, bed)
+        bed = shared_bed(base, output / "tunnel_bed.nc")
         for velocity in settings.velocities[period]:
             case = set_value(base, "forcing.velocity_amplitude", velocity)
             name = f"tunnel_T={period:g}_U={velocity:g}"
             jobs.append((case, bed, output / name))
             labels.append(("tunnel", name, case))
     base = case_a(settings)
-    bed = output / "case_a_bed.nc"
-    base.bed.file = str(bed)
-    if not bed.exists():
-        make_bed(base, bed)
+    bed = shared_bed(base, output / "case_a_bed.nc")
     for fluid in ("in_bed", "column"):
         for steepness in settings.steepness:
             case = set_value(set_value(base, "coupling.fluid", fluid), "waves.steepness", steepness)
@@ -159,10 +161,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
             jobs.append((case, bed, output / name))
             labels.append(("case_a", name, case))
     flume = flume_case(settings)
-    bed = output / "flume_bed.nc"
-    flume.bed.file = str(bed)
-    if not bed.exists():
-        make_bed(flume, bed)
+    bed = shared_bed(flume, output / "flume_bed.nc")
     # the longest run first, so that the others fill the workers around it
     jobs.insert(0, (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers)

@@ -77,6 +77,8 @@ class ColumnSettings:
     channel_width: float = 0.0  # W of a narrow flume whose side walls drag on the water [m]; 0: none
     lift_coefficient: float = 0.0  # C_L of the shear lift on grains (Wiberg & Smith 1985: 0.2); 0: none
     added_mass_coefficient: float = 0.0  # C_A of the grains' added mass (a sphere: 0.5); 0: none
+    velocity_fluctuations: bool = False  # grains see turbulent fluctuations (discrete random walk)
+    seed: int = 1  # of the fluctuations
 
 
 class ColumnModel:
@@ -115,7 +117,7 @@ class ColumnModel:
         column.eps = wp.ones(n, dtype=wp.float64, device=d)
         column.drag = wp.zeros(n, dtype=wp.float64, device=d)
         column.nu_t = wp.zeros(n + 1, dtype=wp.float64, device=d)
-        # k–ω starts from a weak turbulence, k = 1e-6 U², ω = 1/(10 T) ... bounded below
+        # k–ω starts from a weak turbulence: k = 1e-6 U₁², ω = the forcing's frequency (1/s for a current)
         scale = max(forcing.velocity_amplitude, 0.01)
         column.k = wp.full(n, 1.0e-6 * scale * scale, dtype=wp.float64, device=d)
         column.omega = wp.full(n, 1.0 if not math.isfinite(forcing.period) else 2.0 * math.pi / forcing.period, dtype=wp.float64, device=d)
@@ -144,6 +146,8 @@ class ColumnModel:
         constants.channel_width = settings.channel_width
         constants.lift_coefficient = settings.lift_coefficient
         constants.added_mass_coefficient = settings.added_mass_coefficient
+        constants.fluctuations = int(settings.velocity_fluctuations)
+        constants.seed = int(settings.seed)
         self.constants = constants
         table = kernels.ForcingTable()
         table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
@@ -170,6 +174,8 @@ class ColumnModel:
         self.seen_force = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_u = wp.zeros(n, dtype=wp.float64, device=d)
         self.fluid_acceleration = wp.zeros(n, dtype=wp.float64, device=d)  # ∂u/∂t of the last step
+        self.seen_shear = wp.zeros(2 * n, dtype=wp.float64, device=d)  # |∂u/∂z| and ν_t |∂u/∂z| per centre
+        self.exchange_count = wp.zeros(1, dtype=wp.int32, device=d)  # steps taken: the fluctuations' random stream
         self.clock = wp.zeros(1, dtype=wp.float64, device=d)
         self._clock_host = self.clock.numpy() if d.is_cpu else None
         self._step = step_kernel(settings.closure)
@@ -219,7 +225,7 @@ class ColumnModel:
             self._step, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
             outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p,
-                     self.fluid_acceleration],
+                     self.fluid_acceleration, self.exchange_count],
             device=self.device, record_cmd=True,
         )
         self._launches["spread"] = wp.launch(
@@ -273,6 +279,9 @@ class ColumnModel:
             inputs=[self.solid, self.solid_momentum, self.column.z_face, self.constants],
             outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
         )
+        # each grain's velocity fluctuation and when it is renewed
+        self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
+        self.renewal = wp.zeros(g.count, dtype=wp.float64, device=d)
         if g.count and not self.settings.spread_radius:
             self.constants.spread_radius = float(np.mean(g.radius.numpy()))
         if self.settings.added_mass_coefficient > 0.0:
@@ -282,14 +291,14 @@ class ColumnModel:
         self._launches["smooth"] = wp.launch(
             kernels.smooth_bed, dim=self.nz,
             inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.grain_velocity,
-                    self.vertical_force_last, self.constants],
-            outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u], device=d, record_cmd=True,
+                    self.vertical_force_last, self.column.nu_t, self.constants],
+            outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear], device=d, record_cmd=True,
         )
         self._launches["exchange"] = wp.launch(
             self._exchange, dim=threads,
             inputs=[g.x, g.v, g.radius, self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock,
-                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.column.u, self.fluid_acceleration,
-                    g.per_thread],
+                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear, self.column.u,
+                    self.fluid_acceleration, self.exchange_count, self.fluctuation, self.renewal, g.per_thread],
             outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical],
             device=d, record_cmd=True,
         )
@@ -341,7 +350,8 @@ class ColumnModel:
             "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
             "node_drag": self.node_drag, "node_source": self.node_source, "node_vertical": self.node_vertical,
             "seen_eps": self.seen_eps, "seen_flux": self.seen_flux, "seen_force": self.seen_force, "seen_u": self.seen_u,
-            "w": self.w, "p": self.p, "fluid_acceleration": self.fluid_acceleration,
+            "w": self.w, "p": self.p, "fluid_acceleration": self.fluid_acceleration, "seen_shear": self.seen_shear,
+            "exchange_count": self.exchange_count, **({"fluctuation": self.fluctuation, "renewal": self.renewal} if self._grains is not None else {}),
         }
 
     def state_dict(self) -> dict[str, np.ndarray]:

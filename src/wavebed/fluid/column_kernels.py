@@ -68,6 +68,8 @@ class ColumnConstants:
     channel_width: f64  # W of a narrow flume whose side walls rub on the water [m]; 0: no side walls
     lift_coefficient: f64  # C_L of the shear lift (0: none)
     added_mass_coefficient: f64  # C_A of the added mass (0: none)
+    fluctuations: wp.int32  # 1: grains see turbulent velocity fluctuations (discrete random walk)
+    seed: wp.int32  # of the fluctuations' random numbers
 
 
 @wp.func
@@ -235,6 +237,7 @@ def make_column_step(closure_update):
         w: wp.array(dtype=f64),
         pressure: wp.array(dtype=f64),
         fluid_acceleration: wp.array(dtype=f64),
+        exchange_count: wp.array(dtype=wp.int32),
     ):
         """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells),
         with the drag K, S_x that spread_drag made of the last exchange; the nodes are cleared for
@@ -262,6 +265,7 @@ def make_column_step(closure_update):
             node_drag[c] = f64(0.0)
             node_source[c] = f64(0.0)
             node_vertical[c] = f64(0.0)
+        exchange_count[0] = exchange_count[0] + 1
 
     return column_step
 
@@ -289,13 +293,18 @@ def smooth_bed(
     u: wp.array(dtype=f64),
     grain_velocity: wp.array(dtype=vec3),
     vertical_force_last: wp.array(dtype=f64),
+    nu_t: wp.array(dtype=f64),
     constants: ColumnConstants,
     seen_eps: wp.array(dtype=f64),
     seen_flux: wp.array(dtype=f64),
     seen_force: wp.array(dtype=f64),
     seen_u: wp.array(dtype=f64),
+    seen_shear: wp.array(dtype=f64),
 ):
     """What a grain centred at cell centre c sees of the water and the bed around it.
+
+    The shear |∂u/∂z| there too, and the Reynolds stress over ρ, ν_t |∂u/∂z|, as seen_shear
+    (2-vectors: shear, stress) for the velocity fluctuations.
 
     u: the average over a sphere of radius R̄ (the spreading operator W of the drag, transposed:
     ū_c = Σ_k W_ck u_k). ε, the solid flux φ w̄_p and the vertical force density f_z: averages over
@@ -342,6 +351,13 @@ def smooth_bed(
         below = above
         k += 1
     seen_u[c] = average / inside
+    below_c = wp.max(c - 1, 0)
+    above_c = wp.min(c + 1, nz - 1)
+    shear = f64(0.0)
+    if above_c > below_c:
+        shear = wp.abs((u[above_c] - u[below_c]) / (z_centre[above_c] - z_centre[below_c]))
+    seen_shear[2 * c] = shear
+    seen_shear[2 * c + 1] = f64(0.5) * (nu_t[c] + nu_t[c + 1]) * shear
 
 
 @wp.kernel
@@ -422,8 +438,12 @@ def make_column_exchange(drag_law):
         seen_flux: wp.array(dtype=f64),
         seen_force: wp.array(dtype=f64),
         seen_u: wp.array(dtype=f64),
+        seen_shear: wp.array(dtype=f64),
         u: wp.array(dtype=f64),
         fluid_acceleration: wp.array(dtype=f64),
+        exchange_count: wp.array(dtype=wp.int32),
+        fluctuation: wp.array(dtype=vec3),
+        renewal: wp.array(dtype=f64),
         per_thread: wp.int32,
         drag_coefficient: wp.array(dtype=f64),
         fluid_velocity: wp.array(dtype=vec3),
@@ -455,6 +475,19 @@ def make_column_exchange(drag_law):
             solid_flux = (f64(1.0) - t) * seen_flux[lo] + t * seen_flux[hi]
             force = (f64(1.0) - t) * seen_force[lo] + t * seen_force[hi]
             fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
+            if constants.fluctuations != 0:
+                # a discrete random walk (Maurin et al. 2015, after Gosman & Ioannides 1983): each
+                # grain sees a Gaussian fluctuation of the Reynolds stress's scale √(ν_t |∂u/∂z|),
+                # renewed after the eddy time 0.33/|∂u/∂z| (0.33 κz/u* in the log layer), at most
+                # 1 s, so that a fluctuation drawn while the flow spins up does not outlast it
+                if clock[0] >= renewal[g]:
+                    shear = (f64(1.0) - t) * seen_shear[2 * lo] + t * seen_shear[2 * hi]
+                    scale = wp.sqrt(wp.max((f64(1.0) - t) * seen_shear[2 * lo + 1] + t * seen_shear[2 * hi + 1], f64(0.0)))
+                    state = wp.rand_init(constants.seed + exchange_count[0], g)
+                    fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
+                    # without turbulence there is nothing to draw: look again at the next exchange
+                    renewal[g] = wp.where(scale > f64(0.0), clock[0] + wp.min(f64(0.33) / wp.max(shear, f64(1.0e-6)), f64(1.0)), clock[0])
+                fluid = fluid + fluctuation[g]
             vg = v[g]
             beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
             c = beta * volume / (f64(1.0) - eps)
@@ -476,10 +509,11 @@ def make_column_exchange(drag_law):
             pressure_force[g] = vec3(along, f64(0.0), lift - volume * force / eps)
             vertical = -c * (fluid[2] - vg[2]) - lift
             wp.atomic_add(node_drag, lo, (f64(1.0) - t) * c)
-            wp.atomic_add(node_source, lo, (f64(1.0) - t) * c * vg[0])
+            # the fluid gives up c (u_f + u' − u_p); c u_f is implicit in the column's step
+            wp.atomic_add(node_source, lo, (f64(1.0) - t) * c * (vg[0] - (fluid[0] - u_f)))
             wp.atomic_add(node_vertical, lo, (f64(1.0) - t) * vertical)
             wp.atomic_add(node_drag, hi, t * c)
-            wp.atomic_add(node_source, hi, t * c * vg[0])
+            wp.atomic_add(node_source, hi, t * c * (vg[0] - (fluid[0] - u_f)))
             wp.atomic_add(node_vertical, hi, t * vertical)
 
     return column_exchange

@@ -107,6 +107,8 @@ def _column(case, granular, bed_surface: float):
         channel_width=c.channel_width or 0.0,
         lift_coefficient=c.lift_coefficient,
         added_mass_coefficient=c.added_mass_coefficient,
+        velocity_fluctuations=c.velocity_fluctuations,
+        seed=case.bed.seed,
     )
     if forcing.bed_slope != 0.0:
         # along a slope gravity pulls the grains down it in full; buoyancy acts normal to the bed
