@@ -5,8 +5,8 @@ set up as Maurin et al. (2015) did, at the length and duration the caller asks. 
     WAVEBED_YADE_OUT=out.json WAVEBED_YADE_LENGTH=100 WAVEBED_YADE_TIME=2 yade -n -j1 -x benchmarks/peers/yade_frey2014.py
 
 Writes a JSON file: the wall time of the coupled phase and the simulated time it covered, the
-time-averaged transport rate q = ∫ φ u dz [m²/s], and the time-averaged solid-fraction and bead
-velocity profiles. Not part of the wavebed package (it needs Yade's Python).
+transport rate q = ∫ φ u dz = Σ V_p u_p/(L W) [m²/s] averaged over the second half, and
+HydroForceEngine's own time-averaged solid-fraction and bead-velocity profiles. Not part of the wavebed package (it needs Yade's Python).
 """
 
 import json
@@ -90,7 +90,9 @@ def sample():
     hydro.averageProfile()
     phi, u = np.array(hydro.phiPart), np.array(hydro.vxPart)
     if O.time - state["start_time"] >= 0.5 * COUPLED_TIME:
-        state["q"].append(float(np.sum(phi * u) * dz))
+        # q = ∫ φ u dz = Σ V_p u_p /(L W), from the beads themselves
+        volume = math.pi / 6.0 * d**3
+        state["q"].append(sum(volume * O.bodies[i].state.vel[0] for i in mobile) / (length * width))
         state["phi"] = phi if state["phi"] is None else state["phi"] + phi
         state["u"] = phi * u if state["u"] is None else state["u"] + phi * u
         state["samples"] += 1

@@ -9,20 +9,24 @@ stresses):
     ε ∂u/∂t = ε (dU∞/dt + G) + ∂/∂z [ε (ν + ν_t) ∂u/∂z] + (S_x − K u)/ρ,
 
 θ-implicit in the diffusion (θ = 1, backward Euler, by default: ν_t is lagged a step, and
-Crank–Nicolson then lets the floor stress ring) and fully implicit in the drag K. At the floor
-the stress is the closure's C_0 u_0 (no slip resolved, or a rough-wall law); the top is free slip
-or carries a given stress. K = Σ_i w_ik c_i / (A Δz_k) and S = Σ_i w_ik c_i u_p,i/(A Δz_k)
-are the grains' drag coefficients c_i = β V_p/(1 − ε_i) spread with the weights w_ik that also
-sample the fluid at grain i: the share of the grain's volume in slab k (the exact volume of a
-sphere between two planes, so cells may be finer than a grain). The porosity a grain sees is its
-own volume's average, ε_i = Σ_k w_ik ε_k, so a grain at the top of the bed sees the bed's
-porosity around it and not that of the clear water above.
+Crank–Nicolson then lets the floor stress ring) and fully implicit in the drag K and the side
+walls' friction. At the floor the stress is the closure's C_0 u_0 (no slip resolved, or a
+rough-wall law); the top is free slip or carries a given stress.
+
+Grains and column meet on the cell centres (the nodes): a grain reads what the fluid and the bed
+look like at its height, linear between the two nodes around it (``smooth_bed`` makes those
+views once per fluid step), and leaves its drag coefficient c_i = β V_p/(1 − ε_i), c_i u_p and
+its vertical drag on the same two nodes; ``spread_drag`` turns them into K, S_x and f_z per cell
+with the transpose of the sphere average that made the grains' u. So the exchange conserves
+momentum exactly and costs O(1) per grain, while cells may be finer than a grain.
 
 Vertically, the mixture conserves volume, ε w + φ w̄_p = q (q the superficial inflow through the
-floor, 0 for a wall), and its momentum is taken quasi-steady: ε ∂p'/∂z = S_z − K w, p' = 0 at the
-top. The grains feel c_i (u_f − u_p) and −V_p ∂p'/∂z, and V_p ρ (dU∞/dt + G_p) along x, the
-pressure gradient that drives the free stream (MODEL.md §4 in the paper's mode, here with the
-forcing's part of the pressure). Buoyancy, the hydrostatic part, is a reduced gravity.
+floor, 0 for a wall), and its momentum is taken quasi-steady: ε ∂p'/∂z = f_z, p' = 0 at the top,
+f_z the vertical drag of the grains on the water. The grains feel c_i (u_f − u_p) and
+−V_p ∂p'/∂z, and V_p ρ (dU∞/dt + G_p) along x, the pressure gradient that drives the free stream
+(MODEL.md §4 in the paper's mode, here with the forcing's part of the pressure); optionally the
+shear lift, the added mass and turbulent fluctuations. Buoyancy, the hydrostatic part, is a
+reduced gravity.
 """
 
 from __future__ import annotations
