@@ -32,8 +32,9 @@ def hex_bed(columns: int, rows: int, *, fixed: bool = True) -> tuple[ParticleSet
     return particles, np.array(row)
 
 
-def column_over(particles, length, forcing, *, cell=DIAMETER / 10, top=0.04, gravity=0.0, **settings) -> CoupledModel:
-    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, -gravity), skin=0.2 * DIAMETER)
+def column_over(particles, length, forcing, *, cell=DIAMETER / 10, top=0.04, gravity=0.0, motion="plane", **settings) -> CoupledModel:
+    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, -gravity),
+                           skin=0.2 * DIAMETER, motion=motion)
     column = ColumnModel(
         ColumnSettings(faces=tuple(stretched_faces(top, cell)), area=length * DIAMETER, length_x=length, smoothing=1.25 * DIAMETER, **settings), forcing
     )
@@ -266,3 +267,20 @@ def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum(
     assert samples.var() == pytest.approx(variance, rel=0.15)
     renewals = 3000 * dt * np.interp(0.03, z, shear) / 0.33 * 5  # independent draws over all grains
     assert abs(samples.mean() - np.interp(0.03, z, fluid.velocity())) < 3 * np.sqrt(variance / renewals)
+
+
+def test_the_column_serves_3d_grains_unchanged():
+    """The column reads only heights and velocities: grains moving in space (``motion =
+    "space"``) in a tunnel get the same forces, to the bit, as the same planar state in the plane
+    kernels, through a thousand steps of two-way coupling."""
+    results = []
+    for motion in ("plane", "space"):
+        particles, _ = hex_bed(10, 4, fixed=False)
+        particles.fixed[:10] = True
+        model = column_over(particles, 10 * DIAMETER, oscillation("tunnel", "sine", 2.0, 0.3), closure="mixing_length",
+                            gravity=G * (1 - RHO / RHO_S), motion=motion)
+        model.compute_forces(1e-5)
+        model.step(1e-5, 1000)
+        results.append((model.positions(), model.granular.drag_coefficient.numpy(), model.fluid.velocity()))
+    for plane, space in zip(*results):
+        assert np.array_equal(plane, space)
