@@ -110,3 +110,20 @@ def test_every_forcing_kind_builds(kind):
     assert forcing.free_stream.shape == forcing.acceleration.shape
     if kind == "current":
         assert forcing.steady_acceleration(9.81) == pytest.approx(9.81e-3) and not math.isfinite(forcing.period)
+
+
+def test_the_column_top_must_be_above_the_bed():
+    from wavebed.fluid.discretisations import column_forcing, column_top
+
+    case = case_from_dict({"coupling": {"fluid": "column"}, "forcing": {"kind": "tunnel"}, "column": {"top": "1 cm"}})
+    with pytest.raises(ValueError, match=r"column.top = 0.01 m is not above the bed"):
+        column_top(case, column_forcing(case), 0.012)
+    steady_case = case_from_dict({"coupling": {"fluid": "column"}, "forcing": {"kind": "current", "bed_slope": 1e-3}})
+    with pytest.raises(ValueError, match="a steady current needs the flow depth"):
+        column_top(steady_case, column_forcing(steady_case), 0.012)
+    default = case_from_dict({"coupling": {"fluid": "column"}, "forcing": {"kind": "tunnel"}})
+    # a turbulent wave boundary layer of 0.09 k_s (a/k_s)^0.82 (Fredsøe & Deigaard 1992), ten times over the bed
+    roughness = 2.5 * 2e-3
+    excursion = 1.0 / (2 * math.pi / 5.0)
+    expected = 0.012 + max(10 * 0.09 * roughness * (excursion / roughness) ** 0.82, 20 * 2e-3)
+    assert column_top(default, column_forcing(default), 0.012) == pytest.approx(expected)

@@ -53,6 +53,11 @@ def column_top(case, forcing, bed_surface: float) -> float:
     the water depth above the bed for waves."""
     c = case.column
     if c.top is not None:
+        if c.top <= bed_surface + case.grains.diameter:
+            raise ValueError(
+                f"column.top = {c.top:g} m is not above the bed: it must exceed the bed surface ({bed_surface:.4g} m) "
+                f"by more than a grain diameter"
+            )
         return c.top
     if not math.isfinite(forcing.period):
         raise ValueError("column.top: a steady current needs the flow depth; give column.top")
