@@ -157,9 +157,10 @@ class ColumnModel:
         table.pressure_acceleration = forcing.pressure_acceleration
         table.slope_acceleration = gravity * forcing.bed_slope
         self.table = table
-        self.solid = wp.zeros(n, dtype=wp.float64, device=d)
-        self.solid_momentum = wp.zeros(n, dtype=vec3, device=d)
-        self.grain_velocity = wp.zeros(n, dtype=vec3, device=d)
+        self.solid = wp.zeros(n, dtype=wp.float64, device=d)  # the mobile grains' volume per cell, being deposited
+        self.solid_rise = wp.zeros(n, dtype=wp.float64, device=d)  # and their volume × vertical velocity
+        self.fixed_solid = wp.zeros(n, dtype=wp.float64, device=d)  # the fixed grains' volume, deposited once
+        self.rise_velocity = wp.zeros(n, dtype=wp.float64, device=d)  # the solid's mean vertical velocity w̄_p
         self.source = wp.zeros(n, dtype=wp.float64, device=d)  # S_x of the implicit drag
         self.vertical_force_last = wp.zeros(n, dtype=wp.float64, device=d)  # f_z of the last exchange
         # the exchange's deposits on the nodes (cell centres): c, c u_p,x and the vertical drag
@@ -223,7 +224,7 @@ class ColumnModel:
     def _record(self, dt: float) -> None:
         self._launches["step"] = wp.launch(
             self._step, dim=1,
-            inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.grain_velocity],
+            inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.rise_velocity],
             outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p,
                      self.fluid_acceleration, self.exchange_count],
             device=self.device, record_cmd=True,
@@ -269,15 +270,23 @@ class ColumnModel:
         g, d = granular, self.device
         self._grains = g
         threads = -(-g.count // g.per_thread)
+        # the fixed grains never move: their volume is deposited once
+        self.fixed_solid.zero_()
+        wp.launch(
+            kernels.deposit_solid, dim=threads,
+            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.nz, kernels.DEPOSIT_FIXED, g.per_thread],
+            outputs=[self.fixed_solid, self.solid_rise], device=d,
+        )
+        self.solid_rise.zero_()
         self._launches["deposit"] = wp.launch(
             kernels.deposit_solid, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.column.z_face, self.nz, g.per_thread],
-            outputs=[self.solid, self.solid_momentum], device=d, record_cmd=True,
+            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.nz, kernels.DEPOSIT_MOBILE, g.per_thread],
+            outputs=[self.solid, self.solid_rise], device=d, record_cmd=True,
         )
         self._launches["finish"] = wp.launch(
             kernels.finish_porosity, dim=self.nz,
-            inputs=[self.solid, self.solid_momentum, self.column.z_face, self.constants],
-            outputs=[self.column.eps, self.grain_velocity], device=d, record_cmd=True,
+            inputs=[self.solid, self.solid_rise, self.fixed_solid, self.column.z_face, self.constants],
+            outputs=[self.column.eps, self.rise_velocity], device=d, record_cmd=True,
         )
         # each grain's velocity fluctuation and when it is renewed
         self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
@@ -290,7 +299,7 @@ class ColumnModel:
             self._recorded_dt = None  # the step's launches carry the constants: record them again
         self._launches["smooth"] = wp.launch(
             kernels.smooth_bed, dim=self.nz,
-            inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.grain_velocity,
+            inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.rise_velocity,
                     self.vertical_force_last, self.column.nu_t, self.constants],
             outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear], device=d, record_cmd=True,
         )
@@ -347,7 +356,7 @@ class ColumnModel:
         c = self.column
         return {
             "u": c.u, "eps": c.eps, "drag": c.drag, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
-            "grain_velocity": self.grain_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
+            "rise_velocity": self.rise_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
             "node_drag": self.node_drag, "node_source": self.node_source, "node_vertical": self.node_vertical,
             "seen_eps": self.seen_eps, "seen_flux": self.seen_flux, "seen_force": self.seen_force, "seen_u": self.seen_u,
             "w": self.w, "p": self.p, "fluid_acceleration": self.fluid_acceleration, "seen_shear": self.seen_shear,

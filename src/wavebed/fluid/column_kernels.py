@@ -110,20 +110,28 @@ def volume_below(h: f64, r: f64) -> f64:
     return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
 
 
+DEPOSIT_ALL, DEPOSIT_MOBILE, DEPOSIT_FIXED = 0, 1, 2
+
+
 @wp.kernel
 def deposit_solid(
     x: wp.array(dtype=vec3),
     v: wp.array(dtype=vec3),
     radius: wp.array(dtype=f64),
+    fixed: wp.array(dtype=wp.int32),
     z_face: wp.array(dtype=f64),
     nz: wp.int32,
+    which: wp.int32,
     per_thread: wp.int32,
     solid: wp.array(dtype=f64),
-    solid_momentum: wp.array(dtype=vec3),
+    solid_rise: wp.array(dtype=f64),
 ):
-    """Each grain's volume (and volume × velocity) in every slab it crosses."""
+    """Each grain's volume (and volume × vertical velocity) in every slab it crosses: all grains,
+    the mobile ones (every fluid step) or the fixed ones (once: they never move)."""
     first = wp.tid() * per_thread
     for g in range(first, wp.min(first + per_thread, x.shape[0])):
+        if (which == DEPOSIT_MOBILE and fixed[g] != 0) or (which == DEPOSIT_FIXED and fixed[g] == 0):
+            continue
         z = x[g][2]
         r = radius[g]
         k = locate(z_face, nz, z - r)
@@ -133,7 +141,7 @@ def deposit_solid(
             m = above - below
             if m > f64(0.0):
                 wp.atomic_add(solid, k, m)
-                wp.atomic_add(solid_momentum, k, m * v[g])
+                wp.atomic_add(solid_rise, k, m * v[g][2])
             below = above
             k += 1
 
@@ -141,22 +149,22 @@ def deposit_solid(
 @wp.kernel
 def finish_porosity(
     solid: wp.array(dtype=f64),
-    solid_momentum: wp.array(dtype=vec3),
+    solid_rise: wp.array(dtype=f64),
+    fixed_solid: wp.array(dtype=f64),
     z_face: wp.array(dtype=f64),
     constants: ColumnConstants,
     eps: wp.array(dtype=f64),
-    grain_velocity: wp.array(dtype=vec3),
+    rise_velocity: wp.array(dtype=f64),
 ):
-    """ε = 1 − Σ V / (A Δz) (not below min_porosity) and ū_p = Σ V u_p / Σ V; clears the sums."""
+    """ε = 1 − Σ V / (A Δz) (not below min_porosity), the fixed grains' volume included, and the
+    solid's mean vertical velocity w̄_p = Σ V w_p / Σ V; clears the sums."""
     k = wp.tid()
     volume = constants.area * (z_face[k + 1] - z_face[k])
-    eps[k] = wp.max(f64(1.0) - solid[k] / volume, constants.min_porosity)
-    if solid[k] > f64(0.0):
-        grain_velocity[k] = solid_momentum[k] / solid[k]
-    else:
-        grain_velocity[k] = vec3(f64(0.0))
+    total = solid[k] + fixed_solid[k]
+    eps[k] = wp.max(f64(1.0) - total / volume, constants.min_porosity)
+    rise_velocity[k] = wp.where(total > f64(0.0), solid_rise[k] / wp.max(total, f64(1.0e-300)), f64(0.0))
     solid[k] = f64(0.0)
-    solid_momentum[k] = vec3(f64(0.0))
+    solid_rise[k] = f64(0.0)
 
 
 @wp.func
@@ -232,7 +240,7 @@ def make_column_step(closure_update):
         forcing: ForcingTable,
         clock: wp.array(dtype=f64),
         dt: f64,
-        grain_velocity: wp.array(dtype=vec3),
+        rise_velocity: wp.array(dtype=f64),
         source: wp.array(dtype=f64),
         vertical_force_last: wp.array(dtype=f64),
         node_drag: wp.array(dtype=f64),
@@ -258,7 +266,7 @@ def make_column_step(closure_update):
         for c in range(n):
             fluid_acceleration[c] = (column.u[c] - fluid_acceleration[c]) / dt
             eps = column.eps[c]
-            w[c] = (constants.inflow - (f64(1.0) - eps) * grain_velocity[c][2]) / eps
+            w[c] = (constants.inflow - (f64(1.0) - eps) * rise_velocity[c]) / eps
         # p' from ε ∂p'/∂z = f_z, p' = 0 at the top
         pressure[n - 1] = -vertical_force_last[n - 1] / column.eps[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
         for j in range(n - 1):
@@ -295,7 +303,7 @@ def smooth_bed(
     z_centre: wp.array(dtype=f64),
     eps: wp.array(dtype=f64),
     u: wp.array(dtype=f64),
-    grain_velocity: wp.array(dtype=vec3),
+    rise_velocity: wp.array(dtype=f64),
     vertical_force_last: wp.array(dtype=f64),
     nu_t: wp.array(dtype=f64),
     constants: ColumnConstants,
@@ -332,7 +340,7 @@ def smooth_bed(
         weight = (above - below) * wp.min(phi / constants.bed_solid_fraction, f64(1.0))
         total += weight
         porosity += weight * eps[k]
-        flux += weight * phi * grain_velocity[k][2]
+        flux += weight * phi * rise_velocity[k]
         force += weight * vertical_force_last[k]
         below = above
         k += 1
