@@ -475,9 +475,11 @@ class CoupledModel:
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         self.granular.load_state_dict({k.removeprefix("grains/"): v for k, v in state.items() if k.startswith("grains/")})
-        self.fluid.load_state_dict({k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")})
-        self.iteration = int(state["coupling/iteration"])
-        self.dt = float(state["coupling/dt"])
+        # attach before loading the fluid: attaching makes the fluid's per-grain state (the
+        # column's velocity fluctuations), which the checkpoint then fills
         if not self._started:
             self._record()
         self._started = True
+        self.fluid.load_state_dict({k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")})
+        self.iteration = int(state["coupling/iteration"])
+        self.dt = float(state["coupling/dt"])
