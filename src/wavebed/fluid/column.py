@@ -24,6 +24,7 @@ import warp as wp
 from wavebed.dem.model import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import column_kernels as kernels
+from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import Forcing
@@ -81,8 +82,10 @@ class ColumnSettings:
     seed: int = 1  # of the fluctuations
 
 
-class ColumnModel:
+class ColumnModel(RecordedFluid):
     """State of the water column on one device and the step that advances it."""
+
+    STEP_LAUNCHES = ("spread", "step")
 
     DESCRIPTION = "water column: horizontal averages at the cell centres"
     FIELDS = {
@@ -177,12 +180,9 @@ class ColumnModel:
         self.fluid_acceleration = wp.zeros(n, dtype=wp.float64, device=d)  # ∂u/∂t of the last step
         self.seen_shear = wp.zeros(2 * n, dtype=wp.float64, device=d)  # |∂u/∂z| and ν_t |∂u/∂z| per centre
         self.exchange_count = wp.zeros(1, dtype=wp.int32, device=d)  # steps taken: the fluctuations' random stream
-        self.clock = wp.zeros(1, dtype=wp.float64, device=d)
-        self._clock_host = self.clock.numpy() if d.is_cpu else None
+        self._make_clock(d)
         self._step = step_kernel(settings.closure)
         self._exchange = exchange_kernel(settings.drag)
-        self._launches: dict[str, object] = {}
-        self._recorded_dt: float | None = None
         self._grains = None
 
     # --- the state the output and the tests read ------------------------------------------------
@@ -215,12 +215,6 @@ class ColumnModel:
 
     # --- stepping -------------------------------------------------------------------------------
 
-    def set_time(self, time: float) -> None:
-        if self._clock_host is not None:
-            self._clock_host[0] = time
-        else:
-            self.clock.assign(np.array([time]))
-
     def _record(self, dt: float) -> None:
         self._launches["step"] = wp.launch(
             self._step, dim=1,
@@ -234,23 +228,6 @@ class ColumnModel:
             inputs=[self.column.z_face, self.column.z_centre, self.constants, self.node_drag, self.node_source, self.node_vertical],
             outputs=[self.column.drag, self.source, self.vertical_force_last], device=self.device, record_cmd=True,
         )
-        self._recorded_dt = dt
-
-    def prepare(self, dt: float) -> None:
-        """Record the launches of a step of ``dt`` (once per dt; before a graph capture)."""
-        if self._recorded_dt != dt:
-            self._record(dt)
-
-    def advance(self, dt: float) -> None:
-        """A step to the time the clock holds (what a recorded graph replays)."""
-        self.prepare(dt)
-        self._launches["spread"].launch()
-        self._launches["step"].launch()
-
-    def step(self, dt: float, time: float) -> None:
-        """Advance the column to ``time`` over dt."""
-        self.set_time(time)
-        self.advance(dt)
 
     def run(self, dt: float, steps: int, start_time: float = 0.0, *, every: int = 0, callback=None) -> float:
         """``steps`` steps of dt from ``start_time`` (a column without grains); ``callback(time)``

@@ -22,6 +22,7 @@ import warp as wp
 from wavebed.dem.model import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import kernels
+from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import waves
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
@@ -82,8 +83,10 @@ class FluidSettings:
     cell_size_x: float | None = None
 
 
-class FluidModel:
+class FluidModel(RecordedFluid):
     """Fluid state on the staggered grid of the computed (in-bed) region, one device."""
+
+    STEP_LAUNCHES = ("predict", "pressure", "project")
 
     DESCRIPTION = "computed in-bed region, cell centres"
     FIELDS = {
@@ -150,20 +153,11 @@ class FluidModel:
         self.gradient_u = wp.zeros(u_faces, dtype=wp.float64, device=d)  # ∂p'/∂x on x-faces
         self.gradient_w = wp.zeros(w_faces, dtype=wp.float64, device=d)  # ∂p'/∂z on z-faces
         # the time the wave is at, read by every kernel so that recorded launches follow it
-        self.clock = wp.zeros(1, dtype=wp.float64, device=d)
-        self._clock_host = self.clock.numpy() if d.is_cpu else None
+        self._make_clock(d)
         # the wave's constants; its time comes from the clock
         self.wave_shape = wave.struct() if wave is not None else kernels.Wave()
         self._porosity_kernel = _porosity_kernel(settings.porosity)
-        self._launches: dict[str, object] = {}
-        self._recorded_dt: float | None = None
         self._grains = None
-
-    def set_time(self, time: float) -> None:
-        if self._clock_host is not None:
-            self._clock_host[0] = time
-        else:
-            self.clock.assign(np.array([time]))
 
     def attach(self, granular) -> None:
         """Record the porosity deposit and the exchange on a GranularModel's arrays."""
@@ -230,26 +224,6 @@ class FluidModel:
             outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w,
                      self.gradient_u, self.gradient_w], device=d, record_cmd=True,
         )
-        self._recorded_dt = dt
-
-    # --- stepping -------------------------------------------------------------------------------
-
-    def step(self, dt: float, time: float) -> None:
-        """Advance the fluid to ``time`` over dt (grains, ε and the drag coefficients at ``time``)."""
-        self.set_time(time)
-        self.advance(dt)
-
-    def prepare(self, dt: float) -> None:
-        """Record the launches of a step of ``dt`` (once per dt; before a graph capture)."""
-        if self._recorded_dt != dt:
-            self._record(dt)
-
-    def advance(self, dt: float) -> None:
-        """The launches of a step to the time the clock holds (what a recorded graph replays)."""
-        self.prepare(dt)
-        self._launches["predict"].launch()
-        self._launches["pressure"].launch()
-        self._launches["project"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:
         """Total drag force of the grains on the fluid [N]: Σ V_cell (S − K u) over the faces."""

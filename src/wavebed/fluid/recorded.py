@@ -1,0 +1,48 @@
+"""What every fluid discretisation shares: a device clock that recorded launches read, and a step
+made of recorded launches replayed in a fixed order."""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+
+class RecordedFluid:
+    """A fluid whose step is the launches named in ``STEP_LAUNCHES``, recorded by ``_record(dt)``
+    into ``self._launches``; the time the step advances to is read from ``self.clock`` on the
+    device, so a recorded graph follows it."""
+
+    STEP_LAUNCHES: tuple[str, ...] = ()
+
+    def _make_clock(self, device) -> None:
+        self.clock = wp.zeros(1, dtype=wp.float64, device=device)
+        # on the CPU the host writes the device's memory directly; a GPU gets a copy
+        self._clock_host = self.clock.numpy() if device.is_cpu else None
+        self._launches: dict[str, object] = {}
+        self._recorded_dt: float | None = None
+
+    def set_time(self, time: float) -> None:
+        if self._clock_host is not None:
+            self._clock_host[0] = time
+        else:
+            self.clock.assign(np.array([time]))
+
+    def _record(self, dt: float) -> None:
+        raise NotImplementedError
+
+    def prepare(self, dt: float) -> None:
+        """Record the launches of a step of ``dt`` (once per dt; before a graph capture)."""
+        if self._recorded_dt != dt:
+            self._record(dt)
+            self._recorded_dt = dt
+
+    def advance(self, dt: float) -> None:
+        """The launches of a step to the time the clock holds (what a recorded graph replays)."""
+        self.prepare(dt)
+        for name in self.STEP_LAUNCHES:
+            self._launches[name].launch()
+
+    def step(self, dt: float, time: float) -> None:
+        """Advance the fluid to ``time`` over dt."""
+        self.set_time(time)
+        self.advance(dt)
