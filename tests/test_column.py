@@ -49,7 +49,7 @@ def test_stokes_second_problem_amplitude_phase_and_wall_shear():
     omega = 2.0 * math.pi / period
     delta = math.sqrt(2.0 * NU / omega)
     faces = stretched_faces(15.0 * delta, delta / 30.0)
-    model = ColumnModel(ColumnSettings(faces=tuple(faces), area=1.0, closure="laminar"), oscillation("tunnel", "sine", period, velocity))
+    model = ColumnModel(ColumnSettings(faces=tuple(faces), area=1.0, closure="laminar"), oscillation("sine", period, velocity))
     times, profiles, stresses = run_periods(model, period, 2000, 4, every=10)
     z = model.centres
     exact = velocity * (np.sin(omega * times)[:, None] - np.exp(-z / delta) * np.sin(omega * times[:, None] - z / delta))
@@ -141,7 +141,7 @@ def test_rough_turbulent_oscillatory_boundary_layer_jensen_test_13():
     soulsby = 1.39 * (excursion / (ks / 30.0)) ** -0.52
     faces = stretched_faces(0.145, 0.01, first_cell=1.0e-5, stretching=1.08)
     model = ColumnModel(
-        ColumnSettings(faces=tuple(faces), area=1.0, closure="k_omega", floor_roughness=ks), oscillation("tunnel", "sine", period, velocity)
+        ColumnSettings(faces=tuple(faces), area=1.0, closure="k_omega", floor_roughness=ks), oscillation("sine", period, velocity)
     )
     times, _, stresses = run_periods(model, period, 3000, 5)
     friction_factor = 2.0 * stresses.max() / (RHO * velocity**2)
@@ -159,7 +159,7 @@ def test_depth_integrated_momentum_balance(closure):
     omega = 2.0 * math.pi / period
     faces = stretched_faces(0.1, 0.005, first_cell=2.0e-5, stretching=1.1)
     model = ColumnModel(
-        ColumnSettings(faces=tuple(faces), area=1.0, closure=closure, floor_roughness=ks), oscillation("tunnel", "sine", period, velocity)
+        ColumnSettings(faces=tuple(faces), area=1.0, closure=closure, floor_roughness=ks), oscillation("sine", period, velocity)
     )
     dt = period / 1000
     end = model.run(dt, 1500)

@@ -63,12 +63,14 @@ def test_drag_on_every_layer_of_a_fixed_bed_is_ergun(cell):
         assert force[row == r].mean() == pytest.approx(per_grain, rel=0.10), f"layer {r}"
 
 
-def test_grain_and_fluid_drag_cancel_in_a_tunnel():
-    """Mobile grains on a bed under an oscillating free stream: at each exchange the drag the
-    grains receive is what the fluid gives up (Newton's third law, to round-off)."""
+@pytest.mark.parametrize("lift", [0.0, 0.2])
+def test_grain_and_fluid_drag_cancel_in_a_tunnel(lift):
+    """Mobile grains on a bed under an oscillating free stream: at each exchange the drag (and
+    the lift) the grains receive is what the fluid gives up (Newton's third law, to round-off)."""
     particles, _ = hex_bed(10, 4, fixed=False)
     particles.fixed[:10] = True
-    model = column_over(particles, 10 * DIAMETER, oscillation("tunnel", "sine", 2.0, 0.3), closure="mixing_length", gravity=G * (1 - RHO / RHO_S))
+    model = column_over(particles, 10 * DIAMETER, oscillation("sine", 2.0, 0.3), closure="mixing_length", gravity=G * (1 - RHO / RHO_S),
+                        lift_coefficient=lift)
     dt = 1e-5
     model.compute_forces(dt)
     for _ in range(5):
@@ -277,7 +279,7 @@ def test_the_column_serves_3d_grains_unchanged():
     for motion in ("plane", "space"):
         particles, _ = hex_bed(10, 4, fixed=False)
         particles.fixed[:10] = True
-        model = column_over(particles, 10 * DIAMETER, oscillation("tunnel", "sine", 2.0, 0.3), closure="mixing_length",
+        model = column_over(particles, 10 * DIAMETER, oscillation("sine", 2.0, 0.3), closure="mixing_length",
                             gravity=G * (1 - RHO / RHO_S), motion=motion)
         model.compute_forces(1e-5)
         model.step(1e-5, 1000)

@@ -20,7 +20,7 @@ def test_tables_follow_their_law_and_its_derivative(law):
     period, amplitude = 3.0, 0.7
     omega = 2 * math.pi / period
     parameters = {"second_harmonic": 0.1, "skewness": 0.5, "skewness_phase": 0.0}
-    forcing = oscillation("tunnel", law, period, amplitude, **parameters)
+    forcing = oscillation(law, period, amplitude, **parameters)
     t = np.linspace(0.0, 2 * period, 997)
     exact = free_stream_laws[law](omega * t, amplitude, **parameters)
     step = 1e-6
@@ -38,6 +38,17 @@ def test_skewed_free_stream_is_a_sine_at_zero_skewness_and_acceleration_skewed_a
     assert u.max() == pytest.approx(1.0, abs=1e-3) and u.min() == pytest.approx(-1.0, abs=1e-3)
     acceleration = np.gradient(u, theta)
     assert acceleration.max() > 1.5 and acceleration.min() > -1.0
+
+
+def test_skewed_free_stream_is_abreus_formula():
+    """Abreu et al. (2010), eq. 7, written out here: u = U f [sin θ + r sin φ/(1 + f)]/(1 − r cos(θ + φ)),
+    f = √(1 − r²); at r = 0.5, φ = −π/2 (velocity-skewed) and φ = 0 (acceleration-skewed)."""
+    theta = np.linspace(0, 2 * math.pi, 101)
+    for phase in (-math.pi / 2, 0.0):
+        r = 0.5
+        f = math.sqrt(1 - r * r)
+        expected = 0.8 * f * (np.sin(theta) + r * math.sin(phase) / (1 + f)) / (1 - r * np.cos(theta + phase))
+        assert np.allclose(free_stream_laws["skewed"](theta, 0.8, skewness=r, skewness_phase=phase), expected, rtol=1e-14)
 
 
 def test_second_order_stokes_near_bed_velocity():

@@ -358,11 +358,15 @@ class Case(Section):
     def source(self, path: Path | None) -> None:
         self._source = path
 
-    def bed_path(self) -> Path:
-        path = Path(self.bed.file)
+    def resolve(self, file: str) -> Path:
+        """A file named in the case, relative to the case file when it is not absolute."""
+        path = Path(file)
         if not path.is_absolute() and self.source is not None:
             path = self.source.parent / path
         return path
+
+    def bed_path(self) -> Path:
+        return self.resolve(self.bed.file)
 
 
 def _allowed(model: type[BaseModel], loc: tuple) -> list[str]:

@@ -101,7 +101,7 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
 
 def run_row(preset: str, steepness: str, seed: int, case: Case, summary: dict) -> dict:
     w, g = case.waves, case.fluid
-    height = w.steepness * waves.wavelength(w.depth, w.period, g.gravity)
+    height = waves.wave_height(w.steepness, w.depth, w.period, g.gravity)
     u_b = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
     shields = thresholds.shields_number(u_b, w.period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity)
     return {

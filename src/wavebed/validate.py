@@ -192,7 +192,7 @@ def measure(kind: str, folder: Path, case: Case) -> dict:
         row["steepness"] = ""
     else:
         w = case.waves
-        height = w.steepness * waves.wavelength(w.depth, w.period, g.gravity)
+        height = waves.wave_height(w.steepness, w.depth, w.period, g.gravity)
         u1 = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
         row["steepness"] = _fraction(w.steepness)
     row["velocity_amplitude_m_s"] = u1

@@ -100,11 +100,8 @@ class ColumnModel(RecordedFluid):
         faces = np.asarray(settings.faces, dtype=np.float64)
         if faces.ndim != 1 or faces.size < 3 or faces[0] != 0.0 or not np.all(np.diff(faces) > 0):
             raise ValueError("column faces must start at 0 and rise strictly, with at least 2 cells")
-        self.closure = closure_laws.closures[settings.closure]
-        drag_laws[settings.drag]
         self.settings = settings
         self.forcing = forcing
-        self.gravity = gravity
         self.device = d = resolve_device(device)
         n = faces.size - 1
         self.nz = n
@@ -153,7 +150,6 @@ class ColumnModel(RecordedFluid):
         constants.seed = int(settings.seed)
         self.constants = constants
         table = kernels.ForcingTable()
-        table.free_stream = wp.array(forcing.free_stream, dtype=wp.float64, device=d)
         table.acceleration = wp.array(forcing.acceleration, dtype=wp.float64, device=d)
         table.step = forcing.table_step
         table.periodic = int(forcing.periodic)
@@ -170,15 +166,13 @@ class ColumnModel(RecordedFluid):
         self.node_drag = wp.zeros(n, dtype=wp.float64, device=d)
         self.node_source = wp.zeros(n, dtype=wp.float64, device=d)
         self.node_vertical = wp.zeros(n, dtype=wp.float64, device=d)
-        self.w = wp.zeros(n, dtype=wp.float64, device=d)
-        self.p = wp.zeros(n, dtype=wp.float64, device=d)
         # what a grain sees of the bed around each centre (kernels.smooth_bed)
         self.seen_eps = wp.ones(n, dtype=wp.float64, device=d)
         self.seen_flux = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_force = wp.zeros(n, dtype=wp.float64, device=d)
         self.seen_u = wp.zeros(n, dtype=wp.float64, device=d)
         self.fluid_acceleration = wp.zeros(n, dtype=wp.float64, device=d)  # ∂u/∂t of the last step
-        self.seen_shear = wp.zeros(2 * n, dtype=wp.float64, device=d)  # |∂u/∂z| and ν_t |∂u/∂z| per centre
+        self.seen_shear = wp.zeros(n, dtype=wp.vec2d, device=d)  # (|∂u/∂z|, ν_t |∂u/∂z|) per centre, for the fluctuations
         self.exchange_count = wp.zeros(1, dtype=wp.int32, device=d)  # steps taken: the fluctuations' random stream
         self._make_clock(d)
         self._step = step_kernel(settings.closure)
@@ -187,20 +181,9 @@ class ColumnModel(RecordedFluid):
 
     # --- the state the output and the tests read ------------------------------------------------
 
-    @property
-    def u(self):
-        return self.column.u
-
-    @property
-    def eps(self):
-        return self.column.eps
-
     def velocity(self) -> np.ndarray:
         """u at the cell centres [m/s]."""
         return self.column.u.numpy().copy()
-
-    def porosity(self) -> np.ndarray:
-        return self.column.eps.numpy().copy()
 
     def eddy_viscosity(self) -> np.ndarray:
         """ν_t on the faces [m²/s]."""
@@ -210,17 +193,13 @@ class ColumnModel(RecordedFluid):
         """τ_0 [Pa] of the last step: the fluid's stress on the floor along x."""
         return float(self.column.status.numpy()[0])
 
-    def free_stream(self, time: float) -> float:
-        return float(self.forcing.free_stream_at(time))
-
     # --- stepping -------------------------------------------------------------------------------
 
     def _record(self, dt: float) -> None:
         self._launches["step"] = wp.launch(
             self._step, dim=1,
-            inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.rise_velocity],
-            outputs=[self.source, self.vertical_force_last, self.node_drag, self.node_source, self.node_vertical, self.w, self.p,
-                     self.fluid_acceleration, self.exchange_count],
+            inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.source],
+            outputs=[self.node_drag, self.node_source, self.node_vertical, self.fluid_acceleration, self.exchange_count],
             device=self.device, record_cmd=True,
         )
         self._launches["spread"] = wp.launch(
@@ -265,15 +244,16 @@ class ColumnModel(RecordedFluid):
             inputs=[self.solid, self.solid_rise, self.fixed_solid, self.column.z_face, self.constants],
             outputs=[self.column.eps, self.rise_velocity], device=d, record_cmd=True,
         )
-        # each grain's velocity fluctuation and when it is renewed
+        # each grain's velocity fluctuation and when it is renewed; the lift on it
         self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
         self.renewal = wp.zeros(g.count, dtype=wp.float64, device=d)
+        self.lift = wp.zeros(g.count, dtype=wp.float64, device=d)
         if g.count and not self.settings.spread_radius:
             self.constants.spread_radius = float(np.mean(g.radius.numpy()))
+            self._recorded_dt = None  # launches carry a copy of the constants: record the step's again
         if self.settings.added_mass_coefficient > 0.0:
             volume = 4.0 / 3.0 * np.pi * g.radius.numpy() ** 3
             g.set_added_mass(self.settings.added_mass_coefficient * self.settings.density * volume)
-            self._recorded_dt = None  # the step's launches carry the constants: record them again
         self._launches["smooth"] = wp.launch(
             kernels.smooth_bed, dim=self.nz,
             inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.rise_velocity,
@@ -285,7 +265,8 @@ class ColumnModel(RecordedFluid):
             inputs=[g.x, g.v, g.radius, self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock,
                     self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear, self.column.u,
                     self.fluid_acceleration, self.exchange_count, self.fluctuation, self.renewal, g.per_thread],
-            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical],
+            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical,
+                     self.lift],
             device=d, record_cmd=True,
         )
 
@@ -300,24 +281,25 @@ class ColumnModel(RecordedFluid):
         self._launches["exchange"].launch()
 
     def drag_on_fluid(self) -> np.ndarray:
-        """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag on the fluid as the last exchange
-        left it on the nodes (before the next step spreads and clears it); with W the spreading,
-        Σ_k A Δz_k K_k u_k = Σ_c N_c ū_c."""
+        """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag (and lift) on the fluid as the last
+        exchange left it on the nodes (before the next step spreads and clears it); with W the
+        spreading, Σ_k A Δz_k K_k u_k = Σ_c N_c ū_c."""
         drag, source, u = self.node_drag.numpy(), self.node_source.numpy(), self.seen_u.numpy()
         return np.array([np.sum(source - drag * u), 0.0, np.sum(self.node_vertical.numpy())])
 
     def momentum_exchange(self, granular) -> tuple[np.ndarray, np.ndarray]:
-        """(drag of the fluid on all grains, drag of the grains on the fluid) [N] at the last
-        exchange; every grain is in the column, so they cancel to round-off."""
+        """(drag and lift of the fluid on all grains, the same of the grains on the fluid) [N] at the
+        last exchange; every grain is in the column, so they cancel to round-off."""
         g = granular
         drag = g.drag_coefficient.numpy()[:, None] * (g.fluid_velocity.numpy() - g.v.numpy())
-        return drag.sum(axis=0), self.drag_on_fluid()
+        on_grains = drag.sum(axis=0) + np.array([0.0, 0.0, self.lift.numpy().sum()])
+        return on_grains, self.drag_on_fluid()
 
     # --- checks ---------------------------------------------------------------------------------
 
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
         """Stop on a value that is not finite, naming the quantity and the cell."""
-        for name, values in (("u", self.column.u.numpy()), ("w", self.w.numpy()), ("eddy viscosity", self.column.nu_t.numpy()[:-1])):
+        for name, values in (("u", self.column.u.numpy()), ("w", self.vertical_velocity()), ("eddy viscosity", self.column.nu_t.numpy()[:-1])):
             bad = ~np.isfinite(values)
             if bad.any():
                 k = int(np.flatnonzero(bad)[0])
@@ -330,15 +312,18 @@ class ColumnModel(RecordedFluid):
     # --- state and output -----------------------------------------------------------------------
 
     def _state_arrays(self) -> dict[str, object]:
+        """What the next fluid step needs and cannot remake: K, S and what the grains see are made
+        again by the step and the exchange before they are read."""
         c = self.column
-        return {
-            "u": c.u, "eps": c.eps, "drag": c.drag, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
-            "rise_velocity": self.rise_velocity, "source": self.source, "vertical_force_last": self.vertical_force_last,
+        state = {
+            "u": c.u, "eps": c.eps, "nu_t": c.nu_t, "k": c.k, "omega": c.omega, "status": c.status,
+            "rise_velocity": self.rise_velocity, "vertical_force_last": self.vertical_force_last,
             "node_drag": self.node_drag, "node_source": self.node_source, "node_vertical": self.node_vertical,
-            "seen_eps": self.seen_eps, "seen_flux": self.seen_flux, "seen_force": self.seen_force, "seen_u": self.seen_u,
-            "w": self.w, "p": self.p, "fluid_acceleration": self.fluid_acceleration, "seen_shear": self.seen_shear,
-            "exchange_count": self.exchange_count, **({"fluctuation": self.fluctuation, "renewal": self.renewal} if self._grains is not None else {}),
+            "exchange_count": self.exchange_count,
         }
+        if self._grains is not None:
+            state.update(fluctuation=self.fluctuation, renewal=self.renewal)
+        return state
 
     def state_dict(self) -> dict[str, np.ndarray]:
         return {name: array.numpy().copy() for name, array in self._state_arrays().items()}
@@ -353,13 +338,27 @@ class ColumnModel(RecordedFluid):
     def cell_edges(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([0.0, self.settings.length_x]), self.faces.copy()
 
+    def vertical_velocity(self) -> np.ndarray:
+        """w [m/s] at the centres from the mixture's volume conservation, ε w + φ w̄_p = q."""
+        eps = self.column.eps.numpy()
+        return (self.settings.inflow_velocity - (1.0 - eps) * self.rise_velocity.numpy()) / eps
+
+    def dynamic_pressure(self) -> np.ndarray:
+        """p′ [Pa] at the centres from ε ∂p′/∂z = f_z (the grains' vertical drag), p′ = 0 at the top."""
+        gradient = self.vertical_force_last.numpy() / self.column.eps.numpy()
+        z = self.centres
+        p = np.empty_like(gradient)
+        p[-1] = -gradient[-1] * (self.faces[-1] - z[-1])
+        p[:-1] = p[-1] - np.cumsum((0.5 * (gradient[:-1] + gradient[1:]) * np.diff(z))[::-1])[::-1]
+        return p
+
     def fields(self) -> dict[str, np.ndarray]:
         """(nz, 1) fields at the centres, keyed as in FIELDS."""
         nu_t = self.column.nu_t.numpy()
         return {
             "u": self.column.u.numpy()[:, None].copy(),
-            "w": self.w.numpy()[:, None].copy(),
-            "p": self.p.numpy()[:, None].copy(),
+            "w": self.vertical_velocity()[:, None],
+            "p": self.dynamic_pressure()[:, None],
             "porosity": self.column.eps.numpy()[:, None].copy(),
             "eddy_viscosity": 0.5 * (nu_t[1:] + nu_t[:-1])[:, None],
         }

@@ -47,9 +47,9 @@ wp.set_module_options(MODULE_OPTIONS)
 
 @wp.struct
 class ForcingTable:
-    """U∞ and dU∞/dt tabulated at ``step`` from t = 0 (see :mod:`wavebed.physics.forcing`)."""
+    """dU∞/dt tabulated at ``step`` from t = 0 (see :mod:`wavebed.physics.forcing`): all the device
+    needs of the free stream."""
 
-    free_stream: wp.array(dtype=f64)
     acceleration: wp.array(dtype=f64)
     step: f64
     periodic: wp.int32
@@ -110,7 +110,7 @@ def volume_below(h: f64, r: f64) -> f64:
     return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
 
 
-DEPOSIT_ALL, DEPOSIT_MOBILE, DEPOSIT_FIXED = 0, 1, 2
+DEPOSIT_MOBILE, DEPOSIT_FIXED = 1, 2
 
 
 @wp.kernel
@@ -126,8 +126,8 @@ def deposit_solid(
     solid: wp.array(dtype=f64),
     solid_rise: wp.array(dtype=f64),
 ):
-    """Each grain's volume (and volume × vertical velocity) in every slab it crosses: all grains,
-    the mobile ones (every fluid step) or the fixed ones (once: they never move)."""
+    """Each grain's volume (and volume × vertical velocity) in every slab it crosses: the mobile
+    grains (every fluid step) or the fixed ones (once: they never move)."""
     first = wp.tid() * per_thread
     for g in range(first, wp.min(first + per_thread, x.shape[0])):
         if (which == DEPOSIT_MOBILE and fixed[g] != 0) or (which == DEPOSIT_FIXED and fixed[g] == 0):
@@ -240,39 +240,30 @@ def make_column_step(closure_update):
         forcing: ForcingTable,
         clock: wp.array(dtype=f64),
         dt: f64,
-        rise_velocity: wp.array(dtype=f64),
         source: wp.array(dtype=f64),
-        vertical_force_last: wp.array(dtype=f64),
         node_drag: wp.array(dtype=f64),
         node_source: wp.array(dtype=f64),
         node_vertical: wp.array(dtype=f64),
-        w: wp.array(dtype=f64),
-        pressure: wp.array(dtype=f64),
         fluid_acceleration: wp.array(dtype=f64),
         exchange_count: wp.array(dtype=wp.int32),
     ):
         """Advance the column from clock[0] − dt to clock[0] (one thread: a few hundred cells),
         with the drag K, S_x that spread_drag made of the last exchange; the nodes are cleared for
-        the next one, the vertical force kept for the grains' pressure gradient."""
+        the next one. The vertical flow w and p′ are for output only: ColumnModel.fields makes them."""
         # the driving pressure gradient where the θ-scheme weighs the step: its end for backward
         # Euler, its middle for Crank–Nicolson
         weighted = clock[0] - (f64(1.0) - constants.implicitness) * dt
         drive = table_value(forcing.acceleration, forcing, weighted) + forcing.pressure_acceleration + forcing.slope_acceleration
         wp.static(closure_update)(column, parameters, dt)
         n = column.nz
-        for c in range(n):
-            fluid_acceleration[c] = column.u[c]
+        added_mass = constants.added_mass_coefficient > f64(0.0)
+        if added_mass:
+            for c in range(n):
+                fluid_acceleration[c] = column.u[c]
         advance_velocity(column, constants, source, drive, dt)
-        for c in range(n):
-            fluid_acceleration[c] = (column.u[c] - fluid_acceleration[c]) / dt
-            eps = column.eps[c]
-            w[c] = (constants.inflow - (f64(1.0) - eps) * rise_velocity[c]) / eps
-        # p' from ε ∂p'/∂z = f_z, p' = 0 at the top
-        pressure[n - 1] = -vertical_force_last[n - 1] / column.eps[n - 1] * (column.z_face[n] - column.z_centre[n - 1])
-        for j in range(n - 1):
-            c = n - 2 - j
-            gradient = f64(0.5) * (vertical_force_last[c] / column.eps[c] + vertical_force_last[c + 1] / column.eps[c + 1])
-            pressure[c] = pressure[c + 1] - gradient * (column.z_centre[c + 1] - column.z_centre[c])
+        if added_mass:
+            for c in range(n):
+                fluid_acceleration[c] = (column.u[c] - fluid_acceleration[c]) / dt
         for c in range(n):
             node_drag[c] = f64(0.0)
             node_source[c] = f64(0.0)
@@ -311,19 +302,17 @@ def smooth_bed(
     seen_flux: wp.array(dtype=f64),
     seen_force: wp.array(dtype=f64),
     seen_u: wp.array(dtype=f64),
-    seen_shear: wp.array(dtype=f64),
+    seen_shear: wp.array(dtype=wp.vec2d),
 ):
     """What a grain centred at cell centre c sees of the water and the bed around it.
-
-    The shear |∂u/∂z| there too, and the Reynolds stress over ρ, ν_t |∂u/∂z|, as seen_shear
-    (2-vectors: shear, stress) for the velocity fluctuations.
 
     u: the average over a sphere of radius R̄ (the spreading operator W of the drag, transposed:
     ū_c = Σ_k W_ck u_k). ε, the solid flux φ w̄_p and the vertical force density f_z: averages over
     a biweight kernel of half-width H, each cell weighted also by min(φ_k/φ_c, 1). A packed bed's
     layers are thinner than H, so their porosity is averaged out (each layer, the top one
     included, then feels Ergun's drag), and the clear water over a bed, whose weight is zero, does
-    not dilute what its top grains see. Where no cell around holds grains, ε = 1."""
+    not dilute what its top grains see. Where no cell around holds grains, ε = 1. With the
+    velocity fluctuations on, also (|∂u/∂z|, ν_t |∂u/∂z|), the shear and the Reynolds stress over ρ."""
     c = wp.tid()
     nz = z_centre.shape[0]
     z = z_centre[c]
@@ -363,13 +352,11 @@ def smooth_bed(
         below = above
         k += 1
     seen_u[c] = average / inside
-    below_c = wp.max(c - 1, 0)
-    above_c = wp.min(c + 1, nz - 1)
-    shear = f64(0.0)
-    if above_c > below_c:
+    if constants.fluctuations != 0:
+        below_c = wp.max(c - 1, 0)
+        above_c = wp.min(c + 1, nz - 1)
         shear = wp.abs((u[above_c] - u[below_c]) / (z_centre[above_c] - z_centre[below_c]))
-    seen_shear[2 * c] = shear
-    seen_shear[2 * c + 1] = f64(0.5) * (nu_t[c] + nu_t[c + 1]) * shear
+        seen_shear[c] = wp.vec2d(shear, f64(0.5) * (nu_t[c] + nu_t[c + 1]) * shear)
 
 
 @wp.kernel
@@ -450,7 +437,7 @@ def make_column_exchange(drag_law):
         seen_flux: wp.array(dtype=f64),
         seen_force: wp.array(dtype=f64),
         seen_u: wp.array(dtype=f64),
-        seen_shear: wp.array(dtype=f64),
+        seen_shear: wp.array(dtype=wp.vec2d),
         u: wp.array(dtype=f64),
         fluid_acceleration: wp.array(dtype=f64),
         exchange_count: wp.array(dtype=wp.int32),
@@ -463,6 +450,7 @@ def make_column_exchange(drag_law):
         node_drag: wp.array(dtype=f64),
         node_source: wp.array(dtype=f64),
         node_vertical: wp.array(dtype=f64),
+        lift_force: wp.array(dtype=f64),
     ):
         """For every grain: what it sees (smooth_bed) at its height, linear between the two cell
         centres around it: u_f, ε, the solid flux and f_z; w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε;
@@ -493,8 +481,9 @@ def make_column_exchange(drag_law):
                 # renewed after the eddy time 0.33/|∂u/∂z| (0.33 κz/u* in the log layer), at most
                 # 1 s, so that a fluctuation drawn while the flow spins up does not outlast it
                 if clock[0] >= renewal[g]:
-                    shear = (f64(1.0) - t) * seen_shear[2 * lo] + t * seen_shear[2 * hi]
-                    scale = wp.sqrt(wp.max((f64(1.0) - t) * seen_shear[2 * lo + 1] + t * seen_shear[2 * hi + 1], f64(0.0)))
+                    seen = (f64(1.0) - t) * seen_shear[lo] + t * seen_shear[hi]
+                    shear = seen[0]
+                    scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
                     state = wp.rand_init(constants.seed + exchange_count[0], g)
                     fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
                     # without turbulence there is nothing to draw: look again at the next exchange
@@ -519,6 +508,7 @@ def make_column_exchange(drag_law):
                 local = (f64(1.0) - t) * fluid_acceleration[lo] + t * fluid_acceleration[hi]
                 along += constants.added_mass_coefficient * constants.density * volume * local
             pressure_force[g] = vec3(along, f64(0.0), lift - volume * force / eps)
+            lift_force[g] = lift
             vertical = -c * (fluid[2] - vg[2]) - lift
             wp.atomic_add(node_drag, lo, (f64(1.0) - t) * c)
             # the fluid gives up c (u_f + u' − u_p); c u_f is implicit in the column's step

@@ -40,11 +40,12 @@ def boundary_layer_thickness(case, forcing) -> float:
     steady current has no wave boundary layer (0)."""
     if not math.isfinite(forcing.period):
         return 0.0
-    omega = 2.0 * math.pi / forcing.period
+    from wavebed.physics.thresholds import orbital_amplitude
+
     if case.column.closure == "laminar":
-        return math.sqrt(2.0 * case.fluid.kinematic_viscosity / omega)
+        return math.sqrt(case.fluid.kinematic_viscosity * forcing.period / math.pi)
     roughness = 2.5 * case.grains.diameter
-    excursion = max(forcing.velocity_amplitude / omega, roughness)
+    excursion = max(orbital_amplitude(forcing.velocity_amplitude, forcing.period), roughness)
     return 0.09 * roughness * (excursion / roughness) ** 0.82
 
 
@@ -68,16 +69,11 @@ def column_top(case, forcing, bed_surface: float) -> float:
 
 
 def column_forcing(case):
-    from pathlib import Path
-
     from wavebed.physics.forcing import forcing_kinds
 
     section = case.forcing
     if section.file is not None:
-        path = Path(section.file)
-        if not path.is_absolute() and case.source is not None:
-            path = case.source.parent / path
-        section = section.model_copy(update={"file": str(path)})
+        section = section.model_copy(update={"file": str(case.resolve(section.file))})
     return forcing_kinds[section.kind].build(section, case.waves, case.fluid.gravity, case.fluid.density)
 
 

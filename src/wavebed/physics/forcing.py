@@ -8,7 +8,7 @@ dp_s/dx, or gravity along a sloping bed, G = g S. A grain feels the same pressur
 the force V_p ρ_f (dU∞/dt + G_p) along x (Maxey & Riley 1983; G_p the pressure-driven part of G);
 a slope acts on it through gravity instead.
 
-Free-stream laws are pure functions of the phase θ = ω t + φ, registered by name:
+Free-stream laws are pure functions of the phase θ = ω t, registered by name:
 
 * ``sine``: U∞ = U₁ sin θ;
 * ``stokes2``: U∞ = U₁ sin θ − U₂ cos 2θ, the near-bed velocity of second-order Stokes waves
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +74,6 @@ class Forcing:
     repeated with the table's length when ``periodic``; the steady acceleration G [m/s²] of a
     current, split into its pressure-driven part and the bed slope S (G = G_p + g S)."""
 
-    name: str
     period: float  # the oscillation's period (or the series' length) [s]; math.inf for a steady current
     free_stream: np.ndarray  # U∞ at t = k·table_step [m/s]
     acceleration: np.ndarray  # dU∞/dt at the same times [m/s²]
@@ -83,7 +82,7 @@ class Forcing:
     pressure_acceleration: float = 0.0  # G_p = −(1/ρ) dp_s/dx [m/s²]
     bed_slope: float = 0.0  # S = sin(bed angle); gravity along x is g S
     description: str = ""
-    velocity_amplitude: float = field(default=0.0)  # U₁, for the orbital excursion and Shields numbers
+    velocity_amplitude: float = 0.0  # U₁, for the orbital excursion and Shields numbers
 
     def steady_acceleration(self, gravity: float) -> float:
         """G = G_p + g S [m/s²]: the body acceleration of the fluid that drives the current."""
@@ -111,27 +110,27 @@ class Forcing:
 
 
 def oscillation(
-    name: str, law: str, period: float, amplitude: float, *, phase: float = 0.0, description: str = "", **parameters: float
+    law: str, period: float, amplitude: float, *, description: str = "", **parameters: float
 ) -> Forcing:
     """Tabulate a registered free-stream law over one period."""
     function = free_stream_laws[law]
     omega = 2.0 * math.pi / period
 
     def velocity(t):
-        return function(omega * t + phase, amplitude, **parameters)
+        return function(omega * t, amplitude, **parameters)
 
     n = TABLE_POINTS_PER_PERIOD
     step = period / n
     t = np.arange(n + 1) * step
     return Forcing(
-        name=name, period=period, free_stream=velocity(t), acceleration=_derivative(velocity, t, step * 1e-2),
+        period=period, free_stream=velocity(t), acceleration=_derivative(velocity, t, step * 1e-2),
         table_step=step, description=description, velocity_amplitude=amplitude,
     )
 
 
 def steady() -> Forcing:
     """No oscillation (a current alone)."""
-    return Forcing("current", math.inf, np.zeros(2), np.zeros(2), 1.0, description="steady current")
+    return Forcing(math.inf, np.zeros(2), np.zeros(2), 1.0, description="steady current")
 
 
 def with_current(forcing: Forcing, *, pressure_gradient: float = 0.0, bed_slope: float = 0.0, density: float = 1000.0) -> Forcing:
@@ -183,7 +182,7 @@ def series(path: str | Path, *, repeat: bool) -> Forcing:
         acceleration = np.gradient(u, step)
     amplitude = 0.5 * float(u.max() - u.min())
     return Forcing(
-        name="tunnel", period=float(time[-1]), free_stream=u, acceleration=acceleration, table_step=step,
+        period=float(time[-1]), free_stream=u, acceleration=acceleration, table_step=step,
         periodic=repeat, description=f"free stream from {Path(path).name}", velocity_amplitude=amplitude,
     )
 
@@ -198,7 +197,7 @@ def stokes_waves(height: float, period: float, depth: float, gravity: float, *, 
     u2 = 3.0 / 16.0 * height**2 * omega * k / math.sinh(k * depth) ** 4 if second_order else 0.0
     law = "stokes2" if second_order else "sine"
     return oscillation(
-        "waves", law, period, u1, second_harmonic=u2,
+        law, period, u1, second_harmonic=u2,
         description=f"{'second-order Stokes' if second_order else 'linear'} waves H = {height:g} m, T = {period:g} s, h = {depth:g} m",
     )
 
@@ -226,7 +225,7 @@ def _tunnel(section, waves_section, gravity: float, density: float) -> Forcing:
         forcing = series(section.file, repeat=section.repeat)
     else:
         forcing = oscillation(
-            "tunnel", section.free_stream, section.period, section.velocity_amplitude,
+            section.free_stream, section.period, section.velocity_amplitude,
             second_harmonic=section.second_harmonic, skewness=section.skewness, skewness_phase=section.skewness_phase,
             description=f"oscillating tunnel, {section.free_stream} free stream U1 = {section.velocity_amplitude:g} m/s, T = {section.period:g} s",
         )
