@@ -43,3 +43,24 @@ def two_grains(separation, velocity_a, velocity_b, *, law=PAPER_LAW, length=0.2,
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def cf_failures(path) -> list[str]:
+    """The high- and medium-priority failures of the IOOS compliance-checker's CF 1.10 suite on a
+    NetCDF file (the checker run as a user runs it, from its command line)."""
+    import json
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        report = f"{folder}/report.json"
+        subprocess.run(["compliance-checker", "--test", "cf:1.10", "--format", "json", "-o", report, str(path)],
+                       check=False, capture_output=True, text=True)
+        with open(report) as handle:
+            result = json.load(handle)["cf:1.10"]
+    return [
+        f"{priority}: {check['name']}: {'; '.join(check['msgs'])}"
+        for priority in ("high_priorities", "medium_priorities")
+        for check in result[priority]
+        if check["value"][0] < check["value"][1]
+    ]

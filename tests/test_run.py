@@ -41,10 +41,10 @@ def case(request, tmp_path_factory):
 def test_output_is_cf_netcdf_readable_with_xarray(case, tmp_path):
     run_case(case, tmp_path)
     ds = open_particles(tmp_path)
-    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert ds.attrs["Conventions"].startswith("CF-1.10")
     assert ds.sizes["particle"] == 80
     assert np.allclose(ds.time.values, np.arange(0.0, 0.0301, 0.005))
-    assert ds.time.attrs["units"] == "s" and ds.time.attrs["standard_name"] == "time"
+    assert ds.time.attrs["units"].startswith("seconds since") and ds.time.attrs["standard_name"] == "time"
     for name, unit in [("x", "m"), ("z", "m"), ("u", "m s-1"), ("w", "m s-1"), ("omega_y", "rad s-1"), ("diameter", "m")]:
         assert ds[name].attrs["units"] == unit and ds[name].attrs["long_name"]
     assert "[grains]" in ds.attrs["case"]
@@ -55,7 +55,7 @@ def test_output_is_cf_netcdf_readable_with_xarray(case, tmp_path):
 def test_fluid_output_is_cf_netcdf_on_cell_centres(case, tmp_path):
     run_case(case, tmp_path)
     ds = open_fluid(tmp_path)
-    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert ds.attrs["Conventions"].startswith("CF-1.10")
     assert ds.p.dims == ("time", "z", "x") and ds.sizes["time"] == 7
     for name, unit in [("u", "m s-1"), ("w", "m s-1"), ("p", "Pa"), ("porosity", "1"), ("x", "m"), ("z", "m")]:
         assert ds[name].attrs["units"] == unit and ds[name].attrs["long_name"]

@@ -3,7 +3,7 @@
 import pytest
 import xarray as xr
 
-from conftest import small_case
+from conftest import cf_failures, small_case
 from wavebed.errors import CaseFileError
 from wavebed.sweep import parse_sets, run_sweep, variants
 
@@ -29,5 +29,8 @@ def test_a_sweep_runs_on_a_local_dask_cluster_and_writes_its_table(tmp_path):
     assert [r["run"] for r in rows] == ["steepness=1-100", "steepness=1-20"]
     assert (tmp_path / "sweep" / "steepness=1-20" / "particles.nc").exists()
     table = xr.open_dataset(tmp_path / "sweep" / "summary.nc")
-    assert list(table.run.values) == ["steepness=1-100", "steepness=1-20"] and "regime" in table
+    assert list(table.run_name.values) == ["steepness=1-100", "steepness=1-20"] and "regime" in table
+    assert table.waves_steepness.attrs["column"] == "waves.steepness" and list(table.waves_steepness.values) == [0.01, 0.05]
+    assert all("units" in table[name].attrs for name in table.data_vars if table[name].dtype.kind not in "OUS")
+    assert cf_failures(tmp_path / "sweep" / "summary.nc") == []
     assert (tmp_path / "sweep" / "summary.csv").read_text().startswith("run,waves.steepness,")

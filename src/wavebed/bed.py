@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-import wavebed
 from wavebed.build import buoyant_gravity, granular_model
 from wavebed.config import Case
 from wavebed.dem.model import GranularModel, ParticleSet
 from wavebed.errors import InitialStateError, WavebedError
+from wavebed.output import cf
 
 BED_SECTIONS = ("domain", "grains", "bed", "contact", "fluid")
 
@@ -157,6 +157,7 @@ def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
     mobile = model.mobile
     walls = len(model.box.walls)
     surface = bed_surface_height(position, model.diameter, mobile, model.box.length_x)
+    # the dimension "spatial" holds the components x, y, z in that order (CF wants no string coordinate)
     ds = xr.Dataset(
         {
             "position": (("particle", "spatial"), position, {"units": "m", "long_name": "grain centre"}),
@@ -170,11 +171,8 @@ def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
             "contact_spring": (("contact", "spatial"), history, {"units": "m", "long_name": "tangential spring of a contact"}),
             "wall_spring": (("particle", "wall", "spatial"), model.wall_history.numpy().reshape(model.count, walls, 3), {"units": "m", "long_name": "tangential spring of a grain-wall contact"}),
         },
-        coords={"spatial": ["x", "y", "z"]},
         attrs={
-            "Conventions": "CF-1.10",
-            "title": "wavebed settled bed",
-            "source": f"wavebed {wavebed.__version__}",
+            **cf.global_attributes("wavebed settled bed", "Grains settled to static equilibrium, with their contact springs: the initial state of wavebed runs."),
             "fingerprint": bed_fingerprint(case),
             "domain_length": model.box.length_x,
             "settling_time": result.time,
@@ -205,7 +203,7 @@ def load_bed(path: Path, case: Case | None = None) -> Bed:
     path = Path(path)
     if not path.exists():
         raise WavebedError(f"bed file {path} does not exist: make it with `wavebed bed CASE.toml`")
-    with xr.open_dataset(path) as ds:
+    with xr.open_dataset(path, decode_times=False) as ds:
         ds = ds.load()
     if case is not None and ds.attrs.get("fingerprint") != bed_fingerprint(case):
         made_for = json.loads(ds.attrs.get("case", "{}"))

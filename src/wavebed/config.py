@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -429,6 +430,42 @@ def load_case(path: str | Path) -> Case:
     case = case_from_dict(data, str(path))
     case.source = path.resolve()
     return case
+
+
+def annotation_markers(annotation, kind: type) -> list:
+    """Metadata objects of type ``kind`` anywhere inside an annotation (unions, lists)."""
+    found = [m for m in getattr(annotation, "__metadata__", ()) if isinstance(m, kind)]
+    for arg in typing.get_args(annotation) or ():
+        found += annotation_markers(arg, kind)
+    return found
+
+
+def field_units(field) -> str | None:
+    """The SI unit of a case key's field ("1" for pure numbers), None where it is not a quantity."""
+    units = [m for m in field.metadata if isinstance(m, SIUnit)] + annotation_markers(field.annotation, SIUnit)
+    return str(units[0]) if units else None
+
+
+def key_field(dotted_key: str):
+    """The pydantic field of a dotted case key (``waves.steepness``)."""
+    model: type[BaseModel] = Case
+    *sections, last = dotted_key.split(".")
+    for section in sections:
+        field = model.model_fields.get(section)
+        if field is None or not (isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel)):
+            raise CaseFileError(f"unknown section '{section}' in key '{dotted_key}'")
+        model = field.annotation
+    if last not in model.model_fields:
+        raise CaseFileError(f"unknown key '{dotted_key}'; allowed in [{'.'.join(sections) or 'top level'}]: {', '.join(sorted(model.model_fields))}")
+    return model.model_fields[last]
+
+
+def key_value(case: Case, dotted_key: str) -> Any:
+    """The validated (SI) value of a dotted case key."""
+    value: Any = case
+    for part in dotted_key.split("."):
+        value = getattr(value, part)
+    return value
 
 
 def set_value(case: Case, dotted_key: str, value: Any) -> Case:

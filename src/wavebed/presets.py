@@ -9,7 +9,7 @@ from fractions import Fraction
 import tomli_w
 from pydantic import BaseModel
 
-from wavebed.config import Case, SIUnit, case_from_dict
+from wavebed.config import Case, annotation_markers, case_from_dict, field_units
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
@@ -106,23 +106,15 @@ def _allowed_values(annotation) -> str | None:
 
 def _field_notes(field) -> str:
     notes = []
-    units = [m for m in field.metadata if isinstance(m, SIUnit)] + _markers(field.annotation, SIUnit)
-    if units and units[0] != "1":
-        notes.append(f"[{units[0]}]")
+    units = field_units(field)
+    if units and units != "1":
+        notes.append(f"[{units}]")
     allowed = _allowed_values(field.annotation)
     if allowed:
         notes.append(f"one of {allowed}")
-    for registry in _markers(field.annotation, Registry) + [m for m in field.metadata if isinstance(m, Registry)]:
+    for registry in annotation_markers(field.annotation, Registry) + [m for m in field.metadata if isinstance(m, Registry)]:
         notes.append(f"one of {', '.join(repr(n) for n in registry.names())}")
     return " ".join(notes)
-
-
-def _markers(annotation, kind: type) -> list:
-    """Metadata objects of type ``kind`` anywhere inside an annotation (unions, lists)."""
-    found = [m for m in getattr(annotation, "__metadata__", ()) if isinstance(m, kind)]
-    for arg in typing.get_args(annotation) or ():
-        found += _markers(arg, kind)
-    return found
 
 
 def _render_section(model: BaseModel, name: str, lines: list[str]) -> None:

@@ -26,7 +26,9 @@ from wavebed.bed import make_bed
 from wavebed.config import Case, set_value
 from wavebed.physics import thresholds, waves
 from wavebed.presets import preset_case
-from wavebed.sweep import run_jobs, write_table
+from wavebed.analysis.runs import RUN_COLUMNS
+from wavebed.output.table import Column, write_table
+from wavebed.sweep import run_jobs
 
 STEEPNESS = {"oda1995-a": ["1/100", "1/60", "1/40", "1/20", "3/50"], "oda1995-b": ["1/100", "2/100", "5/100"]}
 """The paper's runs: the figures and findings are made from these."""
@@ -95,8 +97,21 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
     summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
     rows = [run_row(preset, steepness, seed, case, summary) for (preset, steepness, seed, case), summary in zip(labels, summaries)]
     report = write_report(output, rows, settings)
-    write_table(output, rows)
+    write_table(output, rows, ROW_COLUMNS, title="wavebed reproduction of Oda, Shigematsu & Wada",
+                summary="One row per run of the source paper's study: the case, its wave, and what the run measured.")
     return report
+
+
+ROW_COLUMNS = {
+    "case": Column(None, "preset of the run"),
+    "bed_seed": Column("1", "seed of the bed realisation"),
+    "steepness": Column(None, "wave steepness H/L as written"),
+    "steepness_value": Column("1", "wave steepness H/L"),
+    "height_m": Column("m", "wave height H"),
+    "near_bed_velocity_m_s": Column("m s-1", "near-bed orbital velocity amplitude of linear theory"),
+    "shields_laminar": Column("1", "Shields number with the laminar wave friction factor"),
+    **RUN_COLUMNS,
+}
 
 
 def run_row(preset: str, steepness: str, seed: int, case: Case, summary: dict) -> dict:

@@ -16,11 +16,11 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from wavebed.bed import BED_SECTIONS, make_bed
-from wavebed.config import Case, set_value
+from wavebed.analysis.runs import RUN_COLUMNS
+from wavebed.config import Case, field_units, key_field, key_value, set_value
 from wavebed.errors import CaseFileError
+from wavebed.output.table import Column, write_table
 
 
 @dataclass(frozen=True)
@@ -99,9 +99,18 @@ def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler
     summaries = run_jobs([(v.case, bed_path, output / v.name) for v in runs], scheduler=scheduler, workers=workers)
     rows = []
     for variant, summary in zip(runs, summaries):
-        rows.append({"run": variant.name, **variant.values, **summary})
-    write_table(output, rows)
+        rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values}, **summary})
+    columns = {**RUN_COLUMNS, **{key: Column(_units(key), f"case key {key}") for key in sets}}
+    write_table(output, rows, columns, title="wavebed sweep summary", summary=f"One row per run of a sweep of {', '.join(sets) or 'one case'}: the case keys swept and what each run measured.")
     return rows
+
+
+def _units(key: str) -> str | None:
+    field = key_field(key)
+    units = field_units(field)
+    if units is None and field.annotation in (int, float, bool):
+        return "1"
+    return units
 
 
 def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None) -> list[dict]:
@@ -130,19 +139,3 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
             cluster.close()
 
 
-def write_table(output: Path, rows: list[dict]) -> None:
-    """The combined table, as CSV and as NetCDF (dimension ``run``)."""
-    import csv
-
-    import xarray as xr
-
-    columns = list(rows[0]) if rows else []
-    with open(output / "summary.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    data = {}
-    for column in columns[1:]:
-        values = [row[column] for row in rows]
-        data[column] = ("run", np.array(values, dtype=float if all(isinstance(v, (int, float)) for v in values) else str))
-    xr.Dataset(data, coords={"run": [row["run"] for row in rows]}, attrs={"title": "wavebed sweep summary"}).to_netcdf(output / "summary.nc")

@@ -35,7 +35,8 @@ from wavebed.bed import make_bed
 from wavebed.config import Case, set_value
 from wavebed.physics import thresholds, waves
 from wavebed.presets import preset_case
-from wavebed.sweep import run_jobs, write_table
+from wavebed.output.table import Column, write_table
+from wavebed.sweep import run_jobs
 
 ONSET_SHARE = 0.05
 """A run moves when at least this share of its surface grains leave their pockets in a period."""
@@ -166,11 +167,27 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     jobs.insert(0, (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers)
     rows = [measure(kind, output / name, case) for kind, name, case in labels]
-    write_table(output, rows)
+    write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
+                summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")
     measured = measure_flume(output / "flume_frey2014_exp6", flume)
     scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
     (output / "flume.json").write_text(json.dumps(scalars, indent=2))
     return write_report(output, rows, measured)
+
+
+ROW_COLUMNS = {
+    "kind": Column(None, "validation case: tunnel or case_a"),
+    "fluid": Column(None, "fluid discretisation (coupling.fluid)"),
+    "surface_share": Column("1", "share of the surface grains that left their pockets after the first period"),
+    "surface_share_first_period": Column("1", "share of the surface grains that left their pockets in the first period"),
+    "surface_grains": Column("1", "number of surface grains"),
+    "moves": Column("1", "flag: the surface share reaches the onset share"),
+    "period_s": Column("s", "period of the forcing"),
+    "steepness": Column(None, "wave steepness H/L (empty for the tunnel)"),
+    "velocity_amplitude_m_s": Column("m s-1", "free-stream velocity amplitude"),
+    "shields_swart": Column("1", "Shields number with Swart's friction factor"),
+    "shields_simulated": Column("1", "largest bed Shields number of the column over the last period"),
+}
 
 
 def measure(kind: str, folder: Path, case: Case) -> dict:

@@ -13,6 +13,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import xarray as xr
 
+from wavebed.output.table import Column
+
 MOVING_SPEED = 0.01
 """A grain moves when its speed exceeds this [m/s] (1 cm/s, about 5 d per second)."""
 
@@ -191,6 +193,18 @@ def summarize(ds: xr.Dataset) -> RunSummary:
         net_transport=transport(ds)[2],
         regime=regime,
     )
+
+
+RUN_COLUMNS = {
+    "moved_fraction": Column("1", "fraction of mobile grains that moved more than 0.5 d from where they started"),
+    "surface_moved_fraction": Column("1", "fraction of the top-layer grains that moved more than 0.5 d"),
+    "moving_layer_d": Column("1", "largest moving-layer thickness over the run, in grain diameters"),
+    "highest_jump_d": Column("1", "highest rise of a grain above the initial bed surface, in grain diameters"),
+    "net_transport": Column("m2", "net grain volume per unit width through mid-domain over the run"),
+    "regime": Column(None, "regime label (criteria: wavebed.analysis.runs.summarize)"),
+    "wall_time_s": Column("s", "wall-clock time of the run"),
+}
+"""The table columns of :class:`RunSummary` (and the run's wall time), for summary.nc."""
 
 
 def summary_dict(ds: xr.Dataset) -> dict:

@@ -1,5 +1,6 @@
-"""Particle output as NetCDF (CF-1.10 style): dims time × particle, read back with xarray; and,
-for a coupled run, the fluid fields (time × z × x, cell centres) in fluid.nc.
+"""Particle output as NetCDF (CF-1.10 and ACDD-1.3, see :mod:`wavebed.output.cf`): dims time ×
+particle, read back with xarray; and, for a coupled run, the fluid fields (time × z × x, cell
+centres) in fluid.nc.
 
 Snapshots are appended to an unlimited time dimension and synced to disk after each one, so
 everything written survives a crash or Ctrl-C.
@@ -13,8 +14,7 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
-import wavebed
-from wavebed.output import output_writers
+from wavebed.output import cf, output_writers
 from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
 
 
@@ -33,21 +33,21 @@ class NetCDFParticleWriter:
         self._dataset: netCDF4.Dataset | None = None
         self._fluid_dataset: netCDF4.Dataset | None = None
 
-    def _new_file(self, path: Path, title: str) -> netCDF4.Dataset:
+    def _new_file(self, path: Path, title: str, summary: str) -> netCDF4.Dataset:
         """A CF file with the run's attributes and an unlimited time axis."""
         ds = netCDF4.Dataset(path, "w", format="NETCDF4")
-        ds.Conventions = "CF-1.10"
-        ds.title = title
-        ds.source = f"wavebed {wavebed.__version__}"
-        for key, value in self.attributes.items():
-            ds.setncattr(key, value)
+        ds.setncatts({**cf.global_attributes(title, summary), **self.attributes})
         ds.createDimension("time", None)
         time = ds.createVariable("time", "f8", ("time",))
-        time.units, time.standard_name, time.long_name, time.axis = "s", "time", "simulated time", "T"
+        time.setncatts(cf.TIME_ATTRIBUTES)
         return ds
 
     def _create(self, model) -> None:
-        ds = self._new_file(self.path, "wavebed particle output")
+        ds = self._new_file(
+            self.path,
+            "wavebed particle output",
+            "Position, velocity and angular velocity of every grain of a wavebed run at each snapshot.",
+        )
         ds.createDimension("particle", model.count)
         particle = ds.createVariable("particle", "i4", ("particle",))
         particle.long_name = "particle index"
@@ -62,28 +62,37 @@ class NetCDFParticleWriter:
         fixed.flag_meanings = "mobile fixed"
         fixed[:] = (~model.mobile).astype("i1")
         image = ds.createVariable("image", "i4", ("time", "particle"), zlib=True, complevel=1, chunksizes=(1, model.count))
-        image.long_name = "periodic image: crossings of x = L minus crossings of x = 0 (unwrapped x = x + image L)"
+        image.setncatts({"units": "1", "coverage_content_type": "modelResult",
+                         "long_name": "periodic image: crossings of x = L minus crossings of x = 0 (unwrapped x = x + image L)"})
         for field in PARTICLE_FIELDS:
             for axis, name in zip("xyz", field.components):
                 var = ds.createVariable(name, "f8", ("time", "particle"), zlib=True, complevel=1, chunksizes=(1, model.count))
-                var.units = field.units
-                var.long_name = f"{field.long_name}, {axis} component"
+                var.setncatts({"units": field.units, "long_name": f"{field.long_name}, {axis} component", "coverage_content_type": "modelResult"})
+                if name == "z":
+                    var.positive = "up"
         ds.sync()
         self._dataset = ds
 
     def _create_fluid(self, model) -> None:
         fluid = model.fluid
-        ds = self._new_file(self.fluid_path, f"wavebed fluid output ({fluid.DESCRIPTION})")
+        ds = self._new_file(
+            self.fluid_path,
+            f"wavebed fluid output ({fluid.DESCRIPTION})",
+            "Volume-averaged fluid velocity, pressure and porosity on the cell centres of a wavebed run at each snapshot.",
+        )
         x, z = fluid.cell_centres()
         ds.createDimension("z", len(z))
         ds.createDimension("x", len(x))
-        for name, values, long_name, axis in (("x", x, "cell centre, along the wave", "X"), ("z", z, "cell centre, height above the bottom", "Z")):
+        for name, values, attributes in (
+            ("x", x, {"units": "m", "long_name": "cell centre, along the wave", "axis": "X", "standard_name": "projection_x_coordinate"}),
+            ("z", z, cf.vertical_attributes("cell centre, height above the bottom")),
+        ):
             var = ds.createVariable(name, "f8", (name,))
-            var.units, var.long_name, var.axis = "m", long_name, axis
+            var.setncatts(attributes)
             var[:] = values
         for name, (units, long_name) in fluid.FIELDS.items():
             var = ds.createVariable(name, "f8", ("time", "z", "x"), zlib=True, complevel=1)
-            var.units, var.long_name = units, long_name
+            var.setncatts({"units": units, "long_name": long_name, "coverage_content_type": "modelResult"})
         ds.sync()
         self._fluid_dataset = ds
 
@@ -134,7 +143,7 @@ def _records_until(path: Path, restart_time: float | None):
     """The records of an existing output file up to ``restart_time`` (None for a fresh run)."""
     if restart_time is None or not path.exists():
         return None
-    with xr.open_dataset(path) as old:
+    with xr.open_dataset(path, decode_times=False) as old:
         return old.isel(time=np.flatnonzero(old.time.values <= restart_time + 1e-12)).load()
 
 
@@ -143,7 +152,7 @@ def open_particles(path: str | Path) -> xr.Dataset:
     path = Path(path)
     if path.is_dir():
         path = path / NetCDFParticleWriter.filename
-    return xr.open_dataset(path)
+    return xr.open_dataset(path, decode_times=False)
 
 
 def open_fluid(path: str | Path) -> xr.Dataset:
@@ -151,4 +160,4 @@ def open_fluid(path: str | Path) -> xr.Dataset:
     path = Path(path)
     if path.is_dir():
         path = path / NetCDFParticleWriter.fluid_filename
-    return xr.open_dataset(path)
+    return xr.open_dataset(path, decode_times=False)
