@@ -59,7 +59,8 @@ def test_invalid_case_file_is_an_error_naming_the_key(tmp_path, capsys):
 def test_unresolved_contact_time_is_an_error(tmp_path, capsys):
     case = write_small_case(tmp_path, dt="1e-4 s")
     assert main(["bed", str(case)]) == EXIT_INPUT
-    assert "at least 20 are needed" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "time.dt = 0.0001 s resolves the shortest contact" in err and "steps_per_contact = 20 are needed" in err
 
 
 def test_threshold_prints_equation_1_and_the_shields_numbers(tmp_path, capsys):

@@ -6,6 +6,7 @@ import math
 import warnings
 
 from wavebed.config import Case
+from wavebed.errors import WavebedError
 from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
 from wavebed.physics import waves
 
@@ -43,11 +44,25 @@ def buoyant_gravity(case: Case) -> float:
     return case.fluid.gravity * (1.0 - case.fluid.density / case.grains.density)
 
 
+def check_device(device: str) -> None:
+    """Refuse, in one line, a device this machine does not have."""
+    import warp as wp
+
+    if device == "cpu":
+        return
+    if not wp.is_cuda_available():
+        raise WavebedError(f"device = {device!r}: no CUDA device here (Warp finds no NVIDIA driver); use device = 'cpu'")
+    names = [str(d) for d in wp.get_cuda_devices()]
+    if device != "cuda" and device not in names:
+        raise WavebedError(f"device = {device!r}: not on this machine; allowed: 'cpu', 'cuda', {', '.join(repr(n) for n in names)}")
+
+
 def granular_model(
     case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, settled: bool = False
 ) -> GranularModel:
     """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
     ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
+    check_device(case.device)
     extra = {"initial_overlap_tolerance": case.time.max_overlap} if settled else {}
     model = GranularModel(
         particles,

@@ -5,14 +5,28 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import signal
 import sys
+import traceback
 import warnings
 from pathlib import Path
 
 from wavebed import units
-from wavebed.errors import CaseFileError, InstabilityError, WavebedError
+from wavebed.errors import CaseFileError, InstabilityError, RunInterrupted, WavebedError
 
-EXIT_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 2, 3, 130
+EXIT_INTERNAL, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
+EXIT_SIGNAL_BASE = 128
+"""A run stopped by signal N exits 128 + N, as a shell reports it: 130 for Ctrl-C, 143 for SIGTERM."""
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
 
 
 def _steepness(text: str) -> float:
@@ -23,11 +37,11 @@ def _steepness(text: str) -> float:
 
 
 def _load(args):
-    from wavebed.config import load_case
+    from wavebed.config import load_case, set_value
 
     case = load_case(args.case)
     if getattr(args, "device", None):
-        case.device = args.device
+        case = set_value(case, "device", args.device, origin="--device")
     return case
 
 
@@ -89,23 +103,22 @@ def cmd_bed(args) -> int:
 
 def cmd_run(args) -> int:
     from wavebed.bed import make_bed
-    from wavebed.run import run_case
+    from wavebed.run import prepare_output, run_case
+
+    from wavebed.config import set_value
 
     case = _load(args)
     if args.end_time is not None:
-        case.time.end_time = units.to_si(args.end_time, units.TIME)
+        case = set_value(case, "time.end_time", args.end_time, origin="--end-time")
     output = Path(args.output)
     restart = None
     if args.restart is not None:
         restart = Path(args.restart) if args.restart != "latest" else output
+    prepare_output(output, restart=restart is not None, overwrite=args.overwrite)  # before minutes of settling
     if restart is None and not case.bed_path().exists():
         print(f"no bed file {case.bed_path()}: making it first (wavebed bed)", file=sys.stderr)
         make_bed(case, progress=not args.quiet)
-    try:
-        simulation = run_case(case, output, restart=restart, progress=not args.quiet)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted; checkpoint written in {output / 'checkpoints'}; continue with --restart", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    simulation = run_case(case, output, restart=restart, progress=not args.quiet)
     print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s; output in {output}")
     return 0
 
@@ -123,13 +136,21 @@ def cmd_threshold(args) -> int:
         diameter, relative_density = case.grains.diameter, case.grains.density / case.fluid.density
         viscosity, gravity = case.fluid.kinematic_viscosity, case.fluid.gravity
     else:
+        from wavebed.config import case_from_options
+
         if args.depth is None or args.period is None:
             print("error: give a case file, or --depth and --period", file=sys.stderr)
             return EXIT_INPUT
-        depth, period = units.to_si(args.depth, units.LENGTH), units.to_si(args.period, units.TIME)
-        steepness = units.to_si(args.steepness, units.DIMENSIONLESS) if args.steepness else None
-        diameter = units.to_si(args.diameter, units.LENGTH)
-        relative_density, viscosity, gravity = args.relative_density, 1.0e-6, 9.81
+        if not 1.0 < args.relative_density <= 25.0:
+            raise CaseFileError(f"wavebed threshold: --relative-density {args.relative_density:g}: allowed > 1 (grains denser than water) and <= 25")
+        options = {"--depth": ("waves.depth", args.depth), "--period": ("waves.period", args.period),
+                   "--diameter": ("grains.diameter", args.diameter), "--relative-density": ("grains.density", args.relative_density * 1000.0)}
+        if args.steepness:
+            options["--steepness"] = ("waves.steepness", args.steepness)
+        case = case_from_options(options, "wavebed threshold", base={"grains": {"layers": 1.0}})
+        depth, period, diameter = case.waves.depth, case.waves.period, case.grains.diameter
+        steepness = case.waves.steepness if args.steepness else None
+        relative_density, viscosity, gravity = args.relative_density, case.fluid.kinematic_viscosity, case.fluid.gravity
     length = waves.wavelength(depth, period, gravity)
     print(f"h = {depth:g} m, T = {period:g} s: L = {length:.4f} m; d = {diameter * 1e3:g} mm, s = {relative_density:g}")
     print("equation (1), table 1 (the paper's threshold criteria):")
@@ -211,6 +232,7 @@ def cmd_analyze(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
     parser = argparse.ArgumentParser(prog="wavebed", description="Sand grains moved by water waves, grain by grain.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error (WAVEBED_VERBOSE=1 also shows Warp's own messages)")
     commands = parser.add_subparsers(dest="command", required=True)
 
     p = commands.add_parser("init", help="write an annotated case file from a preset")
@@ -238,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--restart", nargs="?", const="latest", help="continue from the latest checkpoint of the output folder, or from a given checkpoint file")
     p.add_argument("--end-time", help="override time.end_time, e.g. '0.5 s'")
+    p.add_argument("--overwrite", action="store_true", help="replace the run already in the output folder (its output and checkpoints are deleted)")
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_run)
@@ -279,18 +302,53 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--period", help="wave period, e.g. '2 s'")
     p.add_argument("--steepness", help="wave steepness H/L, e.g. 1/60 (for the Shields number)")
     p.add_argument("--diameter", default="2 mm", help="grain diameter (default 2 mm)")
-    p.add_argument("--relative-density", type=float, default=2.65, help="s = rho_s/rho (default 2.65)")
+    p.add_argument("--relative-density", type=_finite, default=2.65, help="s = rho_s/rho (default 2.65)")
     p.set_defaults(handler=cmd_threshold)
 
     args = parser.parse_args(argv)
+    previous_term = _terminate_as_interrupt()
     try:
         return args.handler(args)
+    except KeyboardInterrupt:  # before or after a run's stepping, where there is nothing to save
+        print("\ninterrupted", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + signal.SIGINT
     except InstabilityError as error:
-        print(f"error: the run went unstable: {error}\nthe last good checkpoint is kept", file=sys.stderr)
+        kept = f"\nthe last good checkpoint is kept: {error.checkpoint}" if getattr(error, "checkpoint", None) else ""
+        print(f"error: the run went unstable: {error}{kept}", file=sys.stderr)
         return EXIT_UNSTABLE
-    except (CaseFileError, WavebedError, units.UnitError, FileNotFoundError, ValueError) as error:
-        print(f"error: {error}", file=sys.stderr)
+    except RunInterrupted as interrupted:
+        print(f"\n{interrupted}", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + interrupted.signal_number
+    except (WavebedError, units.UnitError) as error:
+        if args.debug:
+            raise
+        for line in str(error).splitlines():
+            print(f"error: {line}", file=sys.stderr)
         return EXIT_INPUT
+    except Exception as error:  # a bug, not bad input: say so in one line, trace it with --debug
+        if args.debug:
+            raise
+        where = traceback.extract_tb(error.__traceback__)[-1]
+        print(f"error: internal error {type(error).__name__}: {error} (at {Path(where.filename).name}:{where.lineno}); "
+              "rerun with --debug for the traceback and report it", file=sys.stderr)
+        return EXIT_INTERNAL
+    finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
+
+
+def _terminate_as_interrupt():
+    """SIGTERM outside a run's stepping stops the command at once, with a message and exit 143 (a
+    run defers it, and Ctrl-C, to a step boundary and a checkpoint itself)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def interrupt(number, frame):
+        raise RunInterrupted("SIGTERM: stopped outside a run's stepping, where there is no state to save", signal_number=number)
+
+    return signal.signal(signal.SIGTERM, interrupt)
 
 
 if __name__ == "__main__":

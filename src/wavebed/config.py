@@ -40,17 +40,31 @@ def _quantity(dimension: units.Dimension):
     return BeforeValidator(convert)
 
 
-Length = Annotated[float, _quantity(units.LENGTH), Field(gt=0), SIUnit("m")]
-Time = Annotated[float, _quantity(units.TIME), Field(gt=0), SIUnit("s")]
-Density = Annotated[float, _quantity(units.DENSITY), Field(gt=0), SIUnit("kg/m^3")]
-Stiffness = Annotated[float, _quantity(units.STIFFNESS), Field(gt=0), SIUnit("N/m")]
-Damping = Annotated[float, _quantity(units.DAMPING), Field(ge=0), SIUnit("kg/s")]
-Rate = Annotated[float, _quantity(units.RATE), Field(ge=0), SIUnit("1/s")]
-Acceleration = Annotated[float, _quantity(units.ACCELERATION), Field(gt=0), SIUnit("m/s^2")]
-KinematicViscosity = Annotated[float, _quantity(units.KINEMATIC_VISCOSITY), Field(gt=0), SIUnit("m^2/s")]
+# Each quantity has a physically sane range; a key narrows it where its meaning does.
+Length = Annotated[float, _quantity(units.LENGTH), Field(gt=0, le=1000), SIUnit("m")]
+Time = Annotated[float, _quantity(units.TIME), Field(gt=0, le=1.0e6), SIUnit("s")]
+Density = Annotated[float, _quantity(units.DENSITY), Field(ge=0.1, le=25000), SIUnit("kg/m^3")]
+Stiffness = Annotated[float, _quantity(units.STIFFNESS), Field(gt=0, le=1.0e12), SIUnit("N/m")]
+Damping = Annotated[float, _quantity(units.DAMPING), Field(ge=0, le=1.0e6), SIUnit("kg/s")]
+Rate = Annotated[float, _quantity(units.RATE), Field(ge=0, le=1.0e6), SIUnit("1/s")]
+Acceleration = Annotated[float, _quantity(units.ACCELERATION), Field(ge=0.01, le=1000), SIUnit("m/s^2")]
+KinematicViscosity = Annotated[float, _quantity(units.KINEMATIC_VISCOSITY), Field(ge=1.0e-8, le=1.0), SIUnit("m^2/s")]
+Friction = Annotated[float, Field(ge=0, le=10)]
+MAX_GRAINS = 10_000_000
+"""The most grains a case may ask for (about 5 GB of state on the host)."""
 Ratio = Annotated[float, _quantity(units.DIMENSIONLESS), SIUnit("1")]
 Velocity = Annotated[float, _quantity(units.VELOCITY), SIUnit("m/s")]
 PressureGradient = Annotated[float, _quantity(units.PRESSURE_GRADIENT), SIUnit("Pa/m")]
+
+
+DEEP_WATER_KH = 20.0
+"""Largest kh of [waves]: beyond it the orbital motion at the bed (∝ 1/sinh kh) is below 1e-8 of the surface's."""
+
+
+def _device(value: Any) -> Any:
+    if isinstance(value, str) and (value in ("cpu", "cuda") or (value.startswith("cuda:") and value[5:].isdigit())):
+        return value
+    raise ValueError(f"unknown device {value!r}; allowed: 'cpu', 'cuda', 'cuda:N'")
 
 
 def _registered(registry):
@@ -63,15 +77,16 @@ def _registered(registry):
 
 
 class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, use_attribute_docstrings=True)
+    # strict: a boolean is not a number, nor a float an integer; inf and nan are never a value
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, use_attribute_docstrings=True, strict=True, allow_inf_nan=False)
 
 
 class DomainConfig(Section):
     """The vertical x–z slice the grains live in."""
 
-    length: Length = 0.20
+    length: Annotated[Length, Field(le=100)] = 0.20
     """Length of the domain along the wave, x."""
-    height: Length = 0.10
+    height: Annotated[Length, Field(le=100)] = 0.10
     """Height of the domain, z; a grain above it stops the run."""
     periodic_x: bool = True
     """Grains leaving through x = L re-enter at x = 0 with their velocity; if false, walls at x = 0 and x = L."""
@@ -80,13 +95,13 @@ class DomainConfig(Section):
 class GrainsConfig(Section):
     """The mobile grains: spheres whose centres move in the x–z plane."""
 
-    diameter: Length = 2.0e-3
+    diameter: Annotated[Length, Field(ge=1.0e-6, le=0.1)] = 2.0e-3
     """Grain diameter d (the mean one when polydisperse)."""
     density: Density = 2650.0
     """Grain density ρ_s (quartz: 2650)."""
-    count: int | None = Field(default=None, gt=0)
+    count: int | None = Field(default=None, gt=0, le=MAX_GRAINS)
     """Number of mobile grains; give this or `layers`."""
-    layers: float | None = Field(default=None, gt=0)
+    layers: float | None = Field(default=None, gt=0, le=10000)
     """Number of grain layers instead of `count`: count = layers × length / diameter."""
     polydispersity: Annotated[float, Field(ge=0, lt=0.5)] = 0.0
     """Diameters are drawn uniformly from d (1 ± polydispersity); 0 for one size."""
@@ -110,7 +125,7 @@ class BedConfig(Section):
     """"hemispheres": fixed hemispheres of the grain diameter densely along z = 0; "flat": a plane wall."""
     file: str = "bed.nc"
     """Bed file, relative to the case file: written by `wavebed bed`, read by `wavebed run`."""
-    seed: int = 1
+    seed: int = Field(default=1, ge=0, lt=2**63)
     """Seed of the random placement: the same seed gives the same bed."""
     placement_spacing: Annotated[float, Field(gt=1.0, le=3.0)] = 1.3
     """Grains start on a randomly jittered, randomly filled lattice of this spacing × the largest diameter."""
@@ -118,14 +133,14 @@ class BedConfig(Section):
     """Settle under the buoyant weight, gravity × (1 − ρ_f/ρ_s), as in still water."""
     settling_damping: Rate = 20.0
     """Rate c of a drag −c m v that acts only while settling; stands in for the water (gravity × (1 − ρ_f/ρ_s) / w_s ≈ 21 1/s for 2 mm quartz)."""
-    settling_friction: Annotated[float, Field(ge=0)] | None = None
+    settling_friction: Friction | None = None
     """Coulomb friction while settling (default: contact.friction); lower values pack denser, 0 gives frictionless deposition."""
-    kinetic_energy_tolerance: Annotated[float, Field(gt=0)] = 1.0e-10
+    kinetic_energy_tolerance: Annotated[float, Field(gt=0, lt=1)] = 1.0e-10
     """Static equilibrium is reached when the total kinetic energy < tolerance × N m g' d."""
-    max_settling_time: Time = 5.0
+    max_settling_time: Annotated[Time, Field(le=1000)] = 5.0
     """Stop with an error if equilibrium is not reached by this simulated time."""
-    check_interval: Time = 0.01
-    """Simulated time between evaluations of the kinetic-energy criterion."""
+    check_interval: Annotated[Time, Field(le=10)] = 0.01
+    """Simulated time between evaluations of the kinetic-energy criterion (at most max_settling_time)."""
 
 
 class ContactConfig(Section):
@@ -145,7 +160,7 @@ class ContactConfig(Section):
     """Normal dashpot η_n (the paper's 5.0 g/s)."""
     tangential_damping: Damping = 2.5e-3
     """Tangential dashpot η_t (the paper's 2.5 g/s)."""
-    friction: Annotated[float, Field(ge=0)] = math.tan(math.radians(30.0))
+    friction: Friction = math.tan(math.radians(30.0))
     """Coulomb friction coefficient μ (the paper's tan 30°)."""
 
 
@@ -153,7 +168,7 @@ class FluidConfig(Section):
     """The water."""
 
     density: Density = 1000.0
-    """Fluid density ρ_f."""
+    """Fluid density ρ_f (below the grains' density)."""
     kinematic_viscosity: KinematicViscosity = 1.0e-6
     """Kinematic viscosity ν."""
     gravity: Acceleration = 9.81
@@ -165,9 +180,9 @@ class WavesConfig(Section):
 
     theory: Literal["linear", "stokes2"] = "linear"
     """Wave theory: imposed above the bed in the in-bed mode (linear only), the near-bed free stream of the water column ("stokes2": second-order Stokes, velocity-skewed)."""
-    depth: Length = 0.05
+    depth: Annotated[Length, Field(ge=1.0e-3, le=1000)] = 0.05
     """Still-water depth h above the bed surface."""
-    period: Time = 2.0
+    period: Annotated[Time, Field(ge=0.1, le=1000)] = 2.0
     """Wave period T."""
     steepness: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=0, lt=0.2), SIUnit("1")] = 0.05
     """Wave steepness H/L; the height H follows from the dispersion relation. "1/20" is accepted."""
@@ -184,27 +199,27 @@ class CouplingConfig(Section):
     """Drag law β(ε, |u_f − u_p|)."""
     porosity: Annotated[str, _registered(porosity_schemes), porosity_schemes] = "area"
     """How grains make the porosity ε of a cell ("area" is the paper's)."""
-    smoothing_width: Length | None = None
+    smoothing_width: Annotated[Length, Field(le=1)] | None = None
     """Half-width of the "smoothed" porosity kernel (default: one cell)."""
-    cell_size: Length = 5.0e-3
+    cell_size: Annotated[Length, Field(le=1)] = 5.0e-3
     """Fluid cell size Δx = Δz (the paper's 5 mm; Δx is adjusted to divide the domain length)."""
-    computed_height: Length | None = None
+    computed_height: Annotated[Length, Field(le=100)] | None = None
     """Top of the computed fluid region; default: the whole cells below the bed surface of the bed file, so the surface layer feels the imposed wave (MODEL.md §1)."""
-    fluid_every: int = Field(default=1, ge=1)
+    fluid_every: int = Field(default=1, ge=1, le=10000)
     """The fluid steps once every this many grain steps (1 reproduces the paper); limited by the fluid CFL, diffusion and drag-relaxation numbers."""
     top: Literal["waves", "open"] = "waves"
     """Top of the computed region: wave-theory pressure and velocity, or p' = 0 with zero-gradient velocity."""
     bottom: Literal["wall", "inflow"] = "wall"
     """Bottom: impermeable no-slip wall, or a uniform upward inflow."""
-    inflow_velocity: Annotated[float, _quantity(units.VELOCITY), SIUnit("m/s")] = 0.0
+    inflow_velocity: Annotated[float, _quantity(units.VELOCITY), Field(ge=-10, le=10), SIUnit("m/s")] = 0.0
     """Superficial velocity through the bottom when bottom = "inflow"."""
     sides: Literal["open", "periodic"] = "open"
     """Fluid side boundaries: zero normal gradient of u, w, p' ("open", the paper's plain reading) or periodic."""
     min_porosity: Annotated[float, Field(gt=0, lt=1)] = 0.05
     """Floor on a cell's porosity (overlapping grains can fill a cell)."""
-    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0), SIUnit("Pa")] = 1.0e-4
+    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0, le=1.0e4), SIUnit("Pa")] = 1.0e-4
     """The pressure iteration stops when no cell changes by more than this."""
-    max_pressure_iterations: int = Field(default=20000, gt=0)
+    max_pressure_iterations: int = Field(default=20000, gt=0, le=10_000_000)
     """More sweeps than this stops the run as a diverging pressure solve."""
     relaxation: Annotated[float, Field(gt=0, lt=2)] = 1.7
     """Over-relaxation factor of the pressure iteration (SOR)."""
@@ -231,7 +246,7 @@ class ForcingConfig(Section):
     """CSV of the "csv" free stream, relative to the case file: a header line, then rows `time_s, velocity_m_s`, times from 0."""
     repeat: bool = True
     """Repeat the CSV series with its length as period (else it holds its last value)."""
-    pressure_gradient: PressureGradient = 0.0
+    pressure_gradient: Annotated[PressureGradient, Field(ge=-1.0e5, le=1.0e5)] = 0.0
     """A steady pressure gradient dp/dx that drives a current (negative for a current in +x); grains feel it too."""
     bed_slope: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=-0.2, lt=0.2), SIUnit("1")] = 0.0
     """Sine of the bed's slope, positive downhill along +x: gravity drives a current and pulls the grains along x."""
@@ -291,16 +306,16 @@ class ColumnConfig(Section):
 class TimeConfig(Section):
     """Time stepping and the checks that stop an unstable run."""
 
-    dt: Time = 1.0e-5
+    dt: Annotated[Time, Field(ge=1.0e-10, le=1)] = 1.0e-5
     """Time step, shared by grains and fluid."""
     end_time: Time = 2.0
     """Simulated time at which `wavebed run` stops."""
-    steps_per_contact: Annotated[float, Field(ge=3.2)] = 20.0
+    steps_per_contact: Annotated[float, Field(ge=3.2, le=1000)] = 20.0
     """Refuse a dt that resolves the shortest contact in fewer steps (velocity Verlet is unstable below π)."""
     neighbor_skin: Annotated[float, Field(gt=0, le=2)] = 0.2
     """Verlet skin, in units of the largest grain diameter."""
-    check_interval: int = Field(default=100, gt=0)
-    """Steps between checks for NaN, runaway overlap and grains outrunning the skin."""
+    check_interval: int = Field(default=100, gt=0, le=10000)
+    """Steps between checks for NaN, runaway overlap and grains outrunning the skin (at most 10000: checks cannot be switched off)."""
     max_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.25
     """Runaway overlap, in units of the smaller diameter of the pair."""
 
@@ -312,7 +327,7 @@ class CheckpointConfig(Section):
     """Simulated time between checkpoints (also written at the end and on Ctrl-C)."""
     wall_time_interval: Time | None = None
     """Wall-clock time between checkpoints (either or both)."""
-    keep: int = Field(default=2, ge=1)
+    keep: int = Field(default=2, ge=1, le=1000)
     """How many of the latest checkpoints to keep."""
 
 
@@ -334,7 +349,7 @@ class Case(Section):
     """Short name of the case (used in output attributes)."""
     description: str = ""
     """Free text."""
-    device: str = "cpu"
+    device: Annotated[str, BeforeValidator(_device)] = "cpu"
     """Where the kernels run: "cpu" or "cuda" (or "cuda:N")."""
     domain: DomainConfig = DomainConfig()
     grains: GrainsConfig = GrainsConfig(layers=6)
@@ -349,6 +364,49 @@ class Case(Section):
     output: OutputConfig = OutputConfig()
 
     _source: Path | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Case":
+        """Checks across sections; each message starts with the key to change."""
+        from wavebed.physics import waves
+        from wavebed.physics.contact import contact_duration, damping_ratio
+
+        g, f, t = self.grains, self.fluid, self.time
+        if f.density >= g.density:
+            raise ValueError(f"fluid.density = {f.density:g} kg/m^3 is not below grains.density = {g.density:g} kg/m^3: the grains would float; allowed: a fluid lighter than the grains")
+        count = g.number(self.domain.length)
+        if count > MAX_GRAINS:
+            raise ValueError(f"grains.layers = {g.layers:g} gives {count} grains over domain.length = {self.domain.length:g} m; allowed: at most {MAX_GRAINS}")
+        d_min = g.diameter * (1.0 - g.polydispersity)
+        lightest = g.density * math.pi * d_min**3 / 6.0
+        c = self.contact
+        # the lightest pair of grains has the smallest effective mass, m/2, so the most damping
+        zeta = damping_ratio(c.normal_stiffness, c.normal_damping, 0.5 * lightest)
+        if zeta >= 1.0:
+            critical = 2.0 * math.sqrt(c.normal_stiffness * 0.5 * lightest)
+            raise ValueError(
+                f"contact.normal_damping = {c.normal_damping:g} kg/s overdamps the contact of the lightest grains (damping ratio {zeta:.3g}): "
+                f"they would never rebound, and no contact time would bound dt; allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s"
+            )
+        t_c = contact_duration(c.normal_stiffness, c.normal_damping, 0.5 * lightest)
+        if t.dt * t.steps_per_contact > t_c:
+            raise ValueError(
+                f"time.dt = {t.dt:g} s resolves the shortest contact (t_c = {t_c:.4g} s, the lightest grain pair) in "
+                f"{t_c / t.dt:.1f} steps; time.steps_per_contact = {t.steps_per_contact:g} are needed: allowed dt <= {t_c / t.steps_per_contact:.4g} s"
+            )
+        kh = waves.wavenumber(self.waves.depth, self.waves.period, f.gravity) * self.waves.depth
+        if kh > DEEP_WATER_KH:
+            raise ValueError(
+                f"waves.depth = {self.waves.depth:g} m with waves.period = {self.waves.period:g} s is deep water (kh = {kh:.3g}): "
+                f"the orbital motion at the bed is e^-kh of the surface's; allowed: kh <= {DEEP_WATER_KH:g}"
+            )
+        b = self.bed
+        if not t.dt <= b.check_interval <= b.max_settling_time:
+            raise ValueError(f"bed.check_interval = {b.check_interval:g} s; allowed: from time.dt = {t.dt:g} s to bed.max_settling_time = {b.max_settling_time:g} s")
+        for key, interval in (("output.interval", self.output.interval), ("output.checkpoint.interval", self.output.checkpoint.interval)):
+            if interval is not None and interval < t.dt:
+                raise ValueError(f"{key} = {interval:g} s is shorter than time.dt = {t.dt:g} s; allowed: at least one step")
+        return self
 
     @property
     def source(self) -> Path | None:
@@ -393,19 +451,23 @@ def _lookup(data: Any, loc: tuple) -> Any:
 
 
 def format_validation_error(error: ValidationError, data: dict, origin: str) -> str:
-    lines = [f"{origin}: invalid case file"]
+    """One line per bad key: where it came from, the key, the value given and what is allowed."""
+    lines = []
     for item in error.errors():
         loc = tuple(k for k in item["loc"] if k not in ("function-after",))
         key = ".".join(str(k) for k in loc) or "(top level)"
         if item["type"] == "extra_forbidden":
             allowed = ", ".join(_allowed(Case, loc)) or "none"
             section = ".".join(str(k) for k in loc[:-1]) or "top level"
-            lines.append(f"  unknown key '{key}' (value {item['input']!r}); allowed in [{section}]: {allowed}")
-        else:
-            value = _lookup(data, loc)
-            message = item["msg"].removeprefix("Value error, ")
-            shown = f" = {value!r}" if value is not None else ""
-            lines.append(f"  {key}{shown}: {message}")
+            lines.append(f"{origin}: unknown key '{key}' (value {item['input']!r}); allowed in [{section}]: {allowed}")
+            continue
+        message = item["msg"].removeprefix("Value error, ")
+        if not loc:  # a check across sections names its keys itself
+            lines.append(f"{origin}: {message}")
+            continue
+        value = _lookup(data, loc)
+        shown = f" = {value!r}" if value is not None else ""
+        lines.append(f"{origin}: {key}{shown}: {message}")
     return "\n".join(lines)
 
 
@@ -416,13 +478,41 @@ def case_from_dict(data: dict, origin: str = "case") -> Case:
         raise CaseFileError(format_validation_error(error, data, origin)) from None
 
 
+def case_from_options(options: dict[str, tuple[str, Any]], origin: str, base: dict | None = None) -> Case:
+    """A case from command-line options, each given as ``option: (dotted key, value)``, over the
+    sections of ``base``, validated like a case file; an error names the option, not the key."""
+    data: dict = {section: dict(values) for section, values in (base or {}).items()}
+    for key, value in options.values():
+        *sections, last = key.split(".")
+        target = data
+        for section in sections:
+            target = target.setdefault(section, {})
+        target[last] = value
+    try:
+        return Case.model_validate(data)
+    except ValidationError as error:
+        by_key = {tuple(key.split(".")): (option, value) for option, (key, value) in options.items()}
+        lines = []
+        for item in error.errors():
+            loc = tuple(str(k) for k in item["loc"])
+            message = item["msg"].removeprefix("Value error, ")
+            if loc in by_key:
+                option, value = by_key[loc]
+                lines.append(f"{origin}: {option} {value!r}: {message}")
+            else:
+                lines.append(f"{origin}: {message}")
+        raise CaseFileError("\n".join(lines)) from None
+
+
 def load_case(path: str | Path) -> Case:
     """Read and validate a case file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise CaseFileError(f"{path}: cannot read the case file ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        raise CaseFileError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason}); a case file is TOML in UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -444,6 +534,23 @@ def field_units(field) -> str | None:
     """The SI unit of a case key's field ("1" for pure numbers), None where it is not a quantity."""
     units = [m for m in field.metadata if isinstance(m, SIUnit)] + annotation_markers(field.annotation, SIUnit)
     return str(units[0]) if units else None
+
+
+def field_range(field) -> str:
+    """The allowed range of a numeric case key, as text ("> 0, <= 100"): the tightest bound of each
+    kind, from the key's own constraints and those of its quantity type."""
+    import annotated_types as at
+
+    lower = upper = None
+    for marker in list(field.metadata) + annotation_markers(field.annotation, at.BaseMetadata):
+        for kind, symbol, side in ((at.Gt, ">", "low"), (at.Ge, ">=", "low"), (at.Lt, "<", "high"), (at.Le, "<=", "high")):
+            if isinstance(marker, kind):
+                value = getattr(marker, {"low": "gt" if kind is at.Gt else "ge", "high": "lt" if kind is at.Lt else "le"}[side])
+                if side == "low" and (lower is None or value > lower[1]):
+                    lower = (symbol, value)
+                if side == "high" and (upper is None or value < upper[1]):
+                    upper = (symbol, value)
+    return ", ".join(f"{symbol} {value:g}" for symbol, value in filter(None, (lower, upper)))
 
 
 def key_field(dotted_key: str):
@@ -468,8 +575,9 @@ def key_value(case: Case, dotted_key: str) -> Any:
     return value
 
 
-def set_value(case: Case, dotted_key: str, value: Any) -> Case:
-    """A copy of ``case`` with one key changed (``waves.steepness``), validated like the file."""
+def set_value(case: Case, dotted_key: str, value: Any, *, origin: str | None = None) -> Case:
+    """A copy of ``case`` with one key changed (``waves.steepness``), validated like the file;
+    ``origin`` names where the value came from in an error (default ``--set KEY``)."""
     data = case.model_dump(mode="json")
     *sections, last = dotted_key.split(".")
     target = data
@@ -478,6 +586,6 @@ def set_value(case: Case, dotted_key: str, value: Any) -> Case:
             raise CaseFileError(f"unknown section '{section}' in key '{dotted_key}'")
         target = target[section]
     target[last] = value
-    new = case_from_dict(data, f"--set {dotted_key}")
+    new = case_from_dict(data, origin or f"--set {dotted_key}")
     new.source = case.source
     return new

@@ -26,3 +26,20 @@ class InstabilityError(WavebedError):
         self.iteration = iteration
         self.quantity = quantity
         self.index = index
+
+
+class CheckpointError(WavebedError):
+    """A checkpoint that cannot be read, is incomplete, or belongs to another case."""
+
+
+class OutputError(WavebedError):
+    """An output folder or file that cannot be written, or that holds another run."""
+
+
+class RunInterrupted(WavebedError):
+    """A run stopped by a signal (SIGINT, SIGTERM) at a step boundary, after writing a checkpoint."""
+
+    def __init__(self, message: str, *, signal_number: int, checkpoint=None):
+        super().__init__(message)
+        self.signal_number = signal_number
+        self.checkpoint = checkpoint

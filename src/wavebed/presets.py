@@ -9,7 +9,7 @@ from fractions import Fraction
 import tomli_w
 from pydantic import BaseModel
 
-from wavebed.config import Case, annotation_markers, case_from_dict, field_units
+from wavebed.config import Case, annotation_markers, case_from_dict, field_range, field_units
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
@@ -109,6 +109,9 @@ def _field_notes(field) -> str:
     units = field_units(field)
     if units and units != "1":
         notes.append(f"[{units}]")
+    bounds = field_range(field)
+    if bounds:
+        notes.append(f"range {bounds}")
     allowed = _allowed_values(field.annotation)
     if allowed:
         notes.append(f"one of {allowed}")

@@ -110,6 +110,7 @@ ROW_COLUMNS = {
     "height_m": Column("m", "wave height H"),
     "near_bed_velocity_m_s": Column("m s-1", "near-bed orbital velocity amplitude of linear theory"),
     "shields_laminar": Column("1", "Shields number with the laminar wave friction factor"),
+    "moving_layer_crest_d": Column("1", "moving-layer thickness under the crest, in grain diameters (case B)"),
     **RUN_COLUMNS,
 }
 

@@ -1,23 +1,131 @@
-"""``wavebed run``: a case from its bed to its output folder."""
+"""``wavebed run``: a case from its bed to its output folder, without losing what is there.
+
+A fresh run refuses a folder that holds another run unless told to replace it; a restart
+continues only checkpoints of the same case, from the newest one that reads, and says what it
+did about any file it could not use.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import json
+import shutil
 import sys
+import warnings
 from pathlib import Path
 
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import buoyant_gravity, coupled_model
 from wavebed.config import Case
+from wavebed.errors import CheckpointError, OutputError
 from wavebed.output import output_writers
-from wavebed.output.checkpoint import Checkpointer, latest_checkpoint, read_checkpoint
+from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
 from wavebed.presets import render_case
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
 from wavebed.simulation import Simulation
 
+RUN_FILES = ("case.toml", "particles.nc", "fluid.nc", "particles.pvd", "fluid.pvd", "summary.json")
+RUN_FOLDERS = ("checkpoints", "vtk")
+"""What a run writes into its folder (and ``--overwrite`` removes)."""
 
-def build_simulation(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False) -> Simulation:
+RUN_SECTIONS = ("domain", "grains", "bed", "contact", "fluid", "waves", "coupling", "forcing", "column", "time")
+"""The case sections a run's state depends on: a checkpoint continues only a case equal in these,
+time.end_time aside (a restart may run further)."""
+
+
+class RecoveryWarning(UserWarning):
+    """A restart that had to skip a damaged file; the message says what was kept and what redone."""
+
+
+def run_fingerprint(case: Case) -> tuple[str, dict]:
+    """(hash, values) of what a checkpoint must share with the case that continues it."""
+    data = case.model_dump(mode="json", include=set(RUN_SECTIONS))
+    data["time"].pop("end_time", None)
+    data["bed"].pop("file", None)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16], data
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
+    keys = sorted(set(a) | set(b))
+    found = []
+    for key in keys:
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            found += _differences(x, y, f"{prefix}{key}.")
+        elif x != y:
+            found.append(f"{prefix}{key}")
+    return found
+
+
+def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
+    """Make the output folder, refusing one that cannot be written or (for a fresh run) that
+    holds another run, unless ``overwrite``, which removes that run's files first."""
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"output folder {output}: a file of that name exists") from None
+    except NotADirectoryError:
+        raise OutputError(f"output folder {output}: lies below a file, not a folder") from None
+    except OSError as error:
+        raise OutputError(f"output folder {output}: cannot be created ({error.strerror})") from None
+    probe = output / ".wavebed-write-test"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as error:
+        raise OutputError(f"output folder {output}: cannot be written ({error.strerror})") from None
+    for name in ("particles.nc", "fluid.nc"):
+        if (output / name).is_dir():
+            raise OutputError(f"{output / name}: is a folder, where the run writes a NetCDF file; move it away")
+    if restart:
+        return
+    found = [name for name in RUN_FILES if (output / name).exists()]
+    found += [f"{name}/" for name in RUN_FOLDERS if (output / name).is_dir() and any((output / name).iterdir())]
+    if not found:
+        return
+    if not overwrite:
+        raise OutputError(
+            f"output folder {output} holds another run ({', '.join(found)}): continue it with --restart, "
+            "replace it with --overwrite, or choose another folder"
+        )
+    for name in RUN_FILES:
+        (output / name).unlink(missing_ok=True)
+    for name in RUN_FOLDERS:
+        shutil.rmtree(output / name, ignore_errors=True)
+
+
+def restart_point(source: Path, case: Case) -> tuple[Path, dict, dict]:
+    """(checkpoint, header, state) of the newest readable checkpoint of ``source`` (a run folder
+    or a checkpoint file); refuses checkpoints of another case. A damaged newer one is skipped
+    with a :class:`RecoveryWarning`."""
+    candidates = checkpoints(source)
+    if not candidates:
+        raise CheckpointError(f"no checkpoint in {source}: nothing to restart from (run without --restart)")
+    fingerprint, values = run_fingerprint(case)
+    problems = []
+    for path in candidates:
+        try:
+            header, state = read_checkpoint(path)
+        except CheckpointError as error:
+            problems.append(str(error))
+            continue
+        if "run_fingerprint" in header and header["run_fingerprint"] != fingerprint:
+            changed = _differences(values, json.loads(header.get("run_case", "{}")))
+            raise CheckpointError(
+                f"checkpoint {path} belongs to another case (differs in: {', '.join(changed) or 'unknown'}); "
+                "restart with the case that wrote it, or start afresh with --overwrite"
+            )
+        if problems:
+            warnings.warn(f"skipped damaged checkpoints ({'; '.join(problems)}); restarting from {path}", RecoveryWarning, stacklevel=2)
+        return path, header, state
+    raise CheckpointError("no readable checkpoint: " + "; ".join(problems))
+
+
+def build_simulation(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False) -> Simulation:
     """The simulation of ``case`` writing into ``output``; from a checkpoint when ``restart``."""
-    output.mkdir(parents=True, exist_ok=True)
+    output = Path(output)
+    prepare_output(output, restart=restart is not None, overwrite=overwrite)
+    point = restart_point(Path(restart), case) if restart is not None else None
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
     model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
@@ -28,7 +136,9 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
     }
     c = case.output.checkpoint
     schedules = [s for s in (c.interval and TimeInterval(c.interval), c.wall_time_interval and WallTimeInterval(c.wall_time_interval)) if s]
-    writers["checkpoint"] = Checkpointer(output, AnyOf(*schedules), keep=c.keep, metadata={"case_name": case.name})
+    fingerprint, values = run_fingerprint(case)
+    metadata = {"case_name": case.name, "run_fingerprint": fingerprint, "run_case": json.dumps(values)}
+    writers["checkpoint"] = Checkpointer(output, AnyOf(*schedules), keep=c.keep, metadata=metadata)
     simulation = Simulation(
         model,
         dt=case.time.dt,
@@ -38,20 +148,17 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
         progress=progress,
         output_writers=writers,
     )
-    if restart is not None:
-        checkpoint = latest_checkpoint(restart)
-        if checkpoint is None:
-            raise FileNotFoundError(f"no checkpoint in {restart}")
-        header, state = read_checkpoint(checkpoint)
-        simulation.restore(header, state)
+    if point is not None:
+        path, header, state = point
+        simulation.restore(header, state, source=path)
         if progress:
-            print(f"restarting from {checkpoint} at t = {simulation.time:.6g} s", file=sys.stderr)
+            print(f"restarting from {path} at t = {simulation.time:.6g} s", file=sys.stderr)
     return simulation
 
 
-def run_case(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False) -> Simulation:
+def run_case(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False) -> Simulation:
     output = Path(output)
-    simulation = build_simulation(case, output, restart=restart, progress=progress)
+    simulation = build_simulation(case, output, restart=restart, progress=progress, overwrite=overwrite)
     (output / "case.toml").write_text(render_case(case, f"case as run by wavebed into {output.name}"))
     simulation.run()
     return simulation

@@ -15,6 +15,7 @@ from typing import Protocol
 class Clock(Protocol):
     iteration: int
     dt: float
+    restarted: bool  # continuing from a checkpoint: what is due now was done before it
 
     @property
     def time(self) -> float: ...
@@ -46,7 +47,8 @@ class TimeInterval(Schedule):
         return math.floor(clock.time / self.interval + 1e-9)
 
     def initialize(self, clock: Clock) -> None:
-        self._last = self._index(clock) - 1 if clock.iteration == 0 else self._index(clock)
+        fresh = clock.iteration == 0 and not getattr(clock, "restarted", False)
+        self._last = self._index(clock) - 1 if fresh else self._index(clock)
 
     def __call__(self, clock: Clock) -> bool:
         index = self._index(clock)
@@ -70,7 +72,8 @@ class IterationInterval(Schedule):
         self._last: int | None = None
 
     def initialize(self, clock: Clock) -> None:
-        self._last = None if clock.iteration == 0 else clock.iteration
+        fresh = clock.iteration == 0 and not getattr(clock, "restarted", False)
+        self._last = None if fresh else clock.iteration
 
     def __call__(self, clock: Clock) -> bool:
         if clock.iteration % self.interval == 0 and clock.iteration != self._last:

@@ -8,12 +8,14 @@ call, so Python does a little work per chunk of steps and none per grain.
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from wavebed.errors import InstabilityError
+from wavebed.errors import CheckpointError, InstabilityError, RunInterrupted
 from wavebed.schedules import Schedule
 
 
@@ -51,10 +53,14 @@ class Simulation:
 
     # --- restart ------------------------------------------------------------------------------
 
-    def restore(self, header: dict, state: dict) -> None:
+    def restore(self, header: dict, state: dict, *, source=None) -> None:
         """Continue from a checkpoint (see :func:`wavebed.output.checkpoint.read_checkpoint`)."""
-        if not math.isclose(header["dt"], self.dt, rel_tol=0, abs_tol=0):
-            raise ValueError(f"checkpoint was written with dt = {header['dt']} s, the case has {self.dt} s")
+        where = f"checkpoint {source}" if source is not None else "checkpoint"
+        if header["dt"] != self.dt:
+            raise CheckpointError(f"{where} was written with dt = {header['dt']} s, the case has time.dt = {self.dt} s")
+        missing = sorted(set(self.model.state_dict()) - set(state))
+        if missing:
+            raise CheckpointError(f"{where} lacks {len(missing)} parts of the model state ({', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''}): it is incomplete or from another kind of run")
         self.model.load_state_dict(state)
         self.iteration = int(header["iteration"])
         self.restarted = True
@@ -82,44 +88,92 @@ class Simulation:
         self.model.check_health(self.dt, self.time, self.iteration, self.max_overlap)
 
     def run(self) -> None:
-        """Run to ``stop_time``. On Ctrl-C a checkpoint is written and KeyboardInterrupt re-raised;
-        on instability the last good checkpoint stays and InstabilityError propagates."""
+        """Run to ``stop_time``.
+
+        SIGINT (Ctrl-C) and SIGTERM (a batch scheduler's warning) are held until the chunk of steps
+        under way ends, so the checkpoint then written matches its clock; the run then stops with
+        :class:`~wavebed.errors.RunInterrupted`. On instability the last good checkpoint stays and
+        InstabilityError propagates, carrying that checkpoint's path (None if there is none).
+        """
         restart_time = self.time if self.restarted else None
-        for writer in self.output_writers.values():
-            writer.open(self.model, restart_time)
-            writer.schedule.initialize(self)
-        for callback in self.callbacks.values():
-            callback.schedule.initialize(self)
-        if not self.restarted:
-            self.model.compute_forces(self.dt)
-        bar = _ProgressBar(self) if self.progress else None
+        bar = None
         start = _time.monotonic()
-        try:
-            self._check()
-            self._actuate()
-            while self.time < self.stop_time - 1e-9 * self.dt:
-                steps = self._steps_to_next_event()
-                self.model.step(self.dt, steps)
-                self.iteration += steps
+        with _DeferredSignals() as signals:
+            try:
+                for writer in self.output_writers.values():
+                    writer.open(self.model, restart_time)
+                    writer.schedule.initialize(self)
+                for callback in self.callbacks.values():
+                    callback.schedule.initialize(self)
+                if not self.restarted:
+                    self.model.compute_forces(self.dt)
+                bar = _ProgressBar(self) if self.progress else None
                 self._check()
                 self._actuate()
+                while self.time < self.stop_time - 1e-9 * self.dt:
+                    if signals.received is not None:
+                        self._stop_on_signal(signals.received)
+                    steps = self._steps_to_next_event()
+                    self.model.step(self.dt, steps)
+                    self.iteration += steps
+                    self._check()
+                    self._actuate()
+                    if bar:
+                        bar.update()
+                self._write_final_checkpoint()
+            except KeyboardInterrupt:
+                # raised by a callback, or arriving where no handler could be installed (not the main thread)
+                self._write_final_checkpoint()
+                raise
+            except InstabilityError as error:
+                checkpoint = self.output_writers.get("checkpoint")
+                error.checkpoint = getattr(checkpoint, "last_written", None)
+                raise
+            finally:
+                self.wall_time += _time.monotonic() - start
                 if bar:
-                    bar.update()
-            self._write_final_checkpoint()
-        except KeyboardInterrupt:
-            self._write_final_checkpoint()
-            raise
-        finally:
-            self.wall_time += _time.monotonic() - start
-            if bar:
-                bar.close()
-            for writer in self.output_writers.values():
-                writer.close()
+                    bar.close()
+                for writer in self.output_writers.values():
+                    writer.close()
 
-    def _write_final_checkpoint(self) -> None:
+    def _stop_on_signal(self, signal_number: int) -> None:
+        path = self._write_final_checkpoint()
+        name = signal.Signals(signal_number).name
+        where = f"checkpoint written: {path}; continue with --restart" if path else "no checkpoint is written (the run has no checkpoint writer)"
+        raise RunInterrupted(f"{name}: stopped at t = {self.time:.6g} s (step {self.iteration}); {where}",
+                             signal_number=signal_number, checkpoint=path)
+
+    def _write_final_checkpoint(self):
         checkpoint = self.output_writers.get("checkpoint")
         if checkpoint is not None:
-            checkpoint.write(self, self.model)
+            return checkpoint.write(self, self.model)
+        return None
+
+
+class _DeferredSignals:
+    """Holds SIGINT and SIGTERM while a run steps; the run polls ``received`` between chunks.
+
+    Python runs a signal handler between bytecodes, so without this an interrupt can land inside
+    ``model.step``, between two launches, and a checkpoint written then would be ahead of its clock.
+    Only the main thread can install handlers; elsewhere (a Dask worker) signals act as before.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __enter__(self) -> "_DeferredSignals":
+        self.received: int | None = None
+        self.previous = {}
+        if threading.current_thread() is threading.main_thread():
+            for number in self.SIGNALS:
+                self.previous[number] = signal.signal(number, self._hold)
+        return self
+
+    def _hold(self, number, frame) -> None:
+        self.received = number
+
+    def __exit__(self, *exc) -> None:
+        for number, handler in self.previous.items():
+            signal.signal(number, handler)
 
 
 class _ProgressBar:

@@ -114,7 +114,10 @@ def to_si(value: object, dimension: Dimension) -> float:
     if isinstance(value, bool):
         raise UnitError(f"expected {DIMENSION_NAMES[dimension]}, got a boolean")
     if isinstance(value, (int, float)):
-        return float(value)
+        number = float(value)
+        if not math.isfinite(number):
+            raise UnitError(f"expected {DIMENSION_NAMES[dimension]}, got {value!r}: not a finite number")
+        return number
     if not isinstance(value, str):
         raise UnitError(f"expected {DIMENSION_NAMES[dimension]}, got {type(value).__name__}")
     match = _NUMBER.match(value)
@@ -122,8 +125,10 @@ def to_si(value: object, dimension: Dimension) -> float:
         raise UnitError(f"cannot read {value!r} as {DIMENSION_NAMES[dimension]}")
     number_text, unit_text = match.group(1), match.group(2)
     if "/" in number_text:
-        numerator, denominator = number_text.split("/")
-        number = float(Fraction(numerator.strip()) / Fraction(denominator.strip()))
+        numerator, denominator = (Fraction(part.strip()) for part in number_text.split("/"))
+        if denominator == 0:
+            raise UnitError(f"{value!r}: a fraction with a zero denominator")
+        number = float(numerator / denominator)
     else:
         number = float(number_text)
     factor, dim = parse_unit(unit_text)
@@ -131,4 +136,6 @@ def to_si(value: object, dimension: Dimension) -> float:
         raise UnitError(
             f"{value!r} has unit {unit_text!r}, but {DIMENSION_NAMES[dimension]} is expected"
         )
+    if not math.isfinite(number * factor):
+        raise UnitError(f"{value!r} is not a finite number")
     return number * factor

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 import wavebed
+from wavebed.errors import CheckpointError
 
 PATTERN = "checkpoint_*.npz"
 
@@ -22,6 +24,7 @@ class Checkpointer:
         self.schedule = schedule
         self.keep = keep
         self.metadata = metadata or {}
+        self.last_written: Path | None = None
 
     def open(self, model, restart_time: float | None) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -38,24 +41,47 @@ class Checkpointer:
         tmp.replace(path)
         for old in sorted(self.folder.glob(PATTERN))[: -self.keep]:
             old.unlink()
+        self.last_written = path
         return path
 
     def close(self) -> None:
         pass
 
 
-def latest_checkpoint(directory: Path) -> Path | None:
-    """The newest checkpoint of a run folder (or a checkpoint file itself)."""
+def checkpoints(directory: Path) -> list[Path]:
+    """The checkpoints of a run folder, newest first (or a checkpoint file itself)."""
     directory = Path(directory)
     if directory.is_file():
-        return directory
-    found = sorted((directory / "checkpoints").glob(PATTERN))
-    return found[-1] if found else None
+        return [directory]
+    return sorted((directory / "checkpoints").glob(PATTERN), reverse=True)
+
+
+def latest_checkpoint(directory: Path) -> Path | None:
+    """The newest checkpoint of a run folder (or a checkpoint file itself)."""
+    found = checkpoints(directory)
+    return found[0] if found else None
+
+
+HEADER_KEYS = ("iteration", "dt", "time", "version")
 
 
 def read_checkpoint(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
-    """(header, model state) of a checkpoint file."""
-    with np.load(path) as data:
-        header = json.loads(str(data["header"]))
-        state = {k.removeprefix("model/"): data[k] for k in data.files if k.startswith("model/")}
+    """(header, model state) of a checkpoint file; a file that is not a complete wavebed
+    checkpoint is a :class:`~wavebed.errors.CheckpointError` naming it and what is wrong."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "header" not in data.files:
+                raise CheckpointError(f"checkpoint {path}: not a wavebed checkpoint (no header)")
+            header = json.loads(str(data["header"]))
+            state = {k.removeprefix("model/"): data[k] for k in data.files if k.startswith("model/")}
+    except CheckpointError:
+        raise
+    except (OSError, EOFError, zipfile.BadZipFile, ValueError, KeyError) as error:
+        reason = "truncated or damaged" if isinstance(error, (EOFError, zipfile.BadZipFile)) else f"{type(error).__name__}: {error}"
+        raise CheckpointError(f"checkpoint {path}: cannot be read ({reason})") from None
+    if not isinstance(header, dict) or any(key not in header for key in HEADER_KEYS):
+        raise CheckpointError(f"checkpoint {path}: its header lacks {', '.join(k for k in HEADER_KEYS if k not in header)}")
+    if not state:
+        raise CheckpointError(f"checkpoint {path}: holds no model state")
     return header, state

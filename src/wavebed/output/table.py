@@ -34,12 +34,12 @@ def netcdf_name(column: str) -> str:
 def write_table(output: Path, rows: list[dict], columns: dict[str, Column], *, title: str, summary: str) -> None:
     """Write ``rows`` (dicts keyed by column, the first column ``run``) as summary.csv and summary.nc."""
     output = Path(output)
-    names = list(rows[0]) if rows else []
+    names = list(dict.fromkeys(name for row in rows for name in row))  # a column some rows lack is empty there
     undescribed = [name for name in names[1:] if name not in columns]
     if undescribed:
         raise KeyError(f"table columns without units or long name: {', '.join(undescribed)}")
     with open(output / "summary.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=names)
+        writer = csv.DictWriter(handle, fieldnames=names, restval="")
         writer.writeheader()
         writer.writerows(rows)
     data = {
@@ -47,7 +47,7 @@ def write_table(output: Path, rows: list[dict], columns: dict[str, Column], *, t
     }
     for name in names[1:]:
         column = columns[name]
-        values = [row[name] for row in rows]
+        values = [row.get(name, "") for row in rows]
         attributes = {"long_name": column.long_name, "column": name}
         if column.units is None:
             array = np.array([str(v) for v in values], dtype=object)
