@@ -100,6 +100,7 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     threshold = case.bed.kinetic_energy_tolerance * scale
     chunk = max(1, int(round(case.bed.check_interval / dt)))
     model.compute_forces(dt)
+    terminal = sys.stderr.isatty()
     time, moving, ratio = 0.0, False, math.inf
     steps = 0
     while time < case.bed.max_settling_time:
@@ -110,14 +111,15 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
         time = steps * dt
         energy = model.kinetic_energy()
         ratio = energy / scale
-        if progress:
+        if progress and terminal:
             print(f"\rsettling: t = {time:.3f} s, E_k / (N m g' d) = {ratio:.3e}", end="", file=sys.stderr)
         if energy > threshold:
             moving = True
         elif moving:
             break
     if progress:
-        print(file=sys.stderr)
+        # a terminal line rewrites itself; a log file gets the outcome once
+        print("" if terminal else f"settling: t = {time:.3f} s, E_k / (N m g' d) = {ratio:.3e}", file=sys.stderr)
     if ratio >= case.bed.kinetic_energy_tolerance:
         raise WavebedError(
             f"the bed did not settle within bed.max_settling_time = {case.bed.max_settling_time} s: "
@@ -188,25 +190,14 @@ def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
     tmp.replace(path)
 
 
-@dataclass
-class Bed:
-    particles: ParticleSet
-    contact_i: np.ndarray
-    contact_j: np.ndarray
-    contact_spring: np.ndarray
-    wall_spring: np.ndarray
-    surface_height: float
-
-
-def load_bed(path: Path, case: Case | None = None) -> Bed:
-    """Read a bed file; with ``case``, refuse a bed made for different grains, domain or contacts."""
-    path = Path(path)
-    if not path.exists():
-        raise WavebedError(f"bed file {path} does not exist: make it with `wavebed bed CASE.toml`")
-    with xr.open_dataset(path, decode_times=False) as ds:
-        ds = ds.load()
-    if case is not None and ds.attrs.get("fingerprint") != bed_fingerprint(case):
-        made_for = json.loads(ds.attrs.get("case", "{}"))
+def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
+    """Refuse a bed made for another case: first its fingerprint, then its grains, which a copied
+    or edited fingerprint cannot fake (count, sizes, density, roughness, domain)."""
+    if ds.attrs.get("fingerprint") != bed_fingerprint(case):
+        try:
+            made_for = json.loads(ds.attrs.get("case", "{}"))
+        except ValueError:
+            made_for = {}
         now = case.model_dump(mode="json", include=set(BED_SECTIONS))
         changed = [
             f"{section}.{key}"
@@ -218,6 +209,59 @@ def load_bed(path: Path, case: Case | None = None) -> Bed:
             f"bed file {path} was made for another case (differs in: {', '.join(changed) or 'unknown'}); "
             "run `wavebed bed` again"
         )
+    g, length = case.grains, case.domain.length
+    fixed = ds.fixed.values.astype(bool)
+    diameter, position = ds.diameter.values, ds.position.values
+    expected_fixed = len(roughness_hemispheres(length, g.diameter)) if case.bed.roughness == "hemispheres" else 0
+    low, high = g.diameter * (1.0 - g.polydispersity), g.diameter * (1.0 + g.polydispersity)
+    problems = []
+    if int((~fixed).sum()) != g.number(length):
+        problems.append(f"{int((~fixed).sum())} mobile grains, the case {g.number(length)}")
+    if int(fixed.sum()) != expected_fixed:
+        problems.append(f"{int(fixed.sum())} fixed grains, the case's roughness {expected_fixed}")
+    if len(diameter) and not np.all((diameter >= low * (1 - 1e-12)) & (diameter <= high * (1 + 1e-12))):
+        problems.append(f"diameters {diameter.min():.4g}–{diameter.max():.4g} m, the case {low:.4g}–{high:.4g} m")
+    if not np.allclose(ds.density.values, g.density):
+        problems.append(f"grain density {float(ds.density.values.mean()):g} kg/m^3, the case {g.density:g}")
+    if position.shape[1:] != (3,) or not (np.all(position[:, 0] >= 0) and np.all(position[:, 0] < length) and np.all(position[:, 2] < case.domain.height)):
+        problems.append(f"grains outside the domain 0 <= x < {length:g} m, z < {case.domain.height:g} m")
+    if problems:
+        raise WavebedError(f"bed file {path} does not hold this case's grains ({'; '.join(problems)}); run `wavebed bed` again")
+
+
+@dataclass
+class Bed:
+    particles: ParticleSet
+    contact_i: np.ndarray
+    contact_j: np.ndarray
+    contact_spring: np.ndarray
+    wall_spring: np.ndarray
+    surface_height: float
+
+
+BED_VARIABLES = ("position", "velocity", "angular_velocity", "diameter", "density", "fixed", "contact_i", "contact_j", "contact_spring", "wall_spring")
+
+
+def load_bed(path: Path, case: Case | None = None) -> Bed:
+    """Read a bed file; with ``case``, refuse a bed made for different grains, domain or contacts,
+    judged by the fingerprint it carries and by the grains themselves."""
+    path = Path(path)
+    if not path.exists():
+        raise WavebedError(f"bed file {path} does not exist: make it with `wavebed bed CASE.toml`")
+    if not path.is_file():
+        raise WavebedError(f"bed file {path} is not a file")
+    try:
+        with xr.open_dataset(path, decode_times=False) as ds:
+            ds = ds.load()
+    except (OSError, ValueError, RuntimeError, KeyError) as error:
+        size = path.stat().st_size
+        what = "empty" if size == 0 else f"not a readable NetCDF file ({size} bytes; truncated, damaged or of another format)"
+        raise WavebedError(f"bed file {path}: {what}: {type(error).__name__}: {error}; make it again with `wavebed bed`") from None
+    missing = [name for name in BED_VARIABLES if name not in ds] + [name for name in ("bed_surface_height",) if name not in ds.attrs]
+    if missing:
+        raise WavebedError(f"bed file {path}: lacks {', '.join(missing)}: not a wavebed bed file, or from an older version; make it again with `wavebed bed`")
+    if case is not None:
+        _check_bed_matches(path, ds, case)
     particles = ParticleSet(
         position=ds.position.values,
         diameter=ds.diameter.values,

@@ -171,11 +171,42 @@ def cmd_threshold(args) -> int:
     return 0
 
 
+def _job_options(args) -> dict:
+    return {"overwrite": args.overwrite, "scheduler_timeout": args.scheduler_timeout, "progress": not args.quiet}
+
+
+def _add_job_options(p) -> None:
+    from wavebed.sweep import SCHEDULER_TIMEOUT
+
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--scheduler-timeout", type=_positive, default=SCHEDULER_TIMEOUT, help=f"seconds to wait for --scheduler to answer (default {SCHEDULER_TIMEOUT:g})")
+    p.add_argument("--workers", type=_positive_int, help="local worker processes (default: one per core, up to 2)")
+    p.add_argument("--overwrite", action="store_true", help="replace runs already in the output folder")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def _positive(text: str) -> float:
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed > 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed >= 1")
+    return value
+
+
 def cmd_sweep(args) -> int:
     from wavebed.sweep import parse_sets, run_sweep
 
     case = _load(args)
-    rows = run_sweep(case, parse_sets(args.set), Path(args.output), scheduler=args.scheduler, workers=args.workers)
+    rows = run_sweep(case, parse_sets(args.set), Path(args.output), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
     for row in rows:
         print(f"{row['run']}: {row['regime']}, moving layer {row['moving_layer_d']:.1f} d, net transport {row['net_transport']:.3e} m^2")
     print(f"table: {Path(args.output) / 'summary.csv'} and summary.nc")
@@ -193,7 +224,7 @@ def cmd_reproduce(args) -> int:
         settings = dataclasses.replace(settings, fluid_every=args.fluid_every)
     if args.beds:
         settings = dataclasses.replace(settings, beds=args.beds)
-    report = reproduce(Path(args.output), settings=settings, scheduler=args.scheduler, workers=args.workers)
+    report = reproduce(Path(args.output), settings=settings, scheduler=args.scheduler, workers=args.workers, **_job_options(args))
     print(f"report: {report}")
     return 0
 
@@ -201,7 +232,7 @@ def cmd_reproduce(args) -> int:
 def cmd_validate(args) -> int:
     from wavebed.validate import Settings, validate
 
-    report = validate(Path(args.output), settings=Settings.quick() if args.quick else Settings(), scheduler=args.scheduler, workers=args.workers)
+    report = validate(Path(args.output), settings=Settings.quick() if args.quick else Settings(), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
     print(f"report: {report}")
     return 0
 
@@ -269,8 +300,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("case")
     p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2", help="e.g. waves.steepness=1/100,1/60 (repeatable)")
     p.add_argument("-o", "--output", required=True, help="sweep folder (one subfolder per run, summary.csv)")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: one per core, up to 2)")
+    _add_job_options(p)
     p.add_argument("--device")
     p.set_defaults(handler=cmd_sweep)
 
@@ -278,17 +308,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("study", help="oda1995")
     p.add_argument("-o", "--output", default="oda1995", help="output folder (default: oda1995)")
     p.add_argument("--quick", action="store_true", help="short domain and half a period: minutes, for checking the pipeline")
-    p.add_argument("--fluid-every", type=int, help="fluid step every N grain steps (default 10; the paper: 1)")
-    p.add_argument("--beds", type=int, help="bed realisations for case A's onset scan (default 3; --quick: 2)")
-    p.add_argument("--scheduler")
-    p.add_argument("--workers", type=int)
+    p.add_argument("--fluid-every", type=_positive_int, help="fluid step every N grain steps (default 10; the paper: 1)")
+    p.add_argument("--beds", type=_positive_int, help="bed realisations for case A's onset scan (default 3; --quick: 2)")
+    _add_job_options(p)
     p.set_defaults(handler=cmd_reproduce)
 
     p = commands.add_parser("validate", help="run the water column's validation cases against experiments and write a report")
     p.add_argument("-o", "--output", default="validation", help="output folder (default: validation)")
     p.add_argument("--quick", action="store_true", help="one period, three velocities, a small bed: a few minutes")
-    p.add_argument("--scheduler")
-    p.add_argument("--workers", type=int)
+    _add_job_options(p)
     p.set_defaults(handler=cmd_validate)
 
     p = commands.add_parser("analyze", help="summarise a run's output and draw its figures")

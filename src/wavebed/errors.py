@@ -43,3 +43,7 @@ class RunInterrupted(WavebedError):
         super().__init__(message)
         self.signal_number = signal_number
         self.checkpoint = checkpoint
+
+
+class RecoveryWarning(UserWarning):
+    """A restart that had to set aside a damaged file; the message says what was kept and what redone."""

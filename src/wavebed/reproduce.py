@@ -77,8 +77,9 @@ def bed_name(preset: str, seed: int = 1) -> str:
     return f"{preset}_bed" + (f"{seed}" if seed != 1 else "") + ".nc"
 
 
-def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
-    """Run the study into ``output`` and write ``output/report.md``; returns the report's path."""
+def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
+    """Run the study into ``output`` and write ``output/report.md``; returns the report's path.
+    ``options`` go to :func:`wavebed.sweep.run_jobs` (overwrite, scheduler_timeout, progress)."""
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     warnings.simplefilter("ignore")
@@ -94,7 +95,7 @@ def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str |
                 case = set_value(seeded, "waves.steepness", steepness)
                 jobs.append((case, bed, output / run_name(preset, steepness, seed)))
                 labels.append((preset, steepness, seed, case))
-    summaries = run_jobs(jobs, scheduler=scheduler, workers=workers)
+    summaries = run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
     rows = [run_row(preset, steepness, seed, case, summary) for (preset, steepness, seed, case), summary in zip(labels, summaries)]
     report = write_report(output, rows, settings)
     write_table(output, rows, ROW_COLUMNS, title="wavebed reproduction of Oda, Shigematsu & Wada",

@@ -17,7 +17,7 @@ from pathlib import Path
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import buoyant_gravity, coupled_model
 from wavebed.config import Case
-from wavebed.errors import CheckpointError, OutputError
+from wavebed.errors import CheckpointError, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
 from wavebed.presets import render_case
@@ -31,10 +31,6 @@ RUN_FOLDERS = ("checkpoints", "vtk")
 RUN_SECTIONS = ("domain", "grains", "bed", "contact", "fluid", "waves", "coupling", "forcing", "column", "time")
 """The case sections a run's state depends on: a checkpoint continues only a case equal in these,
 time.end_time aside (a restart may run further)."""
-
-
-class RecoveryWarning(UserWarning):
-    """A restart that had to skip a damaged file; the message says what was kept and what redone."""
 
 
 def run_fingerprint(case: Case) -> tuple[str, dict]:

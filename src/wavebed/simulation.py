@@ -195,6 +195,7 @@ class _ProgressBar:
             file=sys.stderr,
             dynamic_ncols=True,
             mininterval=0.5,
+            disable=None,  # a bar only on a terminal: in a log file its rewrites make one endless line
         )
 
     def update(self) -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError
+from wavebed.errors import CaseFileError, OutputError, WavebedError
 from wavebed.output.table import Column, write_table
 
 
@@ -85,18 +85,19 @@ def run_one(case_text: str, bed_path: str, output: str) -> dict:
     return summary
 
 
-def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler: str | None = None, workers: int | None = None) -> list[dict]:
-    """Make the shared bed, run every variant on Dask, write ``summary.csv`` and ``summary.nc``."""
+def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler: str | None = None, workers: int | None = None, **options) -> list[dict]:
+    """Make the shared bed, run every variant on Dask, write ``summary.csv`` and ``summary.nc``;
+    ``options`` go to :func:`run_jobs` (overwrite, scheduler_timeout, progress)."""
     output = Path(output)
-    output.mkdir(parents=True, exist_ok=True)
+    runs = variants(case, sets)
+    check_job_folders([(v.case, None, output / v.name) for v in runs], overwrite=options.get("overwrite", False))
     bed_path = output / "bed.nc"
     if not bed_path.exists():
         if case.bed_path().exists():
             shutil.copyfile(case.bed_path(), bed_path)  # the case's own bed, checked in each run
         else:
             make_bed(case, bed_path)
-    runs = variants(case, sets)
-    summaries = run_jobs([(v.case, bed_path, output / v.name) for v in runs], scheduler=scheduler, workers=workers)
+    summaries = run_jobs([(v.case, bed_path, output / v.name) for v in runs], scheduler=scheduler, workers=workers, **options)
     rows = []
     for variant, summary in zip(runs, summaries):
         rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values}, **summary})
@@ -113,29 +114,68 @@ def _units(key: str) -> str | None:
     return units
 
 
-def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None) -> list[dict]:
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler given by address to answer (``--scheduler-timeout``)."""
+
+
+def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool) -> None:
+    """Before anything runs: refuse job folders that hold another run (unless ``overwrite``)."""
+    from wavebed.run import prepare_output
+
+    held = []
+    for _, _, folder in jobs:
+        try:
+            prepare_output(Path(folder), restart=False, overwrite=overwrite)
+        except OutputError as error:
+            held.append(str(error))
+    if held:
+        raise OutputError(f"{len(held)} of {len(jobs)} run folders cannot be used: {held[0]}" + (f" (and {len(held) - 1} more)" if len(held) > 1 else ""))
+
+
+def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None,
+             overwrite: bool = False, scheduler_timeout: float = SCHEDULER_TIMEOUT, progress: bool = False) -> list[dict]:
     """Run (case, bed file, output folder) jobs on Dask and return their summaries in order:
     on a local cluster of single-threaded worker processes (``workers``, default one per core
-    up to 2), or on the scheduler at ``scheduler``."""
+    up to 2), or on the scheduler at ``scheduler``. A folder holding another run is refused
+    before any job starts, unless ``overwrite``. ``progress`` shows one bar over the jobs."""
     import os
 
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster, as_completed
 
     from wavebed.presets import render_case
 
+    check_job_folders(jobs, overwrite=overwrite)
     cluster = None
     if scheduler is None:
         count = workers or max(1, min(2, os.cpu_count() or 1))
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
     try:
-        with Client(cluster if cluster is not None else scheduler) as client:
+        try:
+            client = Client(cluster if cluster is not None else scheduler, timeout=scheduler_timeout)
+        except (OSError, TimeoutError) as error:
+            raise WavebedError(f"--scheduler {scheduler}: no Dask scheduler answered within {scheduler_timeout:g} s ({type(error).__name__}); "
+                               "check the address, or leave --scheduler out for a local cluster") from None
+        with client:
             futures = [
                 client.submit(run_one, render_case(case), str(Path(bed).resolve()), str(Path(out).resolve()), key=f"wavebed-{Path(out).name}-{i}", pure=False)
                 for i, (case, bed, out) in enumerate(jobs)
             ]
+            if progress:
+                _show_progress(futures, as_completed)
             return client.gather(futures)
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _show_progress(futures, as_completed) -> None:
+    """One bar over the runs, done/total with an ETA, on stderr; the runs themselves print nothing."""
+    import sys
+
+    from tqdm import tqdm
+
+    with tqdm(total=len(futures), unit="run", desc="runs", file=sys.stderr, mininterval=1.0, disable=None) as bar:
+        for _ in as_completed(futures):
+            bar.update()
 
 

@@ -140,8 +140,9 @@ def shared_bed(case: Case, path: Path) -> Path:
     return path
 
 
-def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None) -> Path:
-    """Run the validation cases into ``output``; returns the report's path."""
+def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
+    """Run the validation cases into ``output``; returns the report's path. ``options`` go to
+    :func:`wavebed.sweep.run_jobs` (overwrite, scheduler_timeout, progress)."""
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     warnings.simplefilter("ignore")
@@ -165,7 +166,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     bed = shared_bed(flume, output / "flume_bed.nc")
     # the longest run first, so that the others fill the workers around it
     jobs.insert(0, (flume, bed, output / "flume_frey2014_exp6"))
-    run_jobs(jobs, scheduler=scheduler, workers=workers)
+    run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
     rows = [measure(kind, output / name, case) for kind, name, case in labels]
     write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
                 summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")

@@ -8,12 +8,14 @@ everything written survives a crash or Ctrl-C.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import netCDF4
 import numpy as np
 import xarray as xr
 
+from wavebed.errors import OutputError, RecoveryWarning
 from wavebed.output import cf, output_writers
 from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
 
@@ -140,24 +142,52 @@ class NetCDFParticleWriter:
 
 
 def _records_until(path: Path, restart_time: float | None):
-    """The records of an existing output file up to ``restart_time`` (None for a fresh run)."""
+    """The records of an existing output file up to ``restart_time`` (None for a fresh run). A
+    file that cannot be read is set aside as ``<name>.damaged`` (numbered if one exists), with a
+    warning: the restart writes it anew from the checkpoint on, and the earlier records stay
+    only in the damaged file."""
     if restart_time is None or not path.exists():
         return None
-    with xr.open_dataset(path, decode_times=False) as old:
-        return old.isel(time=np.flatnonzero(old.time.values <= restart_time + 1e-12)).load()
+    try:
+        with xr.open_dataset(path, decode_times=False) as old:
+            return old.isel(time=np.flatnonzero(old.time.values <= restart_time + 1e-12)).load()
+    except (OSError, ValueError, RuntimeError, KeyError, AttributeError) as error:
+        aside = path.with_name(path.name + ".damaged")
+        number = 1
+        while aside.exists():
+            number += 1
+            aside = path.with_name(f"{path.name}.damaged-{number}")
+        path.replace(aside)
+        warnings.warn(
+            f"{path} could not be read ({type(error).__name__}: {error}); moved to {aside.name}. "
+            f"{path.name} is written anew from the checkpoint at t = {restart_time:.6g} s: its records before then "
+            f"are only in {aside.name}",
+            RecoveryWarning,
+            stacklevel=2,
+        )
+        return None
+
+
+def _open(path: str | Path, filename: str, what: str) -> xr.Dataset:
+    path = Path(path)
+    if path.is_dir() and path.name != filename:
+        path = path / filename
+    if not path.exists():
+        raise OutputError(f"{path}: no {what} here (is this a wavebed run's output folder?)")
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, not the run's {what} file")
+    try:
+        return xr.open_dataset(path, decode_times=False)
+    except (OSError, ValueError, RuntimeError) as error:
+        raise OutputError(f"{path}: cannot be read as NetCDF ({type(error).__name__}: {error})") from None
 
 
 def open_particles(path: str | Path) -> xr.Dataset:
-    """Open a run's particle output (the folder or the file) as an xarray Dataset."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / NetCDFParticleWriter.filename
-    return xr.open_dataset(path, decode_times=False)
+    """Open a run's particle output (the folder or the file) as an xarray Dataset; time is plain
+    seconds of simulated time (not decoded to dates)."""
+    return _open(path, NetCDFParticleWriter.filename, "particle output")
 
 
 def open_fluid(path: str | Path) -> xr.Dataset:
     """Open a coupled run's fluid output (the folder or the file) as an xarray Dataset."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / NetCDFParticleWriter.fluid_filename
-    return xr.open_dataset(path, decode_times=False)
+    return _open(path, NetCDFParticleWriter.fluid_filename, "fluid output")

@@ -5,11 +5,13 @@ coupled run one ``.vtr`` (RectilinearGrid) of the fluid cells, each listed with 
 from __future__ import annotations
 
 import base64
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
+from wavebed.errors import RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.fields import particle_snapshot
 
@@ -83,10 +85,19 @@ def read_pvd(path: Path) -> list[tuple[float, str]]:
     return [(float(e.get("timestep")), e.get("file")) for e in root.iter("DataSet")]
 
 
-def _entries_until(pvd: Path, restart_time: float | None) -> list[tuple[float, str]]:
+def _entries_until(pvd: Path, restart_time: float | None) -> list[tuple[float, str]] | None:
+    """The collection's entries up to ``restart_time``; None (with a warning, the file set aside)
+    when it cannot be read."""
     if restart_time is None or not pvd.exists():
         return []
-    return [(t, f) for t, f in read_pvd(pvd) if t <= restart_time + 1e-12]
+    try:
+        return [(t, f) for t, f in read_pvd(pvd) if t <= restart_time + 1e-12]
+    except (ET.ParseError, OSError, TypeError, ValueError) as error:
+        aside = pvd.with_name(pvd.name + ".damaged")
+        pvd.replace(aside)
+        warnings.warn(f"{pvd} could not be read ({error}); moved to {aside.name}, and written anew from t = {restart_time:.6g} s",
+                      RecoveryWarning, stacklevel=2)
+        return None
 
 
 @output_writers.register("vtk")
@@ -108,10 +119,17 @@ class VTKParticleWriter:
         self._fixed = (~model.mobile).astype(np.uint8)
         self.entries = _entries_until(self.pvd, restart_time)
         self.fluid_entries = _entries_until(self.fluid_pvd, restart_time)
+        # after a damaged collection, number new files past the old ones rather than over them
+        self._first = {"particles": 0, "fluid": 0}
+        for kind, entries in (("particles", self.entries), ("fluid", self.fluid_entries)):
+            if entries is None:
+                self._first[kind] = len(list(self.folder.glob(f"{kind}_*")))
+        self.entries = self.entries or []
+        self.fluid_entries = self.fluid_entries or []
 
     def write(self, clock, model) -> None:
         snapshot = particle_snapshot(model)
-        name = f"vtk/particles_{len(self.entries):06d}.vtp"
+        name = f"vtk/particles_{self._first['particles'] + len(self.entries):06d}.vtp"
         write_vtp(
             self.directory / name,
             snapshot["position"],
@@ -126,7 +144,7 @@ class VTKParticleWriter:
         write_pvd(self.pvd, self.entries)
         if hasattr(model, "fluid"):
             fluid = model.fluid
-            name = f"vtk/fluid_{len(self.fluid_entries):06d}.vtr"
+            name = f"vtk/fluid_{self._first['fluid'] + len(self.fluid_entries):06d}.vtr"
             x_edges, z_edges = fluid.cell_edges()
             fields = fluid.fields()
             velocity = np.stack([fields["u"], np.zeros_like(fields["u"]), fields["w"]], axis=-1)
