@@ -135,7 +135,7 @@ def test_an_unstable_run_stops_naming_the_grain_and_keeps_the_last_good_checkpoi
         simulation.run()
     assert error.value.time == pytest.approx(0.016)
     header, state = read_checkpoint(latest_checkpoint(tmp_path))
-    assert header["time"] == pytest.approx(0.01)
+    assert header["time"] == pytest.approx(0.01) and error.value.checkpoint == latest_checkpoint(tmp_path)
     assert np.isfinite(state["grains/v"]).all()
     assert all(np.isfinite(v).all() for k, v in state.items() if k.startswith("fluid/"))  # every fluid array, either discretisation
     with xr.open_dataset(tmp_path / "particles.nc") as ds:

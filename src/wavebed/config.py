@@ -69,7 +69,7 @@ def _device(value: Any) -> Any:
 
 def _registered(registry):
     def check(value: Any) -> Any:
-        if value not in registry:
+        if not isinstance(value, str) or value not in registry:
             raise ValueError(f"unknown {registry.kind} {value!r}; known: {', '.join(registry.names())}")
         return value
 

@@ -90,10 +90,10 @@ def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
         shutil.rmtree(output / name, ignore_errors=True)
 
 
-def restart_point(source: Path, case: Case) -> tuple[Path, dict, dict]:
-    """(checkpoint, header, state) of the newest readable checkpoint of ``source`` (a run folder
-    or a checkpoint file); refuses checkpoints of another case. A damaged newer one is skipped
-    with a :class:`RecoveryWarning`."""
+def restore_latest(simulation: Simulation, source: Path, case: Case) -> Path:
+    """Continue ``simulation`` from the newest usable checkpoint of ``source`` (a run folder or a
+    checkpoint file) and return it. Checkpoints of another case are refused; a damaged or
+    incomplete newer one is skipped with a :class:`RecoveryWarning`."""
     candidates = checkpoints(source)
     if not candidates:
         raise CheckpointError(f"no checkpoint in {source}: nothing to restart from (run without --restart)")
@@ -111,17 +111,21 @@ def restart_point(source: Path, case: Case) -> tuple[Path, dict, dict]:
                 f"checkpoint {path} belongs to another case (differs in: {', '.join(changed) or 'unknown'}); "
                 "restart with the case that wrote it, or start afresh with --overwrite"
             )
+        try:
+            simulation.restore(header, state, source=path)
+        except CheckpointError as error:
+            problems.append(str(error))
+            continue
         if problems:
             warnings.warn(f"skipped damaged checkpoints ({'; '.join(problems)}); restarting from {path}", RecoveryWarning, stacklevel=2)
-        return path, header, state
-    raise CheckpointError("no readable checkpoint: " + "; ".join(problems))
+        return path
+    raise CheckpointError("; ".join(problems) if len(problems) == 1 else "no usable checkpoint: " + "; ".join(problems))
 
 
 def build_simulation(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False) -> Simulation:
     """The simulation of ``case`` writing into ``output``; from a checkpoint when ``restart``."""
     output = Path(output)
     prepare_output(output, restart=restart is not None, overwrite=overwrite)
-    point = restart_point(Path(restart), case) if restart is not None else None
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
     model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
@@ -144,9 +148,8 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
         progress=progress,
         output_writers=writers,
     )
-    if point is not None:
-        path, header, state = point
-        simulation.restore(header, state, source=path)
+    if restart is not None:
+        path = restore_latest(simulation, Path(restart), case)
         if progress:
             print(f"restarting from {path} at t = {simulation.time:.6g} s", file=sys.stderr)
     return simulation

@@ -101,6 +101,7 @@ class NetCDFParticleWriter:
     def open(self, model, restart_time: float | None) -> None:
         """Start new files, or on restart keep the records up to ``restart_time`` and append."""
         coupled = hasattr(model, "fluid")
+        damaged = restart_time is not None and self.path.exists() and not _readable(self.path)
         kept = _records_until(self.path, restart_time)
         kept_fluid = _records_until(self.fluid_path, restart_time) if coupled else None
         self._create(model)
@@ -115,6 +116,10 @@ class NetCDFParticleWriter:
             for name in names:
                 ds[name][:n] = old[name].values
             ds.sync()
+        interval = getattr(self.schedule, "interval", None)
+        if damaged and interval and abs(restart_time / interval - round(restart_time / interval)) < 1e-9:
+            # the record due at the checkpoint was written before it, into the file set aside
+            self.write(_At(restart_time), model)
 
     def write(self, clock, model) -> None:
         ds = self._dataset
@@ -139,6 +144,21 @@ class NetCDFParticleWriter:
             if ds is not None and ds.isopen():
                 ds.close()
         self._dataset = self._fluid_dataset = None
+
+
+class _At:
+    """A clock stopped at ``time`` (for a record rewritten at a restart)."""
+
+    def __init__(self, time: float):
+        self.time = time
+
+
+def _readable(path: Path) -> bool:
+    try:
+        with netCDF4.Dataset(path, "r"):
+            return True
+    except OSError:
+        return False
 
 
 def _records_until(path: Path, restart_time: float | None):
