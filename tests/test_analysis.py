@@ -85,4 +85,78 @@ def test_trajectory_roughness_is_zero_for_a_straight_path_and_grows_with_zigzags
     straight = synthetic((0.01 + 1e-3 * t)[:, None], (0.01 + 0.5e-3 * t)[:, None])
     assert trajectory_roughness(straight, 0) == pytest.approx(0.0, abs=1e-12)
     zigzag = synthetic((0.01 + 1e-3 * t)[:, None], (0.01 + 1e-3 * (t % 2))[:, None])
-    assert trajectory_roughness(zigzag, 0) == pytest.approx(math.pi / 2, rel=1e-9)
+    # chords as long as the zigzag's legs (√2 mm) turn by π/2 at every corner
+    assert trajectory_roughness(zigzag, 0, step_d=0.999 * math.sqrt(2) * 1e-3 / D) == pytest.approx(math.pi / 2, rel=0.01)
+    assert 0 < trajectory_roughness(zigzag, 0) < math.pi / 2  # finer chords: straight between the corners
+
+
+def rows(layers: int, per: int = 20):
+    """A plane bed of ``layers`` touching rows of ``per`` grains, centres at (i + ½) d."""
+    z0 = np.repeat((np.arange(layers) + 0.5) * D, per)
+    x0 = np.tile((np.arange(per) + 0.5) * D, layers)
+    return x0, z0
+
+
+def test_a_compacting_bed_is_no_motion_and_its_drop_is_reported():
+    x0, z0 = rows(4)
+    settled = synthetic(np.stack([x0, x0, x0]), np.stack([z0, z0 - 0.15 * D, z0 - 0.3 * D]), w=np.full((3, len(x0)), -0.02))
+    summary = summarize(settled)
+    assert summary.regime == "no motion" and summary.compaction_d == pytest.approx(0.3)
+    assert summary.moved_fraction == 0.0
+
+
+def test_a_few_surface_grains_leaving_their_pockets_is_initial_motion():
+    x0, z0 = rows(4)
+    x1 = x0.copy()
+    surface = np.flatnonzero(z0 > 3 * D)
+    x1[surface[:2]] += 0.8 * D  # 2 of 20 surface grains move 0.8 d along the flow
+    summary = summarize(synthetic(np.stack([x0, x1]), np.stack([z0, z0])))
+    assert summary.surface_moved_fraction == pytest.approx(0.1) and summary.regime == "initial motion"
+
+
+def test_the_dense_moving_layer_runs_from_the_lowest_moving_height_to_the_8_percent_level():
+    from wavebed.analysis.runs import dense_moving_layer
+
+    x0, z0 = rows(4)
+    u = np.where(z0 > 2 * D, 0.05, 0.0)  # the top two rows slide at 5 cm/s
+    ds = synthetic(np.stack([x0, x0 + 0.005, x0 + 0.01]), np.stack([z0, z0, z0]), u=np.stack([u, u, u]))
+    # a sphere of a row one diameter apart in a slab one diameter wide fills π(r² − h²)/d² of a
+    # thin slice at height h from its centre: 8 % within 0.948 r of it, so the top is at 3.97 d
+    assert dense_moving_layer(ds) == pytest.approx(2.0, abs=0.25)
+    lone = synthetic(np.stack([x0[:1], x0[:1] + 0.01]), np.stack([z0[:1] + 0.02, z0[:1] + 0.02]), u=np.full((2, 1), 0.3))
+    assert dense_moving_layer(lone) == 0.0  # one grain hopping makes no dense layer
+
+
+def test_flight_share_counts_moving_grains_that_touch_nothing():
+    from wavebed.analysis.runs import flight_share
+
+    x = np.array([0.010, 0.010 + D, 0.020, 0.030])  # the first two touch; the third flies; the fourth rests
+    z = np.array([0.005, 0.005, 0.010, 0.0009])  # the fourth sits on the floor
+    u = np.array([0.1, 0.1, 0.1, 0.0])
+    ds = synthetic(np.stack([x, x]), np.stack([z, z]), u=np.stack([u, u]))
+    assert flight_share(ds) == pytest.approx(1 / 3)
+
+
+def test_settling_ratio_uses_soulsbys_settling_velocity_and_swarts_friction():
+    from wavebed.physics import thresholds, waves
+    from wavebed.analysis.runs import settling_ratio
+
+    # Soulsby (1997) eq. 102 for 2 mm quartz in water: D* = d ((s-1) g/ν²)^(1/3) = 50.6,
+    # w_s = ν/d (sqrt(10.36² + 1.049 D*³) − 10.36) = 0.179 m/s, by hand
+    assert thresholds.settling_velocity(2e-3, 2.65) == pytest.approx(0.179, rel=0.005)
+    ds = synthetic(np.zeros((1, 1)), np.full((1, 1), 0.01))
+    height = waves.wave_height(0.05, 0.05, 2.0)
+    u_b = waves.near_bed_velocity_amplitude(height, 0.05, 2.0)
+    amplitude = u_b * 2.0 / (2 * math.pi)
+    f_w = math.exp(5.213 * (2.5 * 2e-3 / amplitude) ** 0.194 - 5.977)  # Swart (1974)
+    assert settling_ratio(ds) == pytest.approx(0.179 / (math.sqrt(0.5 * f_w) * u_b), rel=0.01)
+
+
+def test_path_roughness_is_a_property_of_the_path_not_of_its_sampling():
+    from wavebed.analysis.runs import path_roughness
+
+    radius, step = 0.01, 2e-4
+    for samples in (2000, 20000):
+        angle = np.linspace(0.0, np.pi, samples)
+        # chords of length s on a circle of radius R turn by 2 arcsin(s/2R) each
+        assert path_roughness(radius * np.cos(angle), radius * np.sin(angle), step) == pytest.approx(2 * np.arcsin(step / (2 * radius)), rel=0.02)

@@ -140,3 +140,31 @@ def test_an_unstable_run_stops_naming_the_grain_and_keeps_the_last_good_checkpoi
     assert all(np.isfinite(v).all() for k, v in state.items() if k.startswith("fluid/"))  # every fluid array, either discretisation
     with xr.open_dataset(tmp_path / "particles.nc") as ds:
         assert np.isfinite(ds.w.values).all() and ds.sizes["time"] == 4
+
+
+def test_a_track_written_every_step_equals_the_snapshots_at_their_times(case, tmp_path):
+    from wavebed.config import set_value
+    from wavebed.output.netcdf import open_tracks
+
+    tracked = set_value(set_value(case, "output.tracks.grains", [20, 55]), "output.tracks.surface_near", [0.02])
+    tracked = set_value(tracked, "output.tracks.interval", case.time.dt)
+    run_case(tracked, tmp_path)
+    with open_tracks(tmp_path) as tracks, open_particles(tmp_path) as ds:
+        assert tracks.sizes["time"] == round(case.time.end_time / case.time.dt) + 1
+        particles = tracks.particle.values
+        assert list(particles[:2]) == [20, 55] and ds.fixed.values[particles[2]] == 0
+        surface = particles[2]
+        near = np.flatnonzero((ds.fixed.values == 0) & (np.abs(ds.x.values[0] - 0.02) <= 2e-3))
+        assert ds.z.values[0, surface] == ds.z.values[0, near].max()  # the highest grain there
+        at = np.searchsorted(tracks.time.values, ds.time.values - 1e-12)
+        assert np.allclose(tracks.time.values[at], ds.time.values, rtol=0, atol=1e-12)
+        for name in ("x", "z", "u", "w", "omega_y", "image"):
+            assert np.array_equal(tracks[name].values[at], ds[name].values[:, particles]), name
+
+
+def test_tracks_of_a_bad_grain_are_refused_naming_the_key(case, tmp_path):
+    from wavebed.config import set_value
+    from wavebed.errors import CaseFileError
+
+    with pytest.raises(CaseFileError, match=r"output.tracks.grains = \[500\]: grains \[500\] do not exist; allowed: 0 to 79"):
+        build_simulation(set_value(case, "output.tracks.grains", [500]), tmp_path)

@@ -331,6 +331,17 @@ class CheckpointConfig(Section):
     """How many of the latest checkpoints to keep."""
 
 
+class TracksConfig(Section):
+    """Tracked grains: a few chosen grains written far more often than the snapshots, to tracks.nc, so that their paths are resolved (the paper's Fig. 6)."""
+
+    grains: list[Annotated[int, Field(ge=0, lt=MAX_GRAINS)]] = []
+    """Indices of grains to track, as in the bed file and particles.nc (the fixed roughness grains come first)."""
+    surface_near: list[Annotated[Length, Field(le=100)]] = []
+    """Also track, for each x given, the highest mobile grain within one diameter of it at the start of the run (a surface grain)."""
+    interval: Annotated[Time, Field(le=1)] = 1.0e-3
+    """Simulated time between track records (at least time.dt)."""
+
+
 class OutputConfig(Section):
     """What the run writes, and how often."""
 
@@ -340,6 +351,8 @@ class OutputConfig(Section):
     """Particle output formats: "netcdf" (particles.nc, for analysis), "vtk" (.vtp + .pvd, for ParaView)."""
     checkpoint: CheckpointConfig = CheckpointConfig()
     """Restart files."""
+    tracks: TracksConfig = TracksConfig()
+    """Tracked grains (tracks.nc); none unless grains or surface_near are given."""
 
 
 class Case(Section):
@@ -403,7 +416,8 @@ class Case(Section):
         b = self.bed
         if not t.dt <= b.check_interval <= b.max_settling_time:
             raise ValueError(f"bed.check_interval = {b.check_interval:g} s; allowed: from time.dt = {t.dt:g} s to bed.max_settling_time = {b.max_settling_time:g} s")
-        for key, interval in (("output.interval", self.output.interval), ("output.checkpoint.interval", self.output.checkpoint.interval)):
+        for key, interval in (("output.interval", self.output.interval), ("output.checkpoint.interval", self.output.checkpoint.interval),
+                              ("output.tracks.interval", self.output.tracks.interval)):
             if interval is not None and interval < t.dt:
                 raise ValueError(f"{key} = {interval:g} s is shorter than time.dt = {t.dt:g} s; allowed: at least one step")
         return self

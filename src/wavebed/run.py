@@ -20,11 +20,12 @@ from wavebed.config import Case
 from wavebed.errors import CheckpointError, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
+from wavebed.output.tracks import TrackWriter, tracked_grains
 from wavebed.presets import render_case
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
 from wavebed.simulation import Simulation
 
-RUN_FILES = ("case.toml", "particles.nc", "fluid.nc", "particles.pvd", "fluid.pvd", "summary.json")
+RUN_FILES = ("case.toml", "particles.nc", "fluid.nc", "tracks.nc", "particles.pvd", "fluid.pvd", "summary.json")
 RUN_FOLDERS = ("checkpoints", "vtk")
 """What a run writes into its folder (and ``--overwrite`` removes)."""
 
@@ -134,6 +135,11 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
         name: output_writers[name](output, TimeInterval(case.output.interval), attributes=attributes)
         for name in case.output.formats
     }
+    tracks = case.output.tracks
+    if tracks.grains or tracks.surface_near:
+        p = bed.particles
+        indices = tracked_grains(tracks.grains, tracks.surface_near, p.position, p.diameter, ~p.fixed, case.domain.length)
+        writers["tracks"] = TrackWriter(output, TimeInterval(tracks.interval), indices, attributes=attributes)
     c = case.output.checkpoint
     schedules = [s for s in (c.interval and TimeInterval(c.interval), c.wall_time_interval and WallTimeInterval(c.wall_time_interval)) if s]
     fingerprint, values = run_fingerprint(case)

@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from wavebed.output.table import Column
+from wavebed.physics.thresholds import BAGNOLD_SUSPENSION_RATIO
 
 MOVING_SPEED = 0.01
 """A grain moves when its speed exceeds this [m/s] (1 cm/s, about 5 d per second)."""
@@ -56,26 +57,51 @@ def surface_grain(ds: xr.Dataset) -> int:
 
 
 def trajectory(ds: xr.Dataset, index: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, η_x, η_z) [s, m, m]: a grain's displacement from its first position (Fig. 6)."""
-    index = surface_grain(ds) if index is None else index
+    """(t, η_x, η_z) [s, m, m]: a grain's displacement from its first position (Fig. 6). From a
+    run's snapshots (``index`` a grain, default :func:`surface_grain`) or, resolved in time, from
+    its tracked grains (``open_tracks``; ``index`` a track, default the first)."""
+    if "track" in ds.dims:
+        index = 0 if index is None else index
+    else:
+        index = surface_grain(ds) if index is None else index
     x = unwrapped_x(ds)[:, index]
     z = ds.z.values[:, index]
     return ds.time.values, x - x[0], z - z[0]
 
 
-def trajectory_roughness(ds: xr.Dataset, index: int | None = None, *, minimum_step_d: float = 0.05) -> float:
-    """Mean absolute turning angle [rad] between successive displacements of a grain's trajectory
-    (those longer than ``minimum_step_d`` d): 0 for a straight path, larger for a path broken by
-    collisions (the smoothness the paper reads off its Fig. 6). NaN if the grain hardly moves."""
-    t, ex, ez = trajectory(ds, index)
-    d = float(np.median(ds.diameter.values))
-    steps = np.stack([np.diff(ex), np.diff(ez)], axis=1)
-    steps = steps[np.hypot(steps[:, 0], steps[:, 1]) > minimum_step_d * d]
-    if len(steps) < 3:
+def path_roughness(ex: np.ndarray, ez: np.ndarray, step: float) -> float:
+    """Mean absolute turning angle [rad] of a path (ex, ez) walked in chords of length ``step``:
+    0 for a straight or gently curved path, larger for one broken by collisions. Walking by arc
+    length makes it a property of the path, not of how often it was sampled (once sampled finer
+    than ``step``). NaN if the path is shorter than three chords."""
+    points = [np.array([ex[0], ez[0]])]
+    for a, b in zip(np.stack([ex[:-1], ez[:-1]], 1), np.stack([ex[1:], ez[1:]], 1)):
+        # every point of the segment a→b at distance ``step`` from the last chord's end
+        while np.hypot(*(b - points[-1])) >= step:
+            d, p = b - a, a - points[-1]
+            qa, qb, qc = d @ d, 2 * (p @ d), p @ p - step * step
+            t = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+            a = a + t * d
+            points.append(a)
+    chords = np.diff(np.array(points), axis=0)
+    if len(chords) < 3:
         return float("nan")
-    angles = np.arctan2(steps[:, 1], steps[:, 0])
-    turning = np.angle(np.exp(1j * np.diff(angles)))
-    return float(np.mean(np.abs(turning)))
+    angles = np.arctan2(chords[:, 1], chords[:, 0])
+    return float(np.mean(np.abs(np.angle(np.exp(1j * np.diff(angles))))))
+
+
+def trajectory_roughness(ds: xr.Dataset, index: int | None = None, *, step_d: float = 0.1) -> float:
+    """:func:`path_roughness` of a grain's trajectory in chords of ``step_d`` diameters: the
+    smoothness the paper reads off its Fig. 6. Meaningful from tracked grains (tracks.nc, 1 ms);
+    from snapshots 1/16 period apart it measures the sampling more than the grain."""
+    t, ex, ez = trajectory(ds, index)
+    d = float(np.median(ds.diameter.values)) if "diameter" in ds else _track_diameter(ds)
+    return path_roughness(ex, ez, step_d * d)
+
+
+def _track_diameter(ds: xr.Dataset) -> float:
+    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+    return float(case.get("grains", {}).get("diameter", 2e-3))
 
 
 def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple[np.ndarray, np.ndarray]:
@@ -141,65 +167,200 @@ def moving_layer_thickness(ds: xr.Dataset, *, speed: float = MOVING_SPEED, bin_d
     return thickness
 
 
-REGIMES = ("no motion", "initial motion", "bedload", "sheet flow", "suspension")
+REGIMES = ("no motion", "initial motion", "bedload", "saltation", "sheet flow", "suspension")
 """The labels :func:`summarize` gives, from the least to the most motion."""
+
+POCKET_LEAVE_D = 0.5
+"""A surface grain has left its pocket when it has moved this many diameters along the flow."""
+INITIAL_MOTION_SHARE = 0.01
+GENERAL_MOTION_SHARE = 0.5
+SHEET_CONCENTRATION = 0.08
+"""Top of a sheet-flow layer: where the volume concentration falls to 8 % (Dohmen-Janssen,
+Hassan & Ribberink 2001, J. Geophys. Res. 106, 27103; Ribberink & Al-Salem 1995)."""
+SHEET_LAYER_D = 5.0
+"""A sheet-flow layer is at least this thick [d]: δ_s/d ≈ 10 θ (Wilson 1987; Sumer et al. 1996,
+J. Hydraul. Eng. 122, 549) at the onset of sheet flow, θ ≈ 0.5."""
+SALTATION_FLIGHT_SHARE = 0.5
+SUSPENSION_RISE_D = 3.0
+SUSPENSION_SHARE = 0.1
 
 
 @dataclass
 class RunSummary:
     """The numbers a sweep table and the reproduction report show for one run."""
 
-    moved_fraction: float  # mobile grains that moved more than 0.5 d from where they started, at any time
-    surface_moved_fraction: float  # the same among the top-layer grains
-    moving_layer_d: float  # largest moving-layer thickness over the run [d]
-    highest_jump_d: float  # highest rise of any grain above the initial bed surface [d]
+    moved_fraction: float  # mobile grains that moved more than 0.5 d along the flow, at any time
+    surface_moved_fraction: float  # the share of the surface grains that left their pockets
+    compaction_d: float  # drop of the bed surface from the first to the last snapshot [d]
+    moving_layer_d: float  # the dense moving layer of the time-averaged profiles [d]
+    flight_share: float  # of the moving grains at the snapshots, the share touching nothing
+    lift_height_d: float  # 90th percentile of the highest rise above their start, over the grains that moved [d]
+    highest_jump_d: float  # highest rise of any grain above where it started [d]
+    settling_ratio: float  # w_s/u*, settling velocity over the forcing's peak shear velocity
     net_transport: float  # net volume per unit width through mid-domain [m²]
     regime: str
 
 
-def summarize(ds: xr.Dataset) -> RunSummary:
-    """The run's summary and its regime label, by these stated criteria (d the grain diameter):
+def compaction(ds: xr.Dataset) -> float:
+    """How far the bed surface dropped from the first to the last snapshot [d]."""
+    d = float(np.median(mobile(ds).diameter.values))
+    return (bed_surface(ds, 0) - bed_surface(ds, ds.sizes["time"] - 1)) / d
 
-    * no motion — fewer than 1 % of the top-layer grains ever move 0.5 d;
-    * initial motion — some do, but the moving layer never exceeds 1 d;
-    * bedload — a moving layer up to 3 d, no grain more than 3 d above the initial surface;
-    * sheet flow — a moving layer thicker than 3 d, grains staying within 3 d of the surface;
-    * suspension — a grain rises more than 3 d above the initial surface while the layer moves.
+
+def dense_moving_layer(ds: xr.Dataset, width: float | None = None, *, speed: float = MOVING_SPEED, bin_d: float = 0.25) -> float:
+    """Thickness [d] of the moving layer of the time-averaged profiles (all snapshots but the
+    first): from the lowest height where the grains' mean speed along the flow exceeds ``speed``
+    up to the highest where the solid fraction is still :data:`SHEET_CONCENTRATION` (the top of a
+    sheet-flow layer in the experiments). Saltating grains above a still bed add no thickness:
+    they make no such concentration. ``width``: the slab the grains fill (default one diameter)."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    if m.sizes["time"] < 2:
+        return 0.0
+    later = m.isel(time=slice(1, None))
+    z_edges, fraction, volume = _slab_profiles(later, d if width is None else width, bin_d * d)
+    total = volume.sum(axis=(1, 2))
+    speeds = np.divide((volume * np.abs(later.u.values)[None]).sum(axis=(1, 2)), total, out=np.zeros_like(total), where=total > 0)
+    moving = np.flatnonzero(speeds > speed)
+    if not len(moving):
+        return 0.0
+    dense = np.flatnonzero(fraction >= SHEET_CONCENTRATION)
+    dense = dense[dense >= moving[0]]
+    return float((z_edges[dense.max() + 1] - z_edges[moving[0]]) / d) if len(dense) else 0.0
+
+
+def _slab_profiles(ds: xr.Dataset, width: float, bin_height: float):
+    """(bin edges, time-averaged solid fraction, volume) with each sphere's exact volume per bin."""
+    z, r = ds.z.values, 0.5 * ds.diameter.values
+    edges = np.arange(0.0, z.max() + r.max() + bin_height, bin_height)
+    volume = _sphere_volume_in_bins(z, r, edges)
+    fraction = volume.sum(axis=2).mean(axis=1) / (domain_length(ds) * width * np.diff(edges))
+    return edges, fraction, volume
+
+
+def _sphere_volume_in_bins(z: np.ndarray, r: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    lower = np.clip(edges[:-1, None, None] - z[None], -r, r)
+    upper = np.clip(edges[1:, None, None] - z[None], -r, r)
+    return np.pi * (r * r * (upper - lower) - (upper**3 - lower**3) / 3.0)  # (bins, times, grains)
+
+
+def flight_share(ds: xr.Dataset, *, speed: float = MOVING_SPEED) -> float:
+    """Of the grains moving faster than ``speed`` at the snapshots (the first aside), the share that
+    touch no other grain and not the floor: in flight. Saltation is transport in flights between
+    impacts; rolling and sliding keep contact (Bagnold 1941; van Rijn 1984, J. Hydraul. Eng. 110,
+    1431). NaN where nothing moves."""
+    length = domain_length(ds)
+    r = 0.5 * ds.diameter.values
+    flying = moving = 0
+    for t in range(1, ds.sizes["time"]):
+        x, z = ds.x.values[t], ds.z.values[t]
+        fast = np.flatnonzero((ds.fixed.values == 0) & (np.hypot(ds.u.values[t], ds.w.values[t]) > speed))
+        if not len(fast):
+            continue
+        dx = (x[fast, None] - x[None, :] + 0.5 * length) % length - 0.5 * length
+        gap = np.hypot(dx, z[fast, None] - z[None, :]) - (r[fast, None] + r[None, :])
+        gap[np.arange(len(fast)), fast] = np.inf
+        touching = (gap.min(axis=1) <= 0.0) | (z[fast] - r[fast] <= 0.0)
+        flying += int((~touching).sum())
+        moving += len(fast)
+    return flying / moving if moving else float("nan")
+
+
+def lift_heights(ds: xr.Dataset) -> np.ndarray:
+    """Each mobile grain's highest rise above where it started [d]: 0 for a grain that stays put,
+    the height of its highest hop for a surface grain."""
+    m = mobile(ds)
+    d = float(np.median(m.diameter.values))
+    return (m.z.values.max(axis=0) - m.z.values[0]) / d
+
+
+def settling_ratio(ds: xr.Dataset) -> float:
+    """w_s/u* of the run's case: Soulsby's settling velocity over the peak shear velocity of its
+    forcing (Swart's friction factor; waves, or a tunnel's free stream). NaN for a current alone."""
+    from wavebed.config import case_from_dict
+    from wavebed.physics import thresholds, waves
+
+    case = case_from_dict(tomllib.loads(ds.attrs.get("case", "")), "the run's case")
+    g, s = case.fluid, case.grains.density / case.fluid.density
+    if case.coupling.fluid == "column" and case.forcing.kind == "tunnel":
+        velocity, period = case.forcing.velocity_amplitude + case.forcing.second_harmonic, case.forcing.period
+    elif case.coupling.fluid == "column" and case.forcing.kind == "current":
+        return float("nan")
+    else:
+        w = case.waves
+        height = waves.wave_height(w.steepness, w.depth, w.period, g.gravity)
+        velocity, period = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity), w.period
+    u_star = thresholds.peak_shear_velocity(velocity, period, case.grains.diameter, g.kinematic_viscosity)
+    return thresholds.settling_velocity(case.grains.diameter, s, g.kinematic_viscosity, g.gravity) / u_star
+
+
+def summarize(ds: xr.Dataset) -> RunSummary:
+    """The run's summary and its regime label, by stated criteria (d the grain diameter). Each
+    rests on a quantity that means the same in the literature:
+
+    * no motion — fewer than 1 % of the surface grains leave their pockets (move 0.5 d along the
+      flow; a counting criterion like the visual ones behind the Shields curve: Kramer 1935's
+      'weak movement', reviewed by Buffington 1999, J. Hydraul. Eng. 125, 376);
+    * initial motion — 1 % or more, but fewer than half: isolated grains (Kramer's weak and medium
+      movement);
+    * bedload — half or more (Kramer's 'general movement'), grains rolling and sliding in contact;
+    * saltation — so, but most moving grains are in flight between impacts (flight share ≥ 0.5;
+      Bagnold 1941, van Rijn 1984);
+    * sheet flow — general movement with a dense moving layer (time-averaged profiles, up to the
+      8 % concentration level of Dohmen-Janssen et al. 2001) at least 5 d thick: δ_s/d ≈ 10 θ
+      (Wilson 1987; Sumer et al. 1996) at the sheet-flow onset, θ ≈ 0.5;
+    * suspension — the turbulence can carry the grains, w_s/u* < 1 (Bagnold 1966), and a tenth of
+      the grains that moved rose more than 3 d above where they started.
+
+    The compaction of a freshly deposited bed, a drop of its whole surface, is reported apart
+    (``compaction_d``) and counts in none of these.
     """
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
-    x, z = unwrapped_x(m), m.z.values
-    displacement = np.hypot(x - x[0], z - z[0]).max(axis=0) / d
-    surface = bed_surface(ds)
-    top = z[0] > surface - 1.5 * d
-    moved_surface = float((displacement[top] > 0.5).mean()) if top.any() else 0.0
-    layer = float(moving_layer_thickness(ds).max())
-    jump = float((z.max(axis=0) + 0.5 * d - surface).max() / d)
-    if moved_surface < 0.01:
+    x = unwrapped_x(m)
+    along = np.abs(x - x[0]).max(axis=0) / d
+    moved = along > POCKET_LEAVE_D
+    pockets, _ = surface_motion(ds, 0.0, along_flow=True)
+    layer = dense_moving_layer(ds)
+    flights = flight_share(ds)
+    rises = lift_heights(ds)
+    lift = float(np.percentile(rises[moved], 90)) if moved.any() else 0.0
+    ratio = settling_ratio(ds)
+    if pockets < INITIAL_MOTION_SHARE:
         regime = "no motion"
-    elif layer <= 1.0:
+    elif pockets < GENERAL_MOTION_SHARE:
         regime = "initial motion"
-    elif jump > 3.0:
+    elif ratio < BAGNOLD_SUSPENSION_RATIO and moved.any() and float((rises[moved] > SUSPENSION_RISE_D).mean()) >= SUSPENSION_SHARE:
         regime = "suspension"
-    elif layer <= 3.0:
-        regime = "bedload"
-    else:
+    elif layer >= SHEET_LAYER_D:
         regime = "sheet flow"
+    elif np.isfinite(flights) and flights >= SALTATION_FLIGHT_SHARE:
+        regime = "saltation"
+    else:
+        regime = "bedload"
     return RunSummary(
-        moved_fraction=float((displacement > 0.5).mean()),
-        surface_moved_fraction=moved_surface,
+        moved_fraction=float(moved.mean()),
+        surface_moved_fraction=pockets,
+        compaction_d=float(compaction(ds)),
         moving_layer_d=layer,
-        highest_jump_d=jump,
+        flight_share=float(flights),
+        lift_height_d=lift,
+        highest_jump_d=float(rises.max()),
+        settling_ratio=float(ratio),
         net_transport=transport(ds)[2],
         regime=regime,
     )
 
 
 RUN_COLUMNS = {
-    "moved_fraction": Column("1", "fraction of mobile grains that moved more than 0.5 d from where they started"),
-    "surface_moved_fraction": Column("1", "fraction of the top-layer grains that moved more than 0.5 d"),
-    "moving_layer_d": Column("1", "largest moving-layer thickness over the run, in grain diameters"),
-    "highest_jump_d": Column("1", "highest rise of a grain above the initial bed surface, in grain diameters"),
+    "moved_fraction": Column("1", "fraction of mobile grains that moved more than 0.5 d along the flow"),
+    "surface_moved_fraction": Column("1", "fraction of the surface grains that left their pockets"),
+    "compaction_d": Column("1", "drop of the bed surface over the run, in grain diameters"),
+    "moving_layer_d": Column("1", "dense moving layer of the time-averaged profiles, in grain diameters"),
+    "flight_share": Column("1", "share of the moving grains in flight (touching nothing) at the snapshots"),
+    "lift_height_d": Column("1", "90th percentile of the highest rise above their start of the grains that moved, in grain diameters"),
+    "highest_jump_d": Column("1", "highest rise of a grain above where it started, in grain diameters"),
+    "settling_ratio": Column("1", "settling velocity over the peak shear velocity of the forcing, w_s/u*"),
     "net_transport": Column("m2", "net grain volume per unit width through mid-domain over the run"),
     "regime": Column(None, "regime label (criteria: wavebed.analysis.runs.summarize)"),
     "wall_time_s": Column("s", "wall-clock time of the run"),
@@ -211,21 +372,24 @@ def summary_dict(ds: xr.Dataset) -> dict:
     return asdict(summarize(ds))
 
 
-def surface_motion(ds: xr.Dataset, start_time: float, *, end_time: float = np.inf, leave_d: float = 0.5, layer_d: float = 1.0) -> tuple[float, int]:
+def surface_motion(ds: xr.Dataset, start_time: float, *, end_time: float = np.inf, leave_d: float = POCKET_LEAVE_D, layer_d: float = 1.0,
+                   along_flow: bool = False) -> tuple[float, int]:
     """(share of the surface grains that leave their pockets between ``start_time`` and ``end_time``, how many
     surface grains there are). Surface grains: the mobile grains whose centre is within
     ``layer_d`` diameters of the highest one at ``start_time``; leaving the pocket: moving more
-    than ``leave_d`` diameters from where they sat then: a counting criterion, like the visual
-    'some grains move' thresholds behind the Shields curve (reviewed by Buffington 1999, J. Hydraul.
-    Eng. 125, 376). Measuring from ``start_time``, after a period
-    of forcing, leaves out the compaction of a freshly deposited bed under the first waves."""
+    than ``leave_d`` diameters from where they sat then (``along_flow``: along x only, so that the
+    settling of a freshly deposited bed, a drop of its whole surface, does not count): a counting
+    criterion, like the visual 'some grains move' thresholds behind the Shields curve (reviewed by
+    Buffington 1999, J. Hydraul. Eng. 125, 376). Measuring from ``start_time``, after a period
+    of forcing, leaves out the compaction of a fresh bed under the first waves too."""
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
     start = int(np.searchsorted(ds.time.values, start_time - 1e-9))
     end = int(np.searchsorted(ds.time.values, end_time + 1e-9))
     x, z = unwrapped_x(m), m.z.values
     top = z[start] > z[start].max() - layer_d * d
-    displacement = np.hypot(x[start:end] - x[start], z[start:end] - z[start]).max(axis=0) / d
+    dx, dz = x[start:end] - x[start], z[start:end] - z[start]
+    displacement = (np.abs(dx) if along_flow else np.hypot(dx, dz)).max(axis=0) / d
     count = int(top.sum())
     return (float((displacement[top] > leave_d).mean()) if count else 0.0), count
 
@@ -250,17 +414,9 @@ def grain_profiles(ds: xr.Dataset, width: float, *, bin_d: float = 0.1, start_ti
     bin, as the experiments' image analysis counts bead area (Frey 2014)."""
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
-    length = domain_length(ds)
-    keep = ds.time.values >= start_time - 1e-9
-    z, u = m.z.values[keep], m.u.values[keep]
-    r = 0.5 * m.diameter.values
-    edges = np.arange(0.0, z.max() + r.max() + bin_d * d, bin_d * d)
-    lower, upper = edges[:-1, None, None] - z[None], edges[1:, None, None] - z[None]
-    lower, upper = np.clip(lower, -r, r), np.clip(upper, -r, r)
-    volume = np.pi * (r * r * (upper - lower) - (upper**3 - lower**3) / 3.0)  # (bins, times, grains)
-    solid = volume.sum(axis=2)
-    fraction = solid.mean(axis=1) / (length * width * np.diff(edges))
-    moment = (volume * u[None]).sum(axis=2).sum(axis=1)
-    total = solid.sum(axis=1)
+    later = m.isel(time=np.flatnonzero(ds.time.values >= start_time - 1e-9))
+    edges, fraction, volume = _slab_profiles(later, width, bin_d * d)
+    moment = (volume * later.u.values[None]).sum(axis=(1, 2))
+    total = volume.sum(axis=(1, 2))
     velocity = np.divide(moment, total, out=np.full_like(moment, np.nan), where=total > 0)
     return 0.5 * (edges[1:] + edges[:-1]), fraction, velocity

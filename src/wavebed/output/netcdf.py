@@ -211,3 +211,8 @@ def open_particles(path: str | Path) -> xr.Dataset:
 def open_fluid(path: str | Path) -> xr.Dataset:
     """Open a coupled run's fluid output (the folder or the file) as an xarray Dataset."""
     return _open(path, NetCDFParticleWriter.fluid_filename, "fluid output")
+
+
+def open_tracks(path: str | Path) -> xr.Dataset:
+    """Open a run's tracked grains (``output.tracks``; the folder or tracks.nc) as an xarray Dataset."""
+    return _open(path, "tracks.nc", "tracked-grain output")

@@ -152,3 +152,22 @@ def komar_miller_threshold_velocity(diameter: float, period: float, relative_den
     scale = (relative_density - 1.0) * gravity * diameter
     # û² = C scale (û T/(π d))^n  →  û^(2−n) = C scale (T/(π d))^n
     return (coefficient * scale * (period / (math.pi * diameter)) ** exponent) ** (1.0 / (2.0 - exponent))
+
+
+def settling_velocity(diameter: float, relative_density: float, viscosity: float = 1.0e-6, gravity: float = waves.GRAVITY) -> float:
+    """Settling velocity of a natural sand grain in still water, w_s = (ν/d)[(10.36² + 1.049 D*³)^½ − 10.36]
+    [m/s] (Soulsby 1997, Dynamics of Marine Sands, eq. 102)."""
+    d_star = dimensionless_grain_size(diameter, relative_density, viscosity, gravity)
+    return viscosity / diameter * (math.sqrt(10.36**2 + 1.049 * d_star**3) - 10.36)
+
+
+BAGNOLD_SUSPENSION_RATIO = 1.0
+"""Grains go into suspension where w_s/u* falls below this (Bagnold 1966, USGS Prof. Paper 422-I:
+turbulence then supports the grain's weight; van Rijn 1984's 'critical' criterion is similar for
+coarse sand)."""
+
+
+def peak_shear_velocity(velocity_amplitude: float, period: float, diameter: float, viscosity: float = 1.0e-6) -> float:
+    """Peak bed shear velocity u* = (½ f_w)^½ û [m/s] under an oscillatory flow of amplitude û,
+    with Swart's (1974) rough-bed friction factor (k_s = 2.5 d)."""
+    return math.sqrt(0.5 * swart_friction_factor(velocity_amplitude, period, diameter, viscosity)) * velocity_amplitude
