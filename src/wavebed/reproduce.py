@@ -289,7 +289,8 @@ def paper_findings(study: Study) -> list[str]:
     finding("Grains saltate at 1/20.", r["regime"] in ("saltation", "sheet flow", "suspension") or r["flight_share"] >= 0.5,
             f"regime '{r['regime']}'; {_share(r['flight_share'])} of the moving grains were in flight at the snapshots, "
             f"the highest rose {r['highest_jump_d']:.1f} d above where it started.",
-            "too short a run or domain for grains to be lifted (the quick variant).")
+            "most moving grains stay in contact between short hops (a flight share under a half); the paper "
+            "judged saltation by eye from its snapshots, where a hop of a few grains shows.")
     rough = [(r["steepness"], trajectory_roughness(study.tracks[r["run"]])) for r in study.by_case["oda1995-a"] if r["run"] in study.tracks]
     rough = [(name, value) for name, value in rough if np.isfinite(value)]
     smoother = len(rough) >= 2 and rough[-1][1] < rough[0][1]
