@@ -17,13 +17,13 @@ FLUIDS = {"in_bed": {}, "column": {"coupling": {"fluid": "column"}, "forcing": {
 def run(request, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("compliance")
     case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.01},
-                      **FLUIDS[request.param])
+                      output={"tracks": {"surface_near": [0.02]}}, **FLUIDS[request.param])
     make_bed(case)
     run_case(case, tmp / "out")
     return case, tmp / "out"
 
 
-@pytest.mark.parametrize("name", ["particles.nc", "fluid.nc"])
+@pytest.mark.parametrize("name", ["particles.nc", "fluid.nc", "tracks.nc"])
 def test_run_output_passes_the_cf_checker(run, name):
     assert cf_failures(run[1] / name) == []
 
@@ -32,7 +32,7 @@ def test_bed_file_passes_the_cf_checker(run):
     assert cf_failures(run[0].bed_path()) == []
 
 
-@pytest.mark.parametrize("name", ["particles.nc", "fluid.nc"])
+@pytest.mark.parametrize("name", ["particles.nc", "fluid.nc", "tracks.nc"])
 def test_files_carry_acdd_attributes_and_the_version(run, name):
     import wavebed
 
