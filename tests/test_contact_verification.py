@@ -6,7 +6,6 @@ Expected values: e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m
 """
 
 import dataclasses
-import itertools
 
 import numpy as np
 import pytest
@@ -15,9 +14,8 @@ from conftest import DIAMETER, MASS, PAPER_LAW, two_grains
 from wavebed.dem.model import ContactLaw, Wall
 from wavebed.physics.contact import (
     contact_duration,
-    damping_models,
+    contact_laws,
     effective_mass,
-    normal_models,
     restitution_coefficient,
     tangential_models,
 )
@@ -143,7 +141,8 @@ def rolling_push(push_ratio, *, on_fixed_grain, tangential, steps=200, dt=1e-5):
     return slip, v[0], np.linalg.norm(force) / (PAPER_LAW.friction * abs(normal))
 
 
-@pytest.mark.parametrize("tangential", [name for name in tangential_models.names() if name != "frictionless"])
+# the laws with the constant spring k_t this test reads (Mindlin's k_t = 8 G* √(R* δ): test_hertz.py)
+@pytest.mark.parametrize("tangential", [name for name in tangential_models.names() if name not in ("frictionless", "mindlin")])
 @pytest.mark.parametrize("on_fixed_grain", [False, True], ids=["on a wall", "on a fixed grain"])
 def test_coulomb_stick_below_and_slide_above_the_friction_limit(on_fixed_grain, tangential):
     # A sphere pushed at its centre with F rolls without slipping as long as the friction it
@@ -166,10 +165,11 @@ def test_coulomb_stick_below_and_slide_above_the_friction_limit(on_fixed_grain, 
 
 @pytest.mark.parametrize(
     "normal, damping, tangential",
-    list(itertools.product(normal_models.names(), damping_models.names(), tangential_models.names())),
+    contact_laws(),
 )
 def test_every_registered_contact_law_conserves_momentum_in_an_oblique_collision(normal, damping, tangential):
-    contact = ContactLaw(100.0, 25.0, 5e-3, 2.5e-3, 0.577, normal=normal, damping=damping, tangential=tangential)
+    contact = ContactLaw(100.0, 25.0, 5e-3, 2.5e-3, 0.577, normal=normal, damping=damping, tangential=tangential,
+                         youngs_modulus=1e6, restitution=0.7)
     model = two_grains(DIAMETER * 1.0001, [0.1, 0, 0.03], [-0.1, 0, -0.01], law=contact)
     _, model = collide(model, 1e-6, 0.1)
     v, w = model.velocities(), model.angular_velocities()

@@ -1,6 +1,5 @@
 """Every kernel compiles for CUDA ahead of time, with or without a GPU, so the GPU path cannot rot."""
 
-import itertools
 
 import pytest
 import warp as wp
@@ -9,7 +8,7 @@ from wavebed.dem import kernels
 from wavebed.dem.model import ContactLaw, force_kernel, kick_drift_kernel
 from wavebed.dem.motion import motions
 from wavebed.physics.closures import closures
-from wavebed.physics.contact import damping_models, normal_models, tangential_models
+from wavebed.physics.contact import contact_laws
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
 
@@ -27,10 +26,10 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
 
 @pytest.mark.parametrize(
     "normal, damping, tangential",
-    list(itertools.product(normal_models.names(), damping_models.names(), tangential_models.names())),
+    contact_laws(),
 )
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
-    kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential))
+    kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6))
     compile_for_cuda(kernel.module, tmp_path)
 
 

@@ -26,6 +26,10 @@ def contact_law(case: Case) -> ContactLaw:
         normal=c.normal,
         damping=c.damping,
         tangential=c.tangential,
+        youngs_modulus=c.youngs_modulus,
+        poisson_ratio=c.poisson_ratio,
+        restitution=c.restitution,
+        impact_speed=c.impact_speed,
     )
 
 

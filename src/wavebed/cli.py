@@ -68,16 +68,18 @@ def cmd_init(args) -> int:
 
 def cmd_check(args) -> int:
     from wavebed.bed import initial_grains
-    from wavebed.build import buoyant_gravity, granular_model
-    from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
+    from wavebed.build import buoyant_gravity, contact_law, granular_model
+    from wavebed.physics.contact import effective_mass, restitution_coefficient
     from wavebed.presets import describe_case
 
     case = _load(args)
-    c, m = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6
-    for label, mass in (("grain-grain", effective_mass(m, m)), ("grain-wall", effective_mass(m))):
-        t_c = contact_duration(c.normal_stiffness, c.normal_damping, mass)
-        e = restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
-        print(f"{label}: contact time {t_c * 1e3:.3f} ms = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
+    c, m, r = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
+    law = contact_law(case)
+    for label, mass, radius in (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
+        t_c = law.duration(mass, radius)
+        e = c.restitution if c.damping == "hertz" else restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
+        at = f" at {c.impact_speed:g} m/s" if c.normal == "hertz" else ""
+        print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
     particles = initial_grains(case)
     granular_model(case, particles, gravity=buoyant_gravity(case))
     print(f"{int((~particles.fixed).sum())} mobile grains, {int(particles.fixed.sum())} fixed; {describe_case(case)}")

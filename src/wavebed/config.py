@@ -20,7 +20,7 @@ from wavebed.errors import CaseFileError
 from wavebed.output import output_writers
 from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics.closures import closures
-from wavebed.physics.contact import damping_models, normal_models, tangential_models
+from wavebed.physics.contact import damping_models, incompatibility, normal_models, tangential_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import free_stream_laws, forcing_kinds
 from wavebed.physics.porosity import porosity_schemes
@@ -162,6 +162,39 @@ class ContactConfig(Section):
     """Tangential dashpot η_t (the paper's 2.5 g/s)."""
     friction: Friction = math.tan(math.radians(30.0))
     """Coulomb friction coefficient μ (the paper's tan 30°)."""
+    youngs_modulus: Annotated[float, _quantity(units.PRESSURE), Field(ge=1.0e3, le=1.0e12), SIUnit("Pa")] = 1.0e7
+    """Young's modulus E of the grains (and walls) for normal = "hertz" and tangential = "mindlin"; quartz is 7e10, DEM usually softens it to 1e7–1e8 (the time step scales as E^-2/5)."""
+    poisson_ratio: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.25
+    """Poisson's ratio ν, for "hertz" and "mindlin"."""
+    restitution: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
+    """Normal restitution coefficient e the "hertz" damping gives (speed-independent)."""
+    impact_speed: Annotated[Velocity, Field(gt=0, le=100)] = 1.0
+    """For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5)."""
+
+    @model_validator(mode="after")
+    def _keys_of_the_models(self) -> "ContactConfig":
+        problem = incompatibility(self.normal, self.damping, self.tangential)
+        if problem:
+            raise ValueError(f"contact.{problem}")
+        hertzian = {"normal": self.normal == "hertz", "tangential": self.tangential == "mindlin", "damping": self.damping == "hertz"}
+        reads = {
+            "normal_stiffness": not hertzian["normal"],
+            "normal_damping": not hertzian["damping"],
+            "tangential_stiffness": self.tangential in ("history", "history_rescaled"),
+            "tangential_damping": self.tangential in ("history", "history_rescaled"),
+            "youngs_modulus": hertzian["normal"] or hertzian["tangential"],
+            "poisson_ratio": hertzian["normal"] or hertzian["tangential"],
+            "restitution": hertzian["damping"],
+            "impact_speed": hertzian["normal"],
+        }
+        # a written-out case holds every key at its default: only a changed one is refused
+        for key in sorted(self.model_fields_set):
+            if not reads.get(key, True) and getattr(self, key) != type(self).model_fields[key].default:
+                raise ValueError(
+                    f"contact.{key} = {getattr(self, key)!r} is not read by the contact law {self.normal}/{self.damping}/{self.tangential}; "
+                    f"it reads: {', '.join(k for k, used in reads.items() if used)}, friction"
+                )
+        return self
 
 
 class FluidConfig(Section):
@@ -382,7 +415,7 @@ class Case(Section):
     def _consistent(self) -> "Case":
         """Checks across sections; each message starts with the key to change."""
         from wavebed.physics import waves
-        from wavebed.physics.contact import contact_duration, damping_ratio
+        from wavebed.physics.contact import damping_ratio
 
         g, f, t = self.grains, self.fluid, self.time
         if f.density >= g.density:
@@ -395,13 +428,15 @@ class Case(Section):
         c = self.contact
         # the lightest pair of grains has the smallest effective mass, m/2, so the most damping
         zeta = damping_ratio(c.normal_stiffness, c.normal_damping, 0.5 * lightest)
-        if zeta >= 1.0:
+        if c.damping != "hertz" and zeta >= 1.0:
             critical = 2.0 * math.sqrt(c.normal_stiffness * 0.5 * lightest)
             raise ValueError(
                 f"contact.normal_damping = {c.normal_damping:g} kg/s overdamps the contact of the lightest grains (damping ratio {zeta:.3g}): "
                 f"they would never rebound, and no contact time would bound dt; allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s"
             )
-        t_c = contact_duration(c.normal_stiffness, c.normal_damping, 0.5 * lightest)
+        from wavebed.build import contact_law
+
+        t_c = contact_law(self).duration(0.5 * lightest, 0.25 * d_min)
         if t.dt * t.steps_per_contact > t_c:
             raise ValueError(
                 f"time.dt = {t.dt:g} s resolves the shortest contact (t_c = {t_c:.4g} s, the lightest grain pair) in "

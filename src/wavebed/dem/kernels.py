@@ -163,6 +163,7 @@ def make_force_kernel(contact_law, motion):
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
+        inverse_mass: wp.array(dtype=f64),
         body_force: wp.array(dtype=vec3),
         linear_drag: wp.array(dtype=f64),
         count: wp.array(dtype=wp.int32),
@@ -185,6 +186,7 @@ def make_force_kernel(contact_law, motion):
         for i in range(first, wp.min(first + per_thread, x.shape[0])):
             xi = local(x[i])
             ri = radius[i]
+            mi_inverse = inverse_mass[i]
             vi = local(v[i])
             wi = local_spin(omega[i])
             # drag with the grain's own current velocity; F_0 and λ held from the last fluid step
@@ -201,7 +203,10 @@ def make_force_kernel(contact_law, motion):
                     n = dx * (f64(1.0) / distance)
                     # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
                     v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
-                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, dt)
+                    # the pair's R* and m* (a fixed partner has no inverse mass)
+                    r_eff = ri * rj / (ri + rj)
+                    m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
+                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
                     fi += f
                     # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
@@ -221,7 +226,7 @@ def make_force_kernel(contact_law, motion):
                         if delta > f64(0.0):
                             n = -wn
                             v_rel = vi + spin_cross(ri * wi, n)
-                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, dt)
+                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, ri, f64(1.0) / mi_inverse, dt)
                             wall_history[slot] = stored(xi_new)
                             fi += f
                             ti += ri * moment(n, f)

@@ -35,6 +35,10 @@ from wavebed.physics.contact import (
     ContactParameters,
     contact_duration,
     effective_mass,
+    effective_moduli,
+    hertz_contact_duration,
+    hertz_damping_for_restitution,
+    incompatibility,
     make_contact_law,
 )
 
@@ -92,6 +96,15 @@ class ContactLaw:
     normal: str = "hooke"
     damping: str = "viscous"
     tangential: str = "history"
+    youngs_modulus: float = 0.0  # E [Pa], for hertz and mindlin
+    poisson_ratio: float = 0.25  # ν, for hertz and mindlin
+    restitution: float = 1.0  # requested normal restitution e, for damping = "hertz"
+    impact_speed: float = 1.0  # the fastest closing speed dt must resolve [m/s], for hertz (t_c ∝ v^-1/5)
+
+    def __post_init__(self) -> None:
+        problem = incompatibility(self.normal, self.damping, self.tangential)
+        if problem:
+            raise ValueError(problem)
 
     def parameters(self) -> ContactParameters:
         p = ContactParameters()
@@ -100,7 +113,17 @@ class ContactLaw:
         p.normal_damping = self.normal_damping
         p.tangential_damping = self.tangential_damping
         p.friction = self.friction
+        p.effective_youngs_modulus, p.effective_shear_modulus = effective_moduli(self.youngs_modulus, self.poisson_ratio)
+        p.hertz_damping = hertz_damping_for_restitution(self.restitution) if self.damping == "hertz" else 0.0
         return p
+
+    def duration(self, effective_mass: float, effective_radius: float) -> float:
+        """The contact time of a head-on impact [s]: the linear spring–dashpot's closed form, or
+        for Hertz the elastic one at ``impact_speed`` (shorter than the damped one)."""
+        if self.normal == "hertz":
+            e_star, _ = effective_moduli(self.youngs_modulus, self.poisson_ratio)
+            return hertz_contact_duration(effective_mass, effective_radius, e_star, self.impact_speed)
+        return contact_duration(self.normal_stiffness, self.normal_damping, effective_mass)
 
 
 @dataclass(frozen=True)
@@ -252,6 +275,8 @@ class GranularModel:
         self.radius = wp.array(0.5 * self.diameter, dtype=wp.float64, device=d)
         self.mass_array = wp.array(self.mass, dtype=wp.float64, device=d)
         self.inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
+        # the grains' own inverse masses, for the contacts' m* (added mass changes only the motion)
+        self.contact_inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
         self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
         self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
@@ -465,7 +490,7 @@ class GranularModel:
             self._force_kernel,
             dim=self.threads,
             inputs=[
-                self.x, self.v, self.omega, self.radius, self.body_force, self.linear_drag,
+                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.body_force, self.linear_drag,
                 self.neighbor_count, self.neighbors, self.history, self.capacity,
                 self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
@@ -579,16 +604,18 @@ class GranularModel:
     def critical_contact_time(self) -> float:
         """Shortest contact duration of any pair the grains can form [s] (grain–grain with the two
         lightest mobile grains, grain–fixed grain, grain–wall)."""
-        masses = np.sort(self.mass[self.mobile])
+        order = np.argsort(self.mass[self.mobile])
+        masses, radii = self.mass[self.mobile][order], 0.5 * self.diameter[self.mobile][order]
         if len(masses) == 0:
             return math.inf
         law, wall = self.contact, self.wall_contact
-        pairs = [(law, effective_mass(masses[0], masses[1] if len(masses) > 1 else masses[0]))]
+        other = 1 if len(masses) > 1 else 0
+        pairs = [(law, effective_mass(masses[0], masses[other]), radii[0] * radii[other] / (radii[0] + radii[other]))]
         if (~self.mobile).any():
-            pairs.append((law, effective_mass(masses[0])))
+            pairs.append((law, effective_mass(masses[0]), 0.5 * radii[0]))
         if self.box.walls:
-            pairs.append((wall, effective_mass(masses[0])))
-        return min(contact_duration(c.normal_stiffness, c.normal_damping, m) for c, m in pairs)
+            pairs.append((wall, effective_mass(masses[0]), radii[0]))
+        return min(c.duration(m, r) for c, m, r in pairs)
 
     def check_time_step(self, dt: float, steps_per_contact: float = 20.0) -> None:
         """Refuse a dt that resolves the shortest contact in fewer than ``steps_per_contact`` steps."""

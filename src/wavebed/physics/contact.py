@@ -25,6 +25,7 @@ check the time step and by the verification tests.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -45,6 +46,9 @@ class ContactParameters:
     normal_damping: wp.float64  # η_n, kg/s
     tangential_damping: wp.float64  # η_t, kg/s
     friction: wp.float64  # μ, Coulomb coefficient
+    effective_youngs_modulus: wp.float64  # E* of Hertz, Pa
+    effective_shear_modulus: wp.float64  # G* of Mindlin, Pa
+    hertz_damping: wp.float64  # α of the Hertzian dashpot (from the requested restitution)
 
 
 @dataclass(frozen=True)
@@ -64,32 +68,51 @@ tangential_models: Registry[SubModel] = Registry("tangential contact model")
 
 
 @wp.func
-def normal_hooke(delta: f64, p: ContactParameters) -> f64:
+def normal_hooke(delta: f64, p: ContactParameters, r_eff: f64) -> f64:
     """Linear spring: F_n = k_n δ  [N]  (Cundall & Strack 1979)."""
     return p.normal_stiffness * delta
 
 
+@wp.func
+def normal_hertz(delta: f64, p: ContactParameters, r_eff: f64) -> f64:
+    """Hertz's elastic spheres: F_n = (4/3) E* √R* δ^{3/2} [N], R* = R_i R_j/(R_i + R_j) and
+    E* the effective modulus (Hertz 1882; Johnson 1985, Contact Mechanics, eq. 4.22)."""
+    return (f64(4.0) / f64(3.0)) * p.effective_youngs_modulus * wp.sqrt(r_eff) * delta * wp.sqrt(delta)
+
+
 normal_models.register("hooke")(SubModel(normal_hooke, "linear spring F = k_n δ"))
+normal_models.register("hertz")(SubModel(normal_hertz, "Hertz F = (4/3) E* √R* δ^3/2 (contact.youngs_modulus, poisson_ratio)"))
 
 
 # --- damping ---------------------------------------------------------------------------------
 
 
 @wp.func
-def damping_viscous(elastic: f64, closing_speed: f64, p: ContactParameters) -> f64:
+def damping_viscous(elastic: f64, delta: f64, closing_speed: f64, p: ContactParameters, r_eff: f64, m_eff: f64) -> f64:
     """Linear dashpot: F_n = k_n δ + η_n v_n  [N]. May turn attractive just before separation,
     which is what gives the textbook restitution e = exp(−πζ/√(1−ζ²))."""
     return elastic + p.normal_damping * closing_speed
 
 
 @wp.func
-def damping_viscous_repulsive(elastic: f64, closing_speed: f64, p: ContactParameters) -> f64:
+def damping_viscous_repulsive(elastic: f64, delta: f64, closing_speed: f64, p: ContactParameters, r_eff: f64, m_eff: f64) -> f64:
     """Linear dashpot clipped at zero, F_n = max(k_n δ + η_n v_n, 0)  [N]: contacts never pull
     (LAMMPS ``limit_damping``)."""
     return wp.max(elastic + p.normal_damping * closing_speed, f64(0.0))
 
 
+@wp.func
+def damping_hertz(elastic: f64, delta: f64, closing_speed: f64, p: ContactParameters, r_eff: f64, m_eff: f64) -> f64:
+    """Hertzian dashpot η = α √(m* k_h) δ^{1/4}, k_h = (4/3) E* √R* (Tsuji, Tanaka & Ishida 1992,
+    Powder Technol. 71, 239): F_n = F_el + η v_n [N]. The restitution it gives depends on α alone,
+    not on the impact speed; α is found from the requested restitution by
+    :func:`hertz_damping_for_restitution`."""
+    k_h = (f64(4.0) / f64(3.0)) * p.effective_youngs_modulus * wp.sqrt(r_eff)
+    return elastic + p.hertz_damping * wp.sqrt(m_eff * k_h) * wp.sqrt(wp.sqrt(delta)) * closing_speed
+
+
 damping_models.register("viscous")(SubModel(damping_viscous, "F = k_n δ + η_n v_n"))
+damping_models.register("hertz")(SubModel(damping_hertz, "Tsuji's η = α √(m* k_h) δ^1/4, α from contact.restitution (with normal = hertz)"))
 damping_models.register("viscous_repulsive")(
     SubModel(damping_viscous_repulsive, "F = max(k_n δ + η_n v_n, 0), never attractive")
 )
@@ -99,46 +122,56 @@ damping_models.register("viscous_repulsive")(
 
 
 @wp.func
-def coulomb_limit(xi_new: Any, v_t: Any, normal_force: f64, p: ContactParameters):
+def coulomb_limit(xi_new: Any, v_t: Any, normal_force: f64, k_t: f64, eta_t: f64, p: ContactParameters):
     """Spring–dashpot force F_t = −k_t ξ − η_t v_t [N], cut to the Coulomb limit μ|F_n|.
 
     When the contact slides, F_t keeps its direction at length μ|F_n| and the spring is reset
     to ξ = −(F_t + η_t v_t)/k_t, so that it holds exactly the Coulomb force (as LAMMPS
     ``gran/hooke/history``). Returns (F_t on grain i, new ξ).
     """
-    force = -p.tangential_stiffness * xi_new - p.tangential_damping * v_t
+    force = -k_t * xi_new - eta_t * v_t
     limit = p.friction * wp.abs(normal_force)
     magnitude_squared = wp.dot(force, force)
     # compared squared: the square root is only needed when the contact slides
     if magnitude_squared > limit * limit:
         force = force * (limit / wp.sqrt(magnitude_squared))
-        xi_new = -(force + p.tangential_damping * v_t) / p.tangential_stiffness
+        xi_new = -(force + eta_t * v_t) / k_t
     return force, xi_new
 
 
 @wp.func
-def tangential_history(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
+def tangential_history(xi: Any, v_t: Any, n: Any, normal_force: f64, delta: f64, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
     """Cundall–Strack spring–dashpot with Coulomb friction (Cundall & Strack 1979), as LAMMPS
     ``gran/hooke/history``: the spring ξ is projected onto the current tangent plane and
     stretched by the slip, ξ ← ξ − (ξ·n) n + v_t Δt, then :func:`coulomb_limit`. The projection
     shortens ξ by a factor cos θ per step of contact rotation θ, an O(θ²) loss; in the quasi-2D
     slice, where ξ turns with the tangent, that is the only difference from an exact rotation."""
-    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, p)
+    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, p.tangential_stiffness, p.tangential_damping, p)
 
 
 @wp.func
-def tangential_history_rescaled(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
+def tangential_history_rescaled(xi: Any, v_t: Any, n: Any, normal_force: f64, delta: f64, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
     """As ``history``, but the projected spring is rescaled to its former length, so that a
     rotating contact keeps its stored force (Luding 2008, Granular Matter 10, 235)."""
     xi_plane = xi - wp.dot(xi, n) * n
     plane_squared = wp.dot(xi_plane, xi_plane)
     if plane_squared > f64(0.0):
         xi_plane = xi_plane * wp.sqrt(wp.dot(xi, xi) / plane_squared)
-    return coulomb_limit(xi_plane + v_t * dt, v_t, normal_force, p)
+    return coulomb_limit(xi_plane + v_t * dt, v_t, normal_force, p.tangential_stiffness, p.tangential_damping, p)
 
 
 @wp.func
-def tangential_frictionless(xi: Any, v_t: Any, n: Any, normal_force: f64, p: ContactParameters, dt: f64):
+def tangential_mindlin(xi: Any, v_t: Any, n: Any, normal_force: f64, delta: f64, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
+    """Mindlin's no-slip tangential stiffness k_t = 8 G* √(R* δ) (Mindlin 1949; Johnson 1985,
+    eq. 7.33; as LAMMPS ``tangential mindlin``) on the Cundall–Strack history spring, with the
+    dashpot η_t = α √(m* k_t) of the same α as the normal one, cut to μ|F_n|."""
+    k_t = f64(8.0) * p.effective_shear_modulus * wp.sqrt(r_eff * delta)
+    eta_t = p.hertz_damping * wp.sqrt(m_eff * k_t)
+    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, k_t, eta_t, p)
+
+
+@wp.func
+def tangential_frictionless(xi: Any, v_t: Any, n: Any, normal_force: f64, delta: f64, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
     """No tangential force and no history: smooth spheres."""
     return type(v_t)(f64(0.0)), type(xi)(f64(0.0))
 
@@ -149,24 +182,45 @@ tangential_models.register("history")(
 tangential_models.register("history_rescaled")(
     SubModel(tangential_history_rescaled, "as history, spring rescaled to keep its length")
 )
+tangential_models.register("mindlin")(
+    SubModel(tangential_mindlin, "Mindlin k_t = 8 G* √(R* δ) with history and Coulomb limit (contact.poisson_ratio)")
+)
 tangential_models.register("frictionless")(SubModel(tangential_frictionless, "F_t = 0"))
+
+
+def incompatibility(normal: str, damping: str, tangential: str) -> str | None:
+    """Why three sub-models do not make a law, or None: the Hertzian dashpot's restitution holds
+    for Hertz's spring only."""
+    if damping == "hertz" and normal != "hertz":
+        return f"damping 'hertz' needs normal 'hertz' (not {normal!r}): its restitution holds for Hertz's δ^3/2 spring only"
+    return None
+
+
+def contact_laws() -> list[tuple[str, str, str]]:
+    """Every (normal, damping, tangential) the registries compose into a valid law."""
+    import itertools
+
+    combinations = itertools.product(normal_models.names(), damping_models.names(), tangential_models.names())
+    return [c for c in combinations if incompatibility(*c) is None]
 
 
 def make_contact_law(normal: str, damping: str, tangential: str):
     """Compose three registered sub-models into one contact ``wp.func``.
 
-    ``contact(delta, n, v, xi, p, dt) -> (force on i, new ξ)``, generic in the vector type.
+    ``contact(delta, n, v, xi, p, r_eff, m_eff, dt) -> (force on i, new ξ)``, generic in the
+    vector type; R* and m* are the pair's effective radius and mass (a wall: the grain's).
     """
     normal_fn = normal_models[normal].function
     damping_fn = damping_models[damping].function
     tangential_fn = tangential_models[tangential].function
 
     @wp.func
-    def contact(delta: f64, n: Any, v: Any, xi: Any, p: ContactParameters, dt: f64):
+    def contact(delta: f64, n: Any, v: Any, xi: Any, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
         closing_speed = wp.dot(v, n)
-        normal_force = wp.static(damping_fn)(wp.static(normal_fn)(delta, p), closing_speed, p)
+        elastic = wp.static(normal_fn)(delta, p, r_eff)
+        normal_force = wp.static(damping_fn)(elastic, delta, closing_speed, p, r_eff, m_eff)
         v_t = v - closing_speed * n
-        tangential_force, xi_new = wp.static(tangential_fn)(xi, v_t, n, normal_force, p, dt)
+        tangential_force, xi_new = wp.static(tangential_fn)(xi, v_t, n, normal_force, delta, p, r_eff, m_eff, dt)
         return -normal_force * n + tangential_force, xi_new
 
     return contact
@@ -205,3 +259,72 @@ def contact_duration(stiffness: float, damping: float, mass: float) -> float:
     if omega_squared <= 0.0:
         return math.inf
     return math.pi / math.sqrt(omega_squared)
+
+
+# --- analytic answers for Hertzian contacts ---------------------------------------------------
+
+
+def effective_moduli(youngs_modulus: float, poisson_ratio: float) -> tuple[float, float]:
+    """(E*, G*) [Pa] of two bodies of one material: 1/E* = 2(1 − ν²)/E, 1/G* = 2 · 2(2 − ν)(1 + ν)/E
+    (Johnson 1985; as LAMMPS ``hertz/material`` and ``mindlin``). A wall is taken as the grains'
+    material."""
+    return youngs_modulus / (2.0 * (1.0 - poisson_ratio**2)), youngs_modulus / (4.0 * (2.0 - poisson_ratio) * (1.0 + poisson_ratio))
+
+
+def hertz_contact_duration(effective_mass: float, effective_radius: float, effective_youngs_modulus: float, speed: float) -> float:
+    """Duration of an elastic Hertzian impact at closing speed ``speed`` [s]:
+    t_c = 2.868 (m*² / (R* E*² v))^{1/5} (Johnson 1985, eq. 11.24)."""
+    return 2.868 * (effective_mass**2 / (effective_radius * effective_youngs_modulus**2 * speed)) ** 0.2
+
+
+def _hertz_restitutions(alphas, steps: int = 8000, span: float = 12.0):
+    """Restitution of the dimensionless damped Hertz impact x″ = −x^{3/2} − α x^{1/4} x′, x(0) = 0,
+    x′(0) = 1, for each α at once (RK4): e = −x′ when x returns to 0, 0 if it never does."""
+    import numpy as np
+
+    alphas = np.asarray(alphas, float)
+    h = span / steps
+    x, v = np.zeros_like(alphas), np.ones_like(alphas)
+    e = np.zeros_like(alphas)
+    open_ = np.ones(alphas.shape, bool)
+
+    def accel(x, v):
+        xp = np.maximum(x, 0.0)
+        return -(xp**1.5) - alphas * np.sqrt(np.sqrt(xp)) * v
+
+    for _ in range(steps):
+        k1x, k1v = v, accel(x, v)
+        k2x, k2v = v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v)
+        k3x, k3v = v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v)
+        k4x, k4v = v + h * k3v, accel(x + h * k3x, v + h * k3v)
+        x_new = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v_new = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        ended = open_ & (x_new <= 0.0) & (x > 0.0)
+        # the crossing, linearly between the two steps
+        e[ended] = -(v[ended] + (v_new[ended] - v[ended]) * x[ended] / (x[ended] - x_new[ended]))
+        open_ &= ~ended
+        x, v = x_new, v_new
+        if not open_.any():
+            break
+    return e
+
+
+@functools.lru_cache(maxsize=64)
+def hertz_damping_for_restitution(restitution: float) -> float:
+    """α of :func:`damping_hertz` that gives the normal restitution ``restitution`` (0 < e ≤ 1),
+    from the dimensionless impact, which depends on α alone (Tsuji et al. 1992): the restitution
+    of a grid of α, then of a finer grid in the bracket, interpolated."""
+    import numpy as np
+
+    if not 0.0 < restitution <= 1.0:
+        raise ValueError(f"restitution {restitution} outside (0, 1]")
+    if restitution == 1.0:
+        return 0.0
+    low, high = 0.0, 6.0
+    for _ in range(2):
+        alphas = np.linspace(low, high, 201)
+        e = _hertz_restitutions(alphas)
+        k = int(np.clip(np.searchsorted(-e, -restitution), 1, len(alphas) - 1))  # e falls with α
+        low, high = alphas[k - 1], alphas[k]
+    e_low, e_high = _hertz_restitutions([low, high])
+    return float(low + (high - low) * (e_low - restitution) / (e_low - e_high))
