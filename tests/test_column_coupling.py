@@ -32,8 +32,8 @@ def hex_bed(columns: int, rows: int, *, fixed: bool = True) -> tuple[ParticleSet
     return particles, np.array(row)
 
 
-def column_over(particles, length, forcing, *, cell=DIAMETER / 10, top=0.04, gravity=0.0, motion="plane", **settings) -> CoupledModel:
-    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, -gravity),
+def column_over(particles, length, forcing, *, cell=DIAMETER / 10, top=0.04, gravity=0.0, motion="plane", width=0.0, **settings) -> CoupledModel:
+    grains = GranularModel(particles, PAPER_LAW, Box(length, True, [Wall((0, 0, 0), (0, 0, 1))], length_y=width), gravity=(0, 0, -gravity),
                            skin=0.2 * DIAMETER, motion=motion)
     column = ColumnModel(
         ColumnSettings(faces=tuple(stretched_faces(top, cell)), area=length * DIAMETER, length_x=length, smoothing=1.25 * DIAMETER, **settings), forcing
@@ -276,13 +276,18 @@ def test_the_column_serves_3d_grains_unchanged():
     "space"``) in a tunnel get the same forces, to the bit, as the same planar state in the plane
     kernels, through a thousand steps of two-way coupling."""
     results = []
-    for motion in ("plane", "space"):
+    # the plane kernels; space ones in the slice; space ones in a 3D box periodic in y (10 d wide),
+    # the planar state at y = 5 d
+    for motion, width in (("plane", 0.0), ("space", 0.0), ("space", 10 * DIAMETER)):
         particles, _ = hex_bed(10, 4, fixed=False)
         particles.fixed[:10] = True
+        particles.position[:, 1] = 0.5 * width
         model = column_over(particles, 10 * DIAMETER, oscillation("sine", 2.0, 0.3), closure="mixing_length",
-                            gravity=G * (1 - RHO / RHO_S), motion=motion)
+                            gravity=G * (1 - RHO / RHO_S), motion=motion, width=width)
         model.compute_forces(1e-5)
         model.step(1e-5, 1000)
-        results.append((model.positions(), model.granular.drag_coefficient.numpy(), model.fluid.velocity()))
-    for plane, space in zip(*results):
-        assert np.array_equal(plane, space)
+        position = model.positions()
+        assert np.all(position[:, 1] == 0.5 * width)
+        results.append((position[:, [0, 2]], model.granular.drag_coefficient.numpy(), model.fluid.velocity()))
+    for plane, space, box in zip(*results):
+        assert np.array_equal(plane, space) and np.array_equal(plane, box)

@@ -29,44 +29,85 @@ def bed_fingerprint(case: Case) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def roughness_hemispheres(length: float, diameter: float) -> np.ndarray:
+def roughness_hemispheres(length: float, diameter: float, width: float | None = None) -> np.ndarray:
     """Centres of fixed hemispheres of diameter ``diameter`` densely along z = 0, periodic in x:
-    n = ⌊L/d⌋ of them, evenly spaced (touching when L/d is whole)."""
+    n = ⌊L/d⌋ of them, evenly spaced (touching when L/d is whole); for a 3D bed of ``width`` a
+    square array of them, ⌊L/d⌋ × ⌊W/d⌋, a glued layer."""
     n = int(math.floor(length / diameter + 1e-9))
     x = (np.arange(n) + 0.5) * (length / n)
-    return np.stack([x, np.zeros(n), np.zeros(n)], axis=1)
+    if not width:
+        return np.stack([x, np.zeros(n), np.zeros(n)], axis=1)
+    m = int(math.floor(width / diameter + 1e-9))
+    y = (np.arange(m) + 0.5) * (width / m)
+    gx, gy = np.meshgrid(x, y, indexing="ij")
+    return np.stack([gx.ravel(), gy.ravel(), np.zeros(n * m)], axis=1)
+
+
+def random_roughness(length: float, diameter: float, width: float | None, rng: np.random.Generator) -> np.ndarray:
+    """Fixed grains at random over the floor: random sequential adsorption of their footprints
+    (no two closer than one diameter across the floor, periodic), each centre at a random depth
+    from 0 to d/2 below z = 0, until 20 candidates in a row find no room."""
+    area_cells = int(length / diameter) * (int(width / diameter) if width else 1)
+    candidates = rng.uniform(0.0, 1.0, (200 * area_cells + 1000, 2)) * [length, width or 0.0]
+    accepted: list[np.ndarray] = []
+    misses = 0
+    for point in candidates:
+        if accepted:
+            gap = np.asarray(accepted) - point
+            gap[:, 0] -= length * np.round(gap[:, 0] / length)
+            if width:
+                gap[:, 1] -= width * np.round(gap[:, 1] / width)
+            if np.min(np.hypot(gap[:, 0], gap[:, 1])) < diameter:
+                misses += 1
+                if misses >= 20 * area_cells:
+                    break
+                continue
+        accepted.append(point)
+        misses = 0
+    xy = np.asarray(accepted)
+    depth = -0.5 * diameter * rng.uniform(0.0, 1.0, len(xy))
+    return np.stack([xy[:, 0], xy[:, 1], depth], axis=1)
 
 
 def initial_grains(case: Case) -> ParticleSet:
     """Mobile grains on a randomly filled, randomly jittered lattice above the roughness (no two
-    overlap by construction), plus the fixed roughness grains first in the list."""
+    overlap by construction), plus the fixed roughness grains first in the list. A 3D bed
+    (``domain.width``) fills a lattice in x, y and z."""
     rng = np.random.default_rng(case.bed.seed)
-    g, length = case.grains, case.domain.length
-    count = g.number(length)
+    g, length, width = case.grains, case.domain.length, case.domain.width
+    count = g.number(length, width)
     diameter = g.diameter * (1.0 + g.polydispersity * rng.uniform(-1.0, 1.0, count))
     d_max = g.diameter * (1.0 + g.polydispersity)
     spacing = case.bed.placement_spacing * d_max
     columns = int(math.floor(length / spacing))
-    if columns < 1:
-        raise InitialStateError(f"domain length {length} m is shorter than one placement spacing ({spacing} m)")
+    rows_y = int(math.floor(width / spacing)) if width else 1
+    if columns < 1 or rows_y < 1:
+        raise InitialStateError(f"domain length {length} m or width {width} m is shorter than one placement spacing ({spacing} m)")
     fill = 0.8
-    rows = int(math.ceil(count / (fill * columns)))
-    bottom = (g.diameter if case.bed.roughness == "hemispheres" else 0.5 * d_max) + 0.5 * spacing
+    per_level = columns * rows_y
+    rows = int(math.ceil(count / (fill * per_level)))
+    bottom = (g.diameter if case.bed.roughness != "flat" else 0.5 * d_max) + 0.5 * spacing
     top = bottom + (rows - 1) * spacing + 0.5 * d_max
     if top > case.domain.height:
         raise InitialStateError(
-            f"{count} grains placed {columns} per row need {rows} rows up to z = {top:.4g} m, above "
+            f"{count} grains placed {per_level} per level need {rows} levels up to z = {top:.4g} m, above "
             f"domain.height = {case.domain.height} m: raise the height or lower bed.placement_spacing"
         )
-    sites = rng.choice(columns * rows, size=count, replace=False)
-    column, row = sites % columns, sites // columns
-    pitch = length / columns
+    sites = rng.choice(per_level * rows, size=count, replace=False)
+    column, row = sites % columns, sites // per_level
     jitter = 0.45 * (spacing - d_max)
-    x = (column + 0.5) * pitch + rng.uniform(-jitter, jitter, count)
+    x = (column + 0.5) * (length / columns) + rng.uniform(-jitter, jitter, count)
     z = bottom + row * spacing + rng.uniform(-jitter, jitter, count)
-    mobile = np.stack([np.mod(x, length), np.zeros(count), z], axis=1)
+    if width:
+        lane = (sites // columns) % rows_y
+        y = np.mod((lane + 0.5) * (width / rows_y) + rng.uniform(-jitter, jitter, count), width)
+    else:
+        y = np.zeros(count)
+    mobile = np.stack([np.mod(x, length), y, z], axis=1)
     if case.bed.roughness == "hemispheres":
-        fixed = roughness_hemispheres(length, g.diameter)
+        fixed = roughness_hemispheres(length, g.diameter, width)
+    elif case.bed.roughness == "random":
+        fixed = random_roughness(length, g.diameter, width, rng)
     else:
         fixed = np.zeros((0, 3))
     position = np.concatenate([fixed, mobile])
@@ -93,7 +134,9 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     if case.bed.settling_friction is not None:
         settling = case.model_copy(deep=True)
         settling.contact.friction = case.bed.settling_friction
-    model = granular_model(settling, particles, gravity=gravity, background_damping=case.bed.settling_damping)
+    # in 3D the water's drag on the spin too: a grain spinning about the normal of its contacts meets no contact force
+    spin = case.bed.settling_damping if case.domain.width else 0.0
+    model = granular_model(settling, particles, gravity=gravity, background_damping=case.bed.settling_damping, spin_damping=spin)
     dt = case.time.dt
     mobile = ~particles.fixed
     scale = float(np.sum(particles.mass[mobile]) * gravity * case.grains.diameter)
@@ -128,22 +171,33 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     return SettlingResult(model, time, ratio)
 
 
-def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float) -> float:
-    """Mean over x-bins one grain wide of the highest grain top z + d/2 [m]: the bed surface."""
+def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, width: float | None = None) -> float:
+    """Mean over grain-wide bins (along x; x–y cells for a 3D bed of ``width``) of the highest
+    grain top z + d/2 [m]: the bed surface."""
     d = float(np.median(diameter[mobile]))
     bins = max(1, int(length // d))
     index = np.clip((position[mobile, 0] / length * bins).astype(int), 0, bins - 1)
+    if width:
+        bins_y = max(1, int(width // d))
+        index = index * bins_y + np.clip((position[mobile, 1] / width * bins_y).astype(int), 0, bins_y - 1)
+        bins *= bins_y
     tops = np.full(bins, -np.inf)
     np.maximum.at(tops, index, position[mobile, 2] + 0.5 * diameter[mobile])
     return float(np.mean(tops[np.isfinite(tops)]))
 
 
-def solid_fraction(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, z_low: float, z_high: float) -> float:
-    """Area fraction of discs (the grains' x–z sections) in the slab z_low < z < z_high."""
+def solid_fraction(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, z_low: float, z_high: float,
+                   width: float | None = None) -> float:
+    """Solid fraction in the slab z_low < z < z_high: the area fraction of discs (the grains' x–z
+    sections) in the quasi-2D slice, the volume fraction of spheres (their exact slab volumes)
+    in a 3D bed of ``width``."""
     r = 0.5 * diameter[mobile]
     z = position[mobile, 2]
     lo = np.clip(z_low - z, -r, r)
     hi = np.clip(z_high - z, -r, r)
+    if width:
+        volume = np.pi * (r * r * (hi - lo) - (hi**3 - lo**3) / 3.0)
+        return float(np.sum(volume) / (length * width * (z_high - z_low)))
 
     def segment(a):  # area of a disc of radius r below height a from its centre
         return r * r * np.arcsin(a / r) + a * np.sqrt(r * r - a * a) + 0.5 * math.pi * r * r
@@ -158,7 +212,7 @@ def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
     position = model.positions()
     mobile = model.mobile
     walls = len(model.box.walls)
-    surface = bed_surface_height(position, model.diameter, mobile, model.box.length_x)
+    surface = bed_surface_height(position, model.diameter, mobile, model.box.length_x, model.box.length_y)
     # the dimension "spatial" holds the components x, y, z in that order (CF wants no string coordinate)
     ds = xr.Dataset(
         {
@@ -209,15 +263,15 @@ def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
             f"bed file {path} was made for another case (differs in: {', '.join(changed) or 'unknown'}); "
             "run `wavebed bed` again"
         )
-    g, length = case.grains, case.domain.length
+    g, length, width = case.grains, case.domain.length, case.domain.width
     fixed = ds.fixed.values.astype(bool)
     diameter, position = ds.diameter.values, ds.position.values
-    expected_fixed = len(roughness_hemispheres(length, g.diameter)) if case.bed.roughness == "hemispheres" else 0
+    expected_fixed = {"hemispheres": len(roughness_hemispheres(length, g.diameter, width)), "flat": 0}.get(case.bed.roughness)
     low, high = g.diameter * (1.0 - g.polydispersity), g.diameter * (1.0 + g.polydispersity)
     problems = []
-    if int((~fixed).sum()) != g.number(length):
-        problems.append(f"{int((~fixed).sum())} mobile grains, the case {g.number(length)}")
-    if int(fixed.sum()) != expected_fixed:
+    if int((~fixed).sum()) != g.number(length, width):
+        problems.append(f"{int((~fixed).sum())} mobile grains, the case {g.number(length, width)}")
+    if expected_fixed is not None and int(fixed.sum()) != expected_fixed:
         problems.append(f"{int(fixed.sum())} fixed grains, the case's roughness {expected_fixed}")
     if len(diameter) and not np.all((diameter >= low * (1 - 1e-12)) & (diameter <= high * (1 + 1e-12))):
         problems.append(f"diameters {diameter.min():.4g}–{diameter.max():.4g} m, the case {low:.4g}–{high:.4g} m")
@@ -225,6 +279,10 @@ def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
         problems.append(f"grain density {float(ds.density.values.mean()):g} kg/m^3, the case {g.density:g}")
     if position.shape[1:] != (3,) or not (np.all(position[:, 0] >= 0) and np.all(position[:, 0] < length) and np.all(position[:, 2] < case.domain.height)):
         problems.append(f"grains outside the domain 0 <= x < {length:g} m, z < {case.domain.height:g} m")
+    elif width and not (np.all(position[:, 1] >= 0) and np.all(position[:, 1] < width)):
+        problems.append(f"grains outside the domain's width 0 <= y < {width:g} m")
+    elif not width and np.any(position[:, 1] != 0):
+        problems.append("grains off the plane y = 0 of a quasi-2D case")
     if problems:
         raise WavebedError(f"bed file {path} does not hold this case's grains ({'; '.join(problems)}); run `wavebed bed` again")
 

@@ -40,7 +40,13 @@ def box(case: Case) -> Box:
     walls = [Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
     if not case.domain.periodic_x:
         walls += [Wall((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), Wall((length, 0.0, 0.0), (-1.0, 0.0, 0.0))]
-    return Box(length_x=length, periodic_x=case.domain.periodic_x, walls=walls, height=case.domain.height)
+    return Box(length_x=length, periodic_x=case.domain.periodic_x, walls=walls, height=case.domain.height,
+               length_y=case.domain.width or 0.0)
+
+
+def motion(case: Case) -> str:
+    """How the grains move: in space for a 3D bed (``domain.width``), else in the x–z plane."""
+    return "space" if case.domain.width else "plane"
 
 
 def buoyant_gravity(case: Case) -> float:
@@ -62,7 +68,7 @@ def check_device(device: str) -> None:
 
 
 def granular_model(
-    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, settled: bool = False
+    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, spin_damping: float = 0.0, settled: bool = False
 ) -> GranularModel:
     """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
     ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
@@ -74,7 +80,9 @@ def granular_model(
         box(case),
         gravity=(0.0, 0.0, -gravity),
         background_damping=background_damping,
+        spin_damping=spin_damping,
         skin=case.time.neighbor_skin * float(particles.diameter.max()),
+        motion=motion(case),
         device=case.device,
         **extra,
     )

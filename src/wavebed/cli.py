@@ -93,12 +93,14 @@ def cmd_bed(args) -> int:
     case = _load(args)
     path, result = make_bed(case, Path(args.output) if args.output else None, progress=not args.quiet)
     m = result.model
-    surface = bed_surface_height(m.positions(), m.diameter, m.mobile, m.box.length_x)
+    width = case.domain.width
+    surface = bed_surface_height(m.positions(), m.diameter, m.mobile, m.box.length_x, width)
     d = case.grains.diameter
-    phi = solid_fraction(m.positions(), m.diameter, m.mobile, m.box.length_x, 1.5 * d, surface - 1.5 * d)
+    phi = solid_fraction(m.positions(), m.diameter, m.mobile, m.box.length_x, 1.5 * d, surface - 1.5 * d, width)
+    kind = "volume" if width else "area"
     print(
         f"wrote {path}: settled in {result.time:.3f} s simulated (E_k ratio {result.kinetic_energy_ratio:.2e}), "
-        f"surface at z = {surface * 1e3:.2f} mm = {surface / d:.2f} d, solid (area) fraction {phi:.3f}"
+        f"surface at z = {surface * 1e3:.2f} mm = {surface / d:.2f} d, solid ({kind}) fraction {phi:.3f}"
     )
     return 0
 

@@ -90,6 +90,8 @@ class DomainConfig(Section):
     """Height of the domain, z; a grain above it stops the run."""
     periodic_x: bool = True
     """Grains leaving through x = L re-enter at x = 0 with their velocity; if false, walls at x = 0 and x = L."""
+    width: Annotated[Length, Field(le=10)] | None = None
+    """Width of a 3D bed along y, periodic in y (grains move and spin freely in space, and the fluid is the water column); default none: the paper's quasi-2D slice, grain centres in y = 0."""
 
 
 class GrainsConfig(Section):
@@ -102,7 +104,7 @@ class GrainsConfig(Section):
     count: int | None = Field(default=None, gt=0, le=MAX_GRAINS)
     """Number of mobile grains; give this or `layers`."""
     layers: float | None = Field(default=None, gt=0, le=10000)
-    """Number of grain layers instead of `count`: count = layers × length / diameter."""
+    """Number of grain layers instead of `count`: count = layers × length / diameter (a 3D bed: layers × length × width / diameter²)."""
     polydispersity: Annotated[float, Field(ge=0, lt=0.5)] = 0.0
     """Diameters are drawn uniformly from d (1 ± polydispersity); 0 for one size."""
 
@@ -112,17 +114,18 @@ class GrainsConfig(Section):
             raise ValueError("give exactly one of 'count' and 'layers'")
         return self
 
-    def number(self, domain_length: float) -> int:
+    def number(self, domain_length: float, domain_width: float | None = None) -> int:
         if self.count is not None:
             return self.count
-        return int(round(self.layers * domain_length / self.diameter))
+        per_layer = domain_length / self.diameter * (domain_width / self.diameter if domain_width else 1.0)
+        return int(round(self.layers * per_layer))
 
 
 class BedConfig(Section):
     """How the settled bed is made and where it is kept."""
 
-    roughness: Literal["hemispheres", "flat"] = "hemispheres"
-    """"hemispheres": fixed hemispheres of the grain diameter densely along z = 0; "flat": a plane wall."""
+    roughness: Literal["hemispheres", "random", "flat"] = "hemispheres"
+    """"hemispheres": fixed hemispheres of the grain diameter densely along z = 0 (a square array over a 3D bed's floor: a glued layer); "random": fixed grains at random places over the floor, none overlapping, their centres at random depths down to d/2 below it (a disordered floor that imposes no lattice on the bed); "flat": a plane wall."""
     file: str = "bed.nc"
     """Bed file, relative to the case file: written by `wavebed bed`, read by `wavebed run`."""
     seed: int = Field(default=1, ge=0, lt=2**63)
@@ -420,7 +423,12 @@ class Case(Section):
         g, f, t = self.grains, self.fluid, self.time
         if f.density >= g.density:
             raise ValueError(f"fluid.density = {f.density:g} kg/m^3 is not below grains.density = {g.density:g} kg/m^3: the grains would float; allowed: a fluid lighter than the grains")
-        count = g.number(self.domain.length)
+        count = g.number(self.domain.length, self.domain.width)
+        if self.domain.width is not None and self.coupling.mode == "two_way" and self.coupling.fluid != "column":
+            raise ValueError(f"domain.width = {self.domain.width:g} m (a 3D bed) needs coupling.fluid = 'column' or coupling.mode = 'none': "
+                             f"the {self.coupling.fluid!r} grid is x–z only")
+        if self.domain.width is not None and self.column.channel_width is not None:
+            raise ValueError("column.channel_width is for a quasi-2D flume; a 3D bed (domain.width) is periodic in y, without side walls")
         if count > MAX_GRAINS:
             raise ValueError(f"grains.layers = {g.layers:g} gives {count} grains over domain.length = {self.domain.length:g} m; allowed: at most {MAX_GRAINS}")
         d_min = g.diameter * (1.0 - g.polydispersity)

@@ -56,6 +56,43 @@ presets.register("tunnel")(
     }
 )
 
+presets.register("tunnel-3d")(
+    {
+        "name": "tunnel-3d",
+        "description": (
+            "A 3D bed of 2 mm quartz, 10 % polydisperse, in an oscillating water tunnel at U1 = 1.5 m/s, T = 5 s "
+            "(Shields number about 0.5 with Swart's f_w: the onset of sheet flow): periodic in x and y over a disordered "
+            "floor, the water column, k-omega. Sized for 2 cores (about 600 grains); widen domain.length and width for more."
+        ),
+        "domain": {"length": 0.02, "width": 0.02, "height": 0.1},
+        "grains": {"layers": 6, "polydispersity": 0.1},
+        "bed": {"roughness": "random", "kinetic_energy_tolerance": 1.0e-8},
+        "coupling": {"fluid": "column", "fluid_every": 10},
+        "forcing": {"kind": "tunnel", "free_stream": "sine", "velocity_amplitude": 1.5, "period": 5.0},
+        "column": {"closure": "k_omega"},
+        "time": {"end_time": 5.0},
+        "output": {"interval": 0.1},
+    }
+)
+
+presets.register("oda1995-a-3d")(
+    {
+        "name": "oda1995-a-3d",
+        "description": (
+            f"Case A's waves (h = 5 cm, T = 2 s, H/L = 1/20) over a 3D bed of 2 mm quartz, 10 % polydisperse, "
+            "periodic in x and y over a disordered floor, in the water column (the paper's in-bed grid is x–z only). "
+            "Sized for 2 cores (about 600 grains); widen domain.length and width for more."
+        ),
+        "domain": {"length": 0.02, "width": 0.02, "height": 0.1},
+        "grains": {"layers": 6, "polydispersity": 0.1},
+        "bed": {"roughness": "random", "kinetic_energy_tolerance": 1.0e-8},
+        "waves": {"depth": 0.05, "period": 2.0, "steepness": 1 / 20},
+        "coupling": {"fluid": "column", "fluid_every": 10},
+        "forcing": {"kind": "waves"},
+        "time": {"end_time": 2.0},
+    }
+)
+
 presets.register("frey2014")(
     {
         "name": "frey2014",

@@ -25,6 +25,18 @@ def domain_length(ds: xr.Dataset) -> float:
     return float(case.get("domain", {}).get("length", 0.2))
 
 
+def domain_width(ds: xr.Dataset) -> float | None:
+    """Width of a 3D bed [m] (``domain.width``), None for the quasi-2D slice."""
+    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+    width = case.get("domain", {}).get("width")
+    return float(width) if width else None
+
+
+def unit_width(ds: xr.Dataset) -> float:
+    """The width the grains fill [m]: a 3D bed's, or the slice's thickness, one diameter."""
+    return domain_width(ds) or float(np.median(ds.diameter.values[ds.fixed.values == 0]))
+
+
 def mobile(ds: xr.Dataset) -> xr.Dataset:
     """The mobile grains only."""
     return ds.isel(particle=np.flatnonzero(ds.fixed.values == 0))
@@ -45,7 +57,7 @@ def bed_surface(ds: xr.Dataset, time_index: int = 0) -> float:
 
     m = ds.fixed.values == 0
     position = np.stack([ds.x.values[time_index], ds.y.values[time_index], ds.z.values[time_index]], axis=1)
-    return bed_surface_height(position, ds.diameter.values, m, domain_length(ds))
+    return bed_surface_height(position, ds.diameter.values, m, domain_length(ds), domain_width(ds))
 
 
 def surface_grain(ds: xr.Dataset) -> int:
@@ -133,7 +145,8 @@ def phase_snapshots(ds: xr.Dataset, phase: float, period: float, width: float = 
 def transport(ds: xr.Dataset, section: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Volumetric transport through the vertical section x = ``section`` (default mid-domain):
     (interval mid-times [s], rate per unit width [m²/s] in each snapshot interval, net volume per
-    unit width over the whole record [m²]). Unit width: the slice's thickness, one diameter."""
+    unit width over the whole record [m²]). Unit width: a 3D bed's width, or the slice's
+    thickness, one diameter."""
     m = mobile(ds)
     length = domain_length(ds)
     section = 0.5 * length if section is None else section
@@ -141,7 +154,7 @@ def transport(ds: xr.Dataset, section: float | None = None) -> tuple[np.ndarray,
     laps = np.floor((x - section) / length)
     crossings = np.diff(laps, axis=0)  # +1 per forward crossing of the section, −1 backward
     volume = np.pi * m.diameter.values**3 / 6.0
-    width = float(np.median(m.diameter.values))
+    width = unit_width(ds)
     t = m.time.values
     per_interval = (crossings * volume[None, :]).sum(axis=1) / width
     return 0.5 * (t[1:] + t[:-1]), per_interval / np.diff(t), float(per_interval.sum())
@@ -212,13 +225,13 @@ def dense_moving_layer(ds: xr.Dataset, width: float | None = None, *, speed: flo
     first): from the lowest height where the grains' mean speed along the flow exceeds ``speed``
     up to the highest where the solid fraction is still :data:`SHEET_CONCENTRATION` (the top of a
     sheet-flow layer in the experiments). Saltating grains above a still bed add no thickness:
-    they make no such concentration. ``width``: the slab the grains fill (default one diameter)."""
+    they make no such concentration. ``width``: the slab the grains fill (default :func:`unit_width`)."""
     m = mobile(ds)
     d = float(np.median(m.diameter.values))
     if m.sizes["time"] < 2:
         return 0.0
     later = m.isel(time=slice(1, None))
-    z_edges, fraction, volume = _slab_profiles(later, d if width is None else width, bin_d * d)
+    z_edges, fraction, volume = _slab_profiles(later, unit_width(ds) if width is None else width, bin_d * d)
     total = volume.sum(axis=(1, 2))
     speeds = np.divide((volume * np.abs(later.u.values)[None]).sum(axis=(1, 2)), total, out=np.zeros_like(total), where=total > 0)
     moving = np.flatnonzero(speeds > speed)
@@ -249,16 +262,20 @@ def flight_share(ds: xr.Dataset, *, speed: float = MOVING_SPEED) -> float:
     touch no other grain and not the floor: in flight. Saltation is transport in flights between
     impacts; rolling and sliding keep contact (Bagnold 1941; van Rijn 1984, J. Hydraul. Eng. 110,
     1431). NaN where nothing moves."""
-    length = domain_length(ds)
+    length, width = domain_length(ds), domain_width(ds)
     r = 0.5 * ds.diameter.values
     flying = moving = 0
     for t in range(1, ds.sizes["time"]):
-        x, z = ds.x.values[t], ds.z.values[t]
-        fast = np.flatnonzero((ds.fixed.values == 0) & (np.hypot(ds.u.values[t], ds.w.values[t]) > speed))
+        x, y, z = ds.x.values[t], ds.y.values[t], ds.z.values[t]
+        speeds = np.sqrt(ds.u.values[t] ** 2 + ds.v.values[t] ** 2 + ds.w.values[t] ** 2) if "v" in ds else np.hypot(ds.u.values[t], ds.w.values[t])
+        fast = np.flatnonzero((ds.fixed.values == 0) & (speeds > speed))
         if not len(fast):
             continue
         dx = (x[fast, None] - x[None, :] + 0.5 * length) % length - 0.5 * length
-        gap = np.hypot(dx, z[fast, None] - z[None, :]) - (r[fast, None] + r[None, :])
+        dy = y[fast, None] - y[None, :]
+        if width:
+            dy = (dy + 0.5 * width) % width - 0.5 * width
+        gap = np.sqrt(dx**2 + dy**2 + (z[fast, None] - z[None, :]) ** 2) - (r[fast, None] + r[None, :])
         gap[np.arange(len(fast)), fast] = np.inf
         touching = (gap.min(axis=1) <= 0.0) | (z[fast] - r[fast] <= 0.0)
         flying += int((~touching).sum())

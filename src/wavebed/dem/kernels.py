@@ -36,13 +36,17 @@ class Domain:
 
     length_x: wp.float64  # periodic length in x [m]
     periodic_x: wp.int32  # 1 if x is periodic
+    length_y: wp.float64  # periodic width in y [m] (3D beds)
+    periodic_y: wp.int32  # 1 if y is periodic
 
 
 @wp.func
-def minimum_image(dx: Any, domain: Domain):
-    """The periodic image of a separation (x is the first component of every vector type)."""
+def minimum_image(dx: vec3, domain: Domain):
+    """The periodic image of a separation, in stored 3-vectors (x, y, z)."""
     if domain.periodic_x != 0:
         dx[0] = dx[0] - domain.length_x * wp.round(dx[0] / domain.length_x)
+    if domain.periodic_y != 0:
+        dx[1] = dx[1] - domain.length_y * wp.round(dx[1] / domain.length_y)
     return dx
 
 
@@ -80,34 +84,40 @@ def build_neighbor_list(
         xi = x[i]
         x_reference[i] = xi
         n = int(0)
-        shifts = int(0)
+        shifts_x = int(0)
         if domain.periodic_x != 0:
-            shifts = 1
-        for s in range(-shifts, shifts + 1):
-            shift = vec3(f64(float(s)) * domain.length_x, f64(0.0), f64(0.0))
-            centre = xi + shift
-            # only images that can reach the domain are searched
-            if s != 0 and (centre[0] < -search_radius or centre[0] > domain.length_x + search_radius):
-                continue
-            query = wp.hash_grid_query(grid, centre, search_radius)
-            j = int(0)
-            while wp.hash_grid_query_next(query, j):
-                if j <= i:
+            shifts_x = 1
+        shifts_y = int(0)
+        if domain.periodic_y != 0:
+            shifts_y = 1
+        for sy in range(-shifts_y, shifts_y + 1):
+            for s in range(-shifts_x, shifts_x + 1):
+                shift = vec3(f64(float(s)) * domain.length_x, f64(float(sy)) * domain.length_y, f64(0.0))
+                centre = xi + shift
+                # only images that can reach the domain are searched
+                if s != 0 and (centre[0] < -search_radius or centre[0] > domain.length_x + search_radius):
                     continue
-                if fixed[i] != 0 and fixed[j] != 0:
+                if sy != 0 and (centre[1] < -search_radius or centre[1] > domain.length_y + search_radius):
                     continue
-                # the unwrapped distance to this image decides, so a partner is taken from one image only
-                gap = wp.length(x[j] - centre) - radius[i] - radius[j]
-                if gap < skin:
-                    if n < capacity:
-                        carried = vec3(f64(0.0))
-                        for k in range(old_count[i]):
-                            if k < old_capacity:
-                                if old_neighbors[i * old_capacity + k] == j:
-                                    carried = old_history[i * old_capacity + k]
-                        neighbors[i * capacity + n] = j
-                        history[i * capacity + n] = carried
-                    n += 1
+                query = wp.hash_grid_query(grid, centre, search_radius)
+                j = int(0)
+                while wp.hash_grid_query_next(query, j):
+                    if j <= i:
+                        continue
+                    if fixed[i] != 0 and fixed[j] != 0:
+                        continue
+                    # the unwrapped distance to this image decides, so a partner is taken from one image only
+                    gap = wp.length(x[j] - centre) - radius[i] - radius[j]
+                    if gap < skin:
+                        if n < capacity:
+                            carried = vec3(f64(0.0))
+                            for k in range(old_count[i]):
+                                if k < old_capacity:
+                                    if old_neighbors[i * old_capacity + k] == j:
+                                        carried = old_history[i * old_capacity + k]
+                            neighbors[i * capacity + n] = j
+                            history[i * capacity + n] = carried
+                        n += 1
         count[i] = n
         # unused slots are cleared, so a list's content is a function of the positions alone
         for k in range(wp.min(n, capacity), capacity):
@@ -166,6 +176,7 @@ def make_force_kernel(contact_law, motion):
         inverse_mass: wp.array(dtype=f64),
         body_force: wp.array(dtype=vec3),
         linear_drag: wp.array(dtype=f64),
+        spin_drag: wp.array(dtype=f64),
         count: wp.array(dtype=wp.int32),
         neighbors: wp.array(dtype=wp.int32),
         history: wp.array(dtype=vec3),
@@ -191,12 +202,12 @@ def make_force_kernel(contact_law, motion):
             wi = local_spin(omega[i])
             # drag with the grain's own current velocity; F_0 and λ held from the last fluid step
             fi = local(body_force[i]) - linear_drag[i] * vi
-            ti = zero_spin()
+            ti = zero_spin() - spin_drag[i] * wi
             for k in range(count[i]):
                 slot = i * capacity + k
                 j = neighbors[slot]
                 rj = radius[j]
-                dx = minimum_image(local(x[j]) - xi, domain)
+                dx = local(minimum_image(x[j] - x[i], domain))
                 distance = wp.length(dx)
                 delta = ri + rj - distance
                 if delta > f64(0.0):
@@ -269,18 +280,23 @@ def make_kick_drift_kernel(motion):
             vi = local(v[i]) + dt * inverse_mass[i] * local(force[i])
             v[i] = stored(vi)
             omega[i] = stored_spin(local_spin(omega[i]) + dt * inverse_inertia[i] * local_spin(torque[i]))
-            xi = local(x[i]) + dt * vi
+            xs = stored(local(x[i]) + dt * vi)
             if domain.periodic_x != 0:
                 # a grain moves far less than L per step, so one shift wraps it; the image count
                 # keeps its unwrapped x for transport and trajectories
-                if xi[0] >= domain.length_x:
-                    xi[0] = xi[0] - domain.length_x
+                if xs[0] >= domain.length_x:
+                    xs[0] = xs[0] - domain.length_x
                     image[i] = image[i] + 1
-                elif xi[0] < f64(0.0):
-                    xi[0] = xi[0] + domain.length_x
+                elif xs[0] < f64(0.0):
+                    xs[0] = xs[0] + domain.length_x
                     image[i] = image[i] - 1
-            x[i] = stored(xi)
-            moved = minimum_image(xi - local(x_reference[i]), domain)
+            if domain.periodic_y != 0:
+                if xs[1] >= domain.length_y:
+                    xs[1] = xs[1] - domain.length_y
+                elif xs[1] < f64(0.0):
+                    xs[1] = xs[1] + domain.length_y
+            x[i] = xs
+            moved = minimum_image(xs - x_reference[i], domain)
             if wp.dot(moved, moved) > half_skin * half_skin:
                 rebuild[0] = 1
             force[i] = vec3(f64(0.0))

@@ -136,12 +136,17 @@ class Wall:
 
 @dataclass
 class Box:
-    """The periodic-x box the grains live in."""
+    """The box the grains live in: periodic in x, and in y for a 3D bed of width ``length_y``."""
 
     length_x: float
     periodic_x: bool = True
     walls: list[Wall] = field(default_factory=list)
     height: float = math.inf  # a grain above it has left the domain
+    length_y: float = 0.0  # width of a 3D bed, periodic in y; 0: the quasi-2D slice at y = 0
+
+    @property
+    def periodic_y(self) -> bool:
+        return self.length_y > 0.0
 
 
 def resolve_device(name: str):
@@ -190,6 +195,8 @@ class GranularModel:
     gravity : body acceleration [m/s²] on mobile grains (a reduced value accounts for buoyancy
         when there is no fluid).
     background_damping : rate c [1/s] of an extra drag −c m v, used only to settle a bed.
+    spin_damping : rate [1/s] of an extra drag −c I ω on the spin, used only to settle a 3D bed,
+        where a grain spinning about the normal of its contacts meets no contact force.
     skin : Verlet skin [m]: the list holds pairs closer than R_i + R_j + skin and is rebuilt
         once any grain has moved skin/2.
     motion : ``"plane"`` (the default: centres in y = 0, spin about y, as in the paper) or
@@ -214,6 +221,7 @@ class GranularModel:
         wall_contact: ContactLaw | None = None,
         gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
         background_damping: float = 0.0,
+        spin_damping: float = 0.0,
         skin: float,
         motion: str = "plane",
         device: str = "cpu",
@@ -240,11 +248,12 @@ class GranularModel:
         self.diameter = particles.diameter.copy()
         self.mass = particles.mass
         self.search_radius = float(particles.diameter.max() + self.skin)
-        if box.periodic_x and box.length_x <= 2.0 * self.search_radius:
-            raise InitialStateError(
-                f"periodic length {box.length_x} m must exceed twice the neighbour cut-off "
-                f"({self.search_radius} m)"
-            )
+        for axis, periodic, length in (("x", box.periodic_x, box.length_x), ("y", box.periodic_y, box.length_y)):
+            if periodic and length <= 2.0 * self.search_radius:
+                raise InitialStateError(
+                    f"periodic length {length} m in {axis} must exceed twice the neighbour cut-off "
+                    f"({self.search_radius} m)"
+                )
         if len(box.walls) > MAX_WALLS:
             raise InitialStateError(f"{len(box.walls)} walls given; at most {MAX_WALLS} are supported")
         self._check_initial_state(particles, initial_overlap_tolerance)
@@ -296,6 +305,8 @@ class GranularModel:
         self.domain = kernels.Domain()
         self.domain.length_x = float(box.length_x)
         self.domain.periodic_x = int(box.periodic_x)
+        self.domain.length_y = float(box.length_y)
+        self.domain.periodic_y = int(box.periodic_y)
         self._gravity = wp.zeros(1, dtype=vec3, device=d)
         self._background_damping = wp.zeros(1, dtype=wp.float64, device=d)
 
@@ -313,7 +324,8 @@ class GranularModel:
         self.capture = bool(capture) and (d.is_cpu or wp.is_conditional_graph_supported())
         self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
-        self._grid = wp.HashGrid(cells, 1, cells, device=d, dtype=wp.float64)
+        cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.periodic_y else 1
+        self._grid = wp.HashGrid(cells, cells_y, cells, device=d, dtype=wp.float64)
         self._force_kernel = force_kernel(contact, motion)
         self._kick_drift_kernel = kick_drift_kernel(motion)
         self._recorded_dt: float | None = None
@@ -328,7 +340,9 @@ class GranularModel:
             device=d,
             record_cmd=True,
         )
-        self.set_body_force(gravity, background_damping)
+        self.spin_drag = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self._inertia = np.where(self.mobile, inertia, 0.0)
+        self.set_body_force(gravity, background_damping, spin_damping)
         self.rebuilds = 0
         self.build_neighbor_list()
 
@@ -340,13 +354,14 @@ class GranularModel:
         if not np.all(np.isfinite(position)):
             bad = int(np.flatnonzero(~np.isfinite(position).all(axis=1))[0])
             raise InitialStateError(f"grain {bad} has a non-finite position {position[bad]}")
-        if self.box.periodic_x:
-            outside = (position[:, 0] < 0) | (position[:, 0] >= self.box.length_x)
-            if outside.any():
-                bad = int(np.flatnonzero(outside)[0])
-                raise InitialStateError(
-                    f"grain {bad} at x = {position[bad, 0]} m lies outside the periodic box [0, {self.box.length_x})"
-                )
+        for axis, periodic, length in ((0, self.box.periodic_x, self.box.length_x), (1, self.box.periodic_y, self.box.length_y)):
+            if periodic:
+                outside = (position[:, axis] < 0) | (position[:, axis] >= length)
+                if outside.any():
+                    bad = int(np.flatnonzero(outside)[0])
+                    raise InitialStateError(
+                        f"grain {bad} at {'xy'[axis]} = {position[bad, axis]} m lies outside the periodic box [0, {length})"
+                    )
         pairs = _close_pairs(position, radius, self.box, 0.0)
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
@@ -490,7 +505,7 @@ class GranularModel:
             self._force_kernel,
             dim=self.threads,
             inputs=[
-                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.body_force, self.linear_drag,
+                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.body_force, self.linear_drag, self.spin_drag,
                 self.neighbor_count, self.neighbors, self.history, self.capacity,
                 self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
@@ -695,10 +710,13 @@ class GranularModel:
             + 0.5 * np.sum(inertia[m] * np.sum(w[m] ** 2, axis=1))
         )
 
-    def set_body_force(self, gravity: tuple[float, float, float], background_damping: float) -> None:
-        """Body acceleration g [m/s²] and settling rate c [1/s] (drag −c m v) from the next step on."""
+    def set_body_force(self, gravity: tuple[float, float, float], background_damping: float, spin_damping: float = 0.0) -> None:
+        """Body acceleration g [m/s²], settling rate c [1/s] (drag −c m v) and spin settling rate
+        (−c I ω) from the next step on."""
         self.gravity = tuple(float(g) for g in gravity)
         self.background_damping = float(background_damping)
+        self.spin_damping = float(spin_damping)
+        self.spin_drag.assign(self.spin_damping * self._inertia)
         self._gravity.assign(np.array([self.gravity]))
         self._background_damping.assign(np.array([self.background_damping]))
         self.update_body_forces()
@@ -742,6 +760,7 @@ class GranularModel:
         state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
         state["gravity"] = np.array(self.gravity)
         state["background_damping"] = np.array(self.background_damping)
+        state["spin_damping"] = np.array(self.spin_damping)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -755,7 +774,7 @@ class GranularModel:
         for name in self._STATE:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
-        self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]))
+        self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]), float(state.get("spin_damping", 0.0)))
         half_step_dt = float(state["half_step_dt"])
         self._half_step_dt = None if math.isnan(half_step_dt) else half_step_dt
 
@@ -779,6 +798,8 @@ def _pair_distance(position: np.ndarray, i: np.ndarray, j: np.ndarray, box: Box)
     dx = position[j] - position[i]
     if box.periodic_x:
         dx[:, 0] -= box.length_x * np.round(dx[:, 0] / box.length_x)
+    if box.periodic_y:
+        dx[:, 1] -= box.length_y * np.round(dx[:, 1] / box.length_y)
     return np.linalg.norm(dx, axis=1)
 
 

@@ -87,8 +87,11 @@ def _column(case, granular, bed_surface: float):
     cell = c.cell_size if c.cell_size is not None else d / 10.0
     uniform = c.uniform_height if c.uniform_height is not None else bed_surface + 5.0 * d
     faces = stretched_faces(top, cell, uniform_height=uniform, stretching=c.stretching)
-    # plane grains fill a slab one (largest) grain thick, or the flume's width
-    thickness = c.channel_width if c.channel_width is not None else d * (1.0 + case.grains.polydispersity)
+    # a 3D bed fills its width; plane grains a slab one (largest) grain thick, or the flume's width
+    if case.domain.width:
+        thickness = case.domain.width
+    else:
+        thickness = c.channel_width if c.channel_width is not None else d * (1.0 + case.grains.polydispersity)
     settings = ColumnSettings(
         faces=tuple(faces),
         area=case.domain.length * thickness,
