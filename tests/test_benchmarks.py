@@ -11,7 +11,14 @@ BENCHMARKS = sorted((Path(__file__).parent.parent / "benchmarks").glob("*.py"))
 
 @pytest.mark.parametrize("path", BENCHMARKS, ids=[p.stem for p in BENCHMARKS])
 def test_benchmark_runs_short(path):
-    result = subprocess.run([sys.executable, str(path), "--short", "--repeats", "1"] if ("lammps" in path.stem or "wave_period" in path.stem) else [sys.executable, str(path), "--short"],
+    result = subprocess.run([sys.executable, str(path), "--short", "--repeats", "1"] if ("lammps" in path.stem or "wave_period" in path.stem or "3d" in path.stem) else [sys.executable, str(path), "--short"],
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "ratio" in result.stdout
+
+
+def test_the_gpu_script_runs_on_the_cpu_at_small_n():
+    script = Path(__file__).parent.parent / "benchmarks" / "gpu.sh"
+    result = subprocess.run(["bash", str(script), "--device", "cpu", "--grains", "2000"], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "p-steps/s" in result.stdout and "devices:" in result.stdout

@@ -804,35 +804,42 @@ def _pair_distance(position: np.ndarray, i: np.ndarray, j: np.ndarray, box: Box)
 
 
 def _close_pairs(position: np.ndarray, radius: np.ndarray, box: Box, gap: float) -> np.ndarray:
-    """Host-side pairs (i < j) whose surfaces are closer than ``gap``, by sorting into cells;
-    used once at set-up, not in the time loop."""
+    """Host-side pairs (i < j) whose surfaces are closer than ``gap``, by sorting into cells in x,
+    y and z (one cell in y for the slice); used once at set-up, not in the time loop."""
     cell = 2.0 * radius.max() + gap
-    keys = np.floor(position[:, [0, 2]] / cell).astype(np.int64)
-    if box.periodic_x:
-        keys[:, 0] %= max(1, int(box.length_x // cell))
-    n_cells_x = int(keys[:, 0].max()) + 3
+    keys = np.floor(position / cell).astype(np.int64)
+    wrap = [max(1, int(box.length_x // cell)) if box.periodic_x else None, max(1, int(box.length_y // cell)) if box.periodic_y else None, None]
+    for axis, period in enumerate(wrap):
+        if period:
+            keys[:, axis] %= period
+        else:  # from 1, so that the neighbour cells −1 and +1 stay inside the span
+            keys[:, axis] -= keys[:, axis].min() - 1
+    span = keys.max(axis=0) + 3
+
+    def flat(k):
+        return (k[:, 2] * span[1] + k[:, 1]) * span[0] + k[:, 0]
+
+    order = np.argsort(flat(keys), kind="stable")
+    sorted_flat = flat(keys)[order]
     found = []
-    order = np.lexsort((keys[:, 0], keys[:, 1]))
-    sorted_keys = keys[order]
-    flat = sorted_keys[:, 1] * n_cells_x + sorted_keys[:, 0]
     for dz in (-1, 0, 1):
-        for dxc in (-1, 0, 1):
-            shifted = keys.copy()
-            shifted[:, 0] += dxc
-            shifted[:, 1] += dz
-            if box.periodic_x:
-                shifted[:, 0] %= max(1, int(box.length_x // cell))
-            target = shifted[:, 1] * n_cells_x + shifted[:, 0]
-            lo = np.searchsorted(flat, target, side="left")
-            hi = np.searchsorted(flat, target, side="right")
-            counts = hi - lo
-            if counts.sum() == 0:
-                continue
-            i = np.repeat(np.arange(len(position)), counts)
-            starts = np.repeat(lo, counts)
-            offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-            j = order[starts + offsets]
-            found.append(np.stack([i, j], axis=1))
+        for dy in (-1, 0, 1) if box.periodic_y or np.ptp(position[:, 1]) > 0 else (0,):
+            for dxc in (-1, 0, 1):
+                shifted = keys + np.array([dxc, dy, dz])
+                for axis, period in enumerate(wrap):
+                    if period:
+                        shifted[:, axis] %= period
+                target = flat(shifted)
+                lo = np.searchsorted(sorted_flat, target, side="left")
+                hi = np.searchsorted(sorted_flat, target, side="right")
+                counts = hi - lo
+                if counts.sum() == 0:
+                    continue
+                i = np.repeat(np.arange(len(position)), counts)
+                starts = np.repeat(lo, counts)
+                offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+                j = order[starts + offsets]
+                found.append(np.stack([i, j], axis=1))
     if not found:
         return np.zeros((0, 2), dtype=np.int64)
     pairs = np.concatenate(found)
