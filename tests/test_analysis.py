@@ -160,3 +160,12 @@ def test_path_roughness_is_a_property_of_the_path_not_of_its_sampling():
         angle = np.linspace(0.0, np.pi, samples)
         # chords of length s on a circle of radius R turn by 2 arcsin(s/2R) each
         assert path_roughness(radius * np.cos(angle), radius * np.sin(angle), step) == pytest.approx(2 * np.arcsin(step / (2 * radius)), rel=0.02)
+
+
+def test_the_diameters_of_what_moved_are_percentiles_by_mass():
+    x0, z0 = rows(4)
+    ds = synthetic(np.stack([x0, x0 + np.where(z0 > 3 * D, 0.8 * D, 0.0)]), np.stack([z0, z0]))
+    summary = summarize(ds)
+    assert summary.moved_d50 == pytest.approx(D) and summary.moved_d10 == pytest.approx(D)
+    still = summarize(synthetic(np.stack([x0, x0]), np.stack([z0, z0])))
+    assert np.isnan(still.moved_d50)

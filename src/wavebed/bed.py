@@ -76,8 +76,8 @@ def initial_grains(case: Case) -> ParticleSet:
     rng = np.random.default_rng(case.bed.seed)
     g, length, width = case.grains, case.domain.length, case.domain.width
     count = g.number(length, width)
-    diameter = g.diameter * (1.0 + g.polydispersity * rng.uniform(-1.0, 1.0, count))
-    d_max = g.diameter * (1.0 + g.polydispersity)
+    diameter = g.sample(count, rng)
+    d_max = g.largest()
     spacing = case.bed.placement_spacing * d_max
     columns = int(math.floor(length / spacing))
     rows_y = int(math.floor(width / spacing)) if width else 1
@@ -271,7 +271,8 @@ def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
     fixed = ds.fixed.values.astype(bool)
     diameter, position = ds.diameter.values, ds.position.values
     expected_fixed = {"hemispheres": len(roughness_hemispheres(length, g.diameter, width)), "flat": 0}.get(case.bed.roughness)
-    low, high = g.diameter * (1.0 - g.polydispersity), g.diameter * (1.0 + g.polydispersity)
+    curve = g.curve()
+    low, high = (curve.smallest, curve.largest) if curve is not None else (g.diameter * (1.0 - g.polydispersity), g.largest())
     problems = []
     if int((~fixed).sum()) != g.number(length, width):
         problems.append(f"{int((~fixed).sum())} mobile grains, the case {g.number(length, width)}")

@@ -125,7 +125,7 @@ def fluid_model(case: Case, bed_surface: float):
         porosity=c.porosity,
         smoothing_width=c.smoothing_width if c.smoothing_width is not None else c.cell_size,
         drag=c.drag,
-        slab_thickness=case.grains.diameter * (1.0 + case.grains.polydispersity),
+        slab_thickness=case.grains.largest(),
         min_porosity=c.min_porosity,
         pressure_tolerance=c.pressure_tolerance,
         max_pressure_iterations=c.max_pressure_iterations,

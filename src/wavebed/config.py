@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import tomllib
 import typing
+
+import numpy as np
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -24,6 +26,7 @@ from wavebed.physics.contact import damping_models, incompatibility, normal_mode
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import free_stream_laws, forcing_kinds
 from wavebed.physics.porosity import porosity_schemes
+from wavebed.physics.sizes import size_distributions
 
 
 class SIUnit(str):
@@ -105,14 +108,56 @@ class GrainsConfig(Section):
     """Number of mobile grains; give this or `layers`."""
     layers: float | None = Field(default=None, gt=0, le=10000)
     """Number of grain layers instead of `count`: count = layers × length / diameter (a 3D bed: layers × length × width / diameter²)."""
+    distribution: Annotated[str, _registered(size_distributions), size_distributions] = "uniform"
+    """How the diameters are drawn: "uniform" d (1 ± polydispersity) by number; "lognormal" by mass, d50 = diameter and geometric_std; "sieve" a sieve curve by mass (sieve_curve). Cells and the neighbour list are sized from the largest grain."""
     polydispersity: Annotated[float, Field(ge=0, lt=0.5)] = 0.0
-    """Diameters are drawn uniformly from d (1 ± polydispersity); 0 for one size."""
+    """For "uniform": diameters drawn uniformly from d (1 ± polydispersity); 0 for one size."""
+    geometric_std: Annotated[float, Field(ge=1.0, le=2.0)] = 1.2
+    """For "lognormal": σ_g = √(d84/d16) by mass (a well-sorted sand: 1.2–1.4); the curve is cut at d50 σ_g^±2.5."""
+    sieve_curve: list[list[float]] = []
+    """For "sieve": [[diameter in m, percent finer by mass], ...], diameters increasing, from 0 % to 100 %; grains.diameter is then its d50."""
 
     @model_validator(mode="after")
     def _count_or_layers(self) -> "GrainsConfig":
         if (self.count is None) == (self.layers is None):
             raise ValueError("give exactly one of 'count' and 'layers'")
+        reads = {"polydispersity": "uniform", "geometric_std": "lognormal", "sieve_curve": "sieve"}
+        for key, kind in reads.items():
+            if key in self.model_fields_set and self.distribution != kind and getattr(self, key) != type(self).model_fields[key].default:
+                raise ValueError(f"grains.{key} is read only by grains.distribution = {kind!r} (it is {self.distribution!r})")
+        if self.distribution == "sieve":
+            curve = self.curve()
+            d50 = curve.percentile(50.0)
+            if "diameter" in self.model_fields_set and not math.isclose(self.diameter, d50, rel_tol=1e-6):
+                raise ValueError(f"grains.diameter = {self.diameter:g} m is not the sieve curve's d50 = {d50:.6g} m; leave it out")
+            object.__setattr__(self, "diameter", d50)
         return self
+
+    def curve(self):
+        """The mass curve of a "sieve" or "lognormal" distribution (None for "uniform")."""
+        from wavebed.physics.sizes import MassCurve, lognormal_curve
+
+        if self.distribution == "lognormal":
+            return lognormal_curve(self.diameter, self.geometric_std)
+        if self.distribution != "sieve":
+            return None
+        table = self.sieve_curve
+        if len(table) < 2 or any(len(row) != 2 for row in table):
+            raise ValueError(f"grains.sieve_curve = {table}: give at least two [diameter, percent finer] pairs")
+        d, pct = np.array([row[0] for row in table]), np.array([row[1] for row in table])
+        if not (np.all(d > 0) and np.all(d <= 0.1) and np.all(np.diff(d) > 0)):
+            raise ValueError(f"grains.sieve_curve = {table}: diameters must increase, from above 0 to at most 0.1 m")
+        if not (np.all(np.diff(pct) >= 0) and pct[0] == 0 and pct[-1] == 100):
+            raise ValueError(f"grains.sieve_curve = {table}: percent finer must rise from 0 to 100")
+        return MassCurve(d, pct)
+
+    def largest(self) -> float:
+        """The largest diameter the distribution can draw [m]."""
+        return size_distributions[self.distribution].largest(self.diameter, self.polydispersity, self.geometric_std, self.curve())
+
+    def sample(self, count: int, rng) -> "np.ndarray":
+        """``count`` diameters [m] drawn from the distribution."""
+        return size_distributions[self.distribution].sample(self.diameter, self.polydispersity, self.geometric_std, self.curve(), count, rng)
 
     def number(self, domain_length: float, domain_width: float | None = None) -> int:
         if self.count is not None:
@@ -431,7 +476,8 @@ class Case(Section):
             raise ValueError("column.channel_width is for a quasi-2D flume; a 3D bed (domain.width) is periodic in y, without side walls")
         if count > MAX_GRAINS:
             raise ValueError(f"grains.layers = {g.layers:g} gives {count} grains over domain.length = {self.domain.length:g} m; allowed: at most {MAX_GRAINS}")
-        d_min = g.diameter * (1.0 - g.polydispersity)
+        curve = g.curve()
+        d_min = curve.smallest if curve is not None else g.diameter * (1.0 - g.polydispersity)
         lightest = g.density * math.pi * d_min**3 / 6.0
         c = self.contact
         # the lightest pair of grains has the smallest effective mass, m/2, so the most damping

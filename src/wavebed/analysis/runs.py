@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from wavebed.output.table import Column
+from wavebed.physics.sizes import mass_percentiles
 from wavebed.physics.thresholds import BAGNOLD_SUSPENSION_RATIO
 
 MOVING_SPEED = 0.01
@@ -34,7 +35,12 @@ def domain_width(ds: xr.Dataset) -> float | None:
 
 def unit_width(ds: xr.Dataset) -> float:
     """The width the grains fill [m]: a 3D bed's, or the slice's thickness, one diameter."""
-    return domain_width(ds) or float(np.median(ds.diameter.values[ds.fixed.values == 0]))
+    return domain_width(ds) or median_diameter(mobile(ds))
+
+
+def median_diameter(ds: xr.Dataset) -> float:
+    """d50 by mass of the grains of ``ds`` [m]: the diameter the analysis measures lengths in."""
+    return mass_percentiles(ds.diameter.values, (50.0,))[0]
 
 
 def mobile(ds: xr.Dataset) -> xr.Dataset:
@@ -63,7 +69,7 @@ def bed_surface(ds: xr.Dataset, time_index: int = 0) -> float:
 def surface_grain(ds: xr.Dataset) -> int:
     """Index (in ``ds``) of the default grain of Fig. 6: the highest mobile grain within 2 d of
     the middle of the domain at the first snapshot."""
-    length, d = domain_length(ds), float(np.median(ds.diameter.values))
+    length, d = domain_length(ds), median_diameter(mobile(ds))
     m = np.flatnonzero((ds.fixed.values == 0) & (np.abs(ds.x.values[0] - 0.5 * length) < 2 * d))
     return int(m[np.argmax(ds.z.values[0, m])])
 
@@ -107,7 +113,7 @@ def trajectory_roughness(ds: xr.Dataset, index: int | None = None, *, step_d: fl
     smoothness the paper reads off its Fig. 6. Meaningful from tracked grains (tracks.nc, 1 ms);
     from snapshots 1/16 period apart it measures the sampling more than the grain."""
     t, ex, ez = trajectory(ds, index)
-    d = float(np.median(ds.diameter.values)) if "diameter" in ds else _track_diameter(ds)
+    d = median_diameter(ds) if "diameter" in ds else _track_diameter(ds)
     return path_roughness(ex, ez, step_d * d)
 
 
@@ -121,7 +127,7 @@ def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple
     z/d and averaged over the snapshots ``times`` (a slice or indices; default all but the
     first, a time average; ``phase_snapshots`` gives a phase average): Fig. 7."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     sel = m.isel(time=times if times is not None else slice(1, None))
     z = sel.z.values.ravel() / d
     u = sel.u.values.ravel()
@@ -164,7 +170,7 @@ def moving_layer_thickness(ds: xr.Dataset, *, speed: float = MOVING_SPEED, bin_d
     """Per snapshot, the thickness [d] of the layer of z/d bins whose mean grain speed exceeds
     ``speed``: from the lowest to the highest such bin (0 where none moves)."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     thickness = np.zeros(m.sizes["time"])
     for t in range(m.sizes["time"]):
         z = m.z.values[t] / d
@@ -211,12 +217,15 @@ class RunSummary:
     highest_jump_d: float  # highest rise of any grain above where it started [d]
     settling_ratio: float  # w_s/u*, settling velocity over the forcing's peak shear velocity
     net_transport: float  # net volume per unit width through mid-domain [m²]
+    moved_d10: float  # d10, d50, d90 by mass of the grains that moved [m] (NaN if none did)
+    moved_d50: float
+    moved_d90: float
     regime: str
 
 
 def compaction(ds: xr.Dataset) -> float:
     """How far the bed surface dropped from the first to the last snapshot [d]."""
-    d = float(np.median(mobile(ds).diameter.values))
+    d = median_diameter(mobile(ds))
     return (bed_surface(ds, 0) - bed_surface(ds, ds.sizes["time"] - 1)) / d
 
 
@@ -227,7 +236,7 @@ def dense_moving_layer(ds: xr.Dataset, width: float | None = None, *, speed: flo
     sheet-flow layer in the experiments). Saltating grains above a still bed add no thickness:
     they make no such concentration. ``width``: the slab the grains fill (default :func:`unit_width`)."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     if m.sizes["time"] < 2:
         return 0.0
     later = m.isel(time=slice(1, None))
@@ -287,7 +296,7 @@ def lift_heights(ds: xr.Dataset) -> np.ndarray:
     """Each mobile grain's highest rise above where it started [d]: 0 for a grain that stays put,
     the height of its highest hop for a surface grain."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     return (m.z.values.max(axis=0) - m.z.values[0]) / d
 
 
@@ -333,7 +342,7 @@ def summarize(ds: xr.Dataset) -> RunSummary:
     (``compaction_d``) and counts in none of these.
     """
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     x = unwrapped_x(m)
     along = np.abs(x - x[0]).max(axis=0) / d
     moved = along > POCKET_LEAVE_D
@@ -365,6 +374,7 @@ def summarize(ds: xr.Dataset) -> RunSummary:
         highest_jump_d=float(rises.max()),
         settling_ratio=float(ratio),
         net_transport=transport(ds)[2],
+        **dict(zip(("moved_d10", "moved_d50", "moved_d90"), mass_percentiles(m.diameter.values[moved]))),
         regime=regime,
     )
 
@@ -379,6 +389,9 @@ RUN_COLUMNS = {
     "highest_jump_d": Column("1", "highest rise of a grain above where it started, in grain diameters"),
     "settling_ratio": Column("1", "settling velocity over the peak shear velocity of the forcing, w_s/u*"),
     "net_transport": Column("m2", "net grain volume per unit width through mid-domain over the run"),
+    "moved_d10": Column("m", "d10 by mass of the grains that moved"),
+    "moved_d50": Column("m", "d50 by mass of the grains that moved"),
+    "moved_d90": Column("m", "d90 by mass of the grains that moved"),
     "regime": Column(None, "regime label (criteria: wavebed.analysis.runs.summarize)"),
     "wall_time_s": Column("s", "wall-clock time of the run"),
 }
@@ -400,7 +413,7 @@ def surface_motion(ds: xr.Dataset, start_time: float, *, end_time: float = np.in
     Buffington 1999, J. Hydraul. Eng. 125, 376). Measuring from ``start_time``, after a period
     of forcing, leaves out the compaction of a fresh bed under the first waves too."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     start = int(np.searchsorted(ds.time.values, start_time - 1e-9))
     end = int(np.searchsorted(ds.time.values, end_time + 1e-9))
     x, z = unwrapped_x(m), m.z.values
@@ -430,7 +443,7 @@ def grain_profiles(ds: xr.Dataset, width: float, *, bin_d: float = 0.1, start_ti
     velocity along x [m/s]). Each grain counts with its exact sphere volume in each horizontal
     bin, as the experiments' image analysis counts bead area (Frey 2014)."""
     m = mobile(ds)
-    d = float(np.median(m.diameter.values))
+    d = median_diameter(m)
     later = m.isel(time=np.flatnonzero(ds.time.values >= start_time - 1e-9))
     edges, fraction, volume = _slab_profiles(later, width, bin_d * d)
     moment = (volume * later.u.values[None]).sum(axis=(1, 2))

@@ -91,7 +91,7 @@ def _column(case, granular, bed_surface: float):
     if case.domain.width:
         thickness = case.domain.width
     else:
-        thickness = c.channel_width if c.channel_width is not None else d * (1.0 + case.grains.polydispersity)
+        thickness = c.channel_width if c.channel_width is not None else case.grains.largest()
     settings = ColumnSettings(
         faces=tuple(faces),
         area=case.domain.length * thickness,
@@ -106,7 +106,7 @@ def _column(case, granular, bed_surface: float):
         min_porosity=case.coupling.min_porosity,
         inflow_velocity=case.coupling.inflow_velocity if case.coupling.bottom == "inflow" else 0.0,
         implicitness=c.implicitness,
-        smoothing=(c.smoothing if c.smoothing is not None else 1.25) * d * (1.0 + case.grains.polydispersity),
+        smoothing=(c.smoothing if c.smoothing is not None else 1.25) * case.grains.largest(),
         bed_solid_fraction=c.bed_solid_fraction,
         channel_width=c.channel_width or 0.0,
         lift_coefficient=c.lift_coefficient,
