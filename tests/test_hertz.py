@@ -112,3 +112,28 @@ def test_mindlin_holds_a_resting_contact_with_8_g_star_sqrt_r_delta():
     assert f[2] == pytest.approx(normal, rel=1e-12)  # pushed up, away from the wall below
     assert f[0] == pytest.approx(-8 * G_STAR * math.sqrt(R * delta) * xi, rel=1e-12)
     assert abs(f[0]) < 0.5 * normal  # stuck, below the Coulomb limit
+
+
+@pytest.mark.parametrize("motion", ["plane", "space"])
+@pytest.mark.parametrize("rolling_friction", [0.0, 0.1])
+def test_rolling_resistance_decelerates_a_rolling_sphere_at_five_sevenths_mu_r_g(motion, rolling_friction):
+    """A sphere rolling without slip on a wall under its weight N = m g, against a constant rolling
+    torque μ_r R N (R* = R on a wall): (m + I/R²) a = −μ_r N, so a = −(5/7) μ_r g with I = 2/5 m R²
+    (rigid-body mechanics, e.g. Ai et al. 2011, eq. 3); with μ_r = 0 it rolls on unslowed."""
+    import dataclasses
+
+    from conftest import PAPER_LAW
+
+    g, v0 = 9.81, 0.05
+    law = dataclasses.replace(PAPER_LAW, rolling_friction=rolling_friction)
+    z = R - MASS * g / PAPER_LAW.normal_stiffness  # resting on the wall
+    particles = ParticleSet(position=[[0.05, 0.0, z]], diameter=[DIAMETER], density=2650.0, fixed=[False],
+                            velocity=[[v0, 0.0, 0.0]], angular_velocity=[[0.0, v0 / R, 0.0]])
+    model = GranularModel(particles, law, Box(0.2, True, [Wall((0, 0, 0), (0, 0, 1.0))]), gravity=(0, 0, -g),
+                          skin=0.2 * DIAMETER, motion=motion)
+    dt, steps = 1e-5, 3000
+    model.compute_forces(dt)
+    model.step(dt, steps)
+    expected = v0 - 5 / 7 * rolling_friction * g * steps * dt
+    assert model.velocities()[0, 0] == pytest.approx(expected, rel=0.02)
+    assert model.angular_velocities()[0, 1] * R == pytest.approx(expected, rel=0.02)  # still rolling without slip

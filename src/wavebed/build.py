@@ -30,6 +30,7 @@ def contact_law(case: Case) -> ContactLaw:
         poisson_ratio=c.poisson_ratio,
         restitution=c.restitution,
         impact_speed=c.impact_speed,
+        rolling_friction=c.rolling_friction,
     )
 
 

@@ -219,6 +219,9 @@ class ContactConfig(Section):
     impact_speed: Annotated[Velocity, Field(gt=0, le=100)] = 1.0
     """For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5)."""
 
+    rolling_friction: Annotated[float, Field(ge=0, le=1)] = 0.0
+    """Rolling resistance μ_r: a torque μ_r R* |F_n| against the contact's relative rotation (Ai et al. 2011, model A), grain–grain and grain–wall alike; real sand is not spherical (0.05–0.3 are usual); 0: none, the paper's."""
+
     @model_validator(mode="after")
     def _keys_of_the_models(self) -> "ContactConfig":
         problem = incompatibility(self.normal, self.damping, self.tangential)

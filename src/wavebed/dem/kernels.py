@@ -165,7 +165,19 @@ def make_force_kernel(contact_law, motion):
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
     spin_cross, moment = motion.spin_cross, motion.moment
-    zero_spin = motion.zero_spin
+    zero_spin, spin_length = motion.zero_spin, motion.spin_length
+
+    @wp.func
+    def rolling_torque(w_rel: Any, normal_force: f64, r_eff: f64, inertia_eff: f64, p: ContactParameters, dt: f64):
+        """Constant rolling resistance (Ai, Chen, Rotter & Ooi 2011, Powder Technol. 206, 269, model
+        A): M_r = −μ_r R* |F_n| ω̂_rel on i, at most what stops the relative rotation in one step,
+        I* |ω_rel|/Δt, so that a grain at rest does not chatter."""
+        magnitude = spin_length(w_rel)
+        torque = w_rel * f64(0.0)
+        if magnitude > f64(0.0):
+            limit = wp.min(p.rolling_friction * r_eff * wp.abs(normal_force), inertia_eff * magnitude / dt)
+            torque = w_rel * (-limit / magnitude)
+        return torque
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
     def compute_forces(
@@ -174,6 +186,7 @@ def make_force_kernel(contact_law, motion):
         omega: wp.array(dtype=vec3),
         radius: wp.array(dtype=f64),
         inverse_mass: wp.array(dtype=f64),
+        inverse_inertia: wp.array(dtype=f64),
         body_force: wp.array(dtype=vec3),
         linear_drag: wp.array(dtype=f64),
         spin_drag: wp.array(dtype=f64),
@@ -225,6 +238,11 @@ def make_force_kernel(contact_law, motion):
                     ti += ri * arm
                     wp.atomic_sub(force, j, stored(f))
                     wp.atomic_add(torque, j, stored_spin(rj * arm))
+                    if grain_contact.rolling_friction > f64(0.0):
+                        inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
+                        roll = rolling_torque(wi - local_spin(omega[j]), wp.dot(f, n), r_eff, inertia_eff, grain_contact, dt)
+                        ti += roll
+                        wp.atomic_sub(torque, j, stored_spin(roll))
                 else:
                     history[slot] = vec3(f64(0.0))
             near = near_walls[i]
@@ -241,6 +259,8 @@ def make_force_kernel(contact_law, motion):
                             wall_history[slot] = stored(xi_new)
                             fi += f
                             ti += ri * moment(n, f)
+                            if wall_contact.rolling_friction > f64(0.0):
+                                ti += rolling_torque(wi, wp.dot(f, n), ri, f64(1.0) / inverse_inertia[i], wall_contact, dt)
                         else:
                             wall_history[slot] = vec3(f64(0.0))
             wp.atomic_add(force, i, stored(fi))

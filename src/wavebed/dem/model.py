@@ -100,6 +100,7 @@ class ContactLaw:
     poisson_ratio: float = 0.25  # ν, for hertz and mindlin
     restitution: float = 1.0  # requested normal restitution e, for damping = "hertz"
     impact_speed: float = 1.0  # the fastest closing speed dt must resolve [m/s], for hertz (t_c ∝ v^-1/5)
+    rolling_friction: float = 0.0  # μ_r of the rolling-resistance torque μ_r R* |F_n| (0: none)
 
     def __post_init__(self) -> None:
         problem = incompatibility(self.normal, self.damping, self.tangential)
@@ -115,6 +116,7 @@ class ContactLaw:
         p.friction = self.friction
         p.effective_youngs_modulus, p.effective_shear_modulus = effective_moduli(self.youngs_modulus, self.poisson_ratio)
         p.hertz_damping = hertz_damping_for_restitution(self.restitution) if self.damping == "hertz" else 0.0
+        p.rolling_friction = self.rolling_friction
         return p
 
     def duration(self, effective_mass: float, effective_radius: float) -> float:
@@ -286,6 +288,7 @@ class GranularModel:
         self.inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
         # the grains' own inverse masses, for the contacts' m* (added mass changes only the motion)
         self.contact_inverse_mass = wp.array(inverse_mass, dtype=wp.float64, device=d)
+        self.contact_inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
         self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
@@ -505,7 +508,8 @@ class GranularModel:
             self._force_kernel,
             dim=self.threads,
             inputs=[
-                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.body_force, self.linear_drag, self.spin_drag,
+                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
+                self.body_force, self.linear_drag, self.spin_drag,
                 self.neighbor_count, self.neighbors, self.history, self.capacity,
                 self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
                 self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,

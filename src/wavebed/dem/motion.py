@@ -37,6 +37,7 @@ class Motion:
     ``local(a)``: stored 3-vector → local vector; ``stored(a)``: back. ``local_spin(ω)`` and
     ``stored_spin(s)``: the same for angular velocity and torque. ``spin_cross(s, n)`` = s × n,
     ``moment(n, f)`` = n × f, in local types. ``zero_vector()``/``zero_spin()``: local zeros.
+    ``spin_length(s)``: |s|.
     ``leaves(vectors, spins)``: whether any of the host (N, 3) arrays of translational quantities
     (positions, velocities, forces, gravity, wall normals) or of spins would leave the motion;
     ``requirement`` says in words what the motion needs.
@@ -53,6 +54,7 @@ class Motion:
     zero_spin: object
     leaves: object
     requirement: str
+    spin_length: object
 
 
 motions: Registry[Motion] = Registry("grain motion")
@@ -103,6 +105,11 @@ def plane_zero_spin() -> f64:
     return f64(0.0)
 
 
+@wp.func
+def plane_spin_length(s: f64) -> f64:
+    return wp.abs(s)
+
+
 def plane_leaves(vectors, spins) -> bool:
     return any(np.asarray(v).reshape(-1, 3)[:, 1].any() for v in vectors) or any(
         np.asarray(w).reshape(-1, 3)[:, [0, 2]].any() for w in spins
@@ -116,6 +123,7 @@ motions.register("plane")(
         plane_spin_cross, plane_moment, plane_zero_vector, plane_zero_spin, plane_leaves,
         "every vector (positions, velocities, forces, gravity, wall normals) in the x–z plane, y = 0, "
         "with no part along y, and each grain's spin about y only",
+        plane_spin_length,
     )
 )
 
@@ -138,6 +146,11 @@ def space_zero() -> vec3:
     return vec3(f64(0.0))
 
 
+@wp.func
+def space_length(a: vec3) -> f64:
+    return wp.length(a)
+
+
 def space_leaves(vectors, spins) -> bool:
     return False
 
@@ -146,6 +159,6 @@ motions.register("space")(
     Motion(
         "spheres moving and spinning freely in 3D (3-vectors throughout)",
         space_identity, space_identity, space_identity, space_identity,
-        space_cross, space_cross, space_zero, space_zero, space_leaves, "nothing",
+        space_cross, space_cross, space_zero, space_zero, space_leaves, "nothing", space_length,
     )
 )

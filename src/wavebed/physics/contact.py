@@ -49,6 +49,7 @@ class ContactParameters:
     effective_youngs_modulus: wp.float64  # E* of Hertz, Pa
     effective_shear_modulus: wp.float64  # G* of Mindlin, Pa
     hertz_damping: wp.float64  # α of the Hertzian dashpot (from the requested restitution)
+    rolling_friction: wp.float64  # μ_r of the constant rolling-resistance torque μ_r R* |F_n|
 
 
 @dataclass(frozen=True)
