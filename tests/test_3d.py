@@ -92,3 +92,26 @@ def test_a_split_3d_run_equals_an_unsplit_one_bit_for_bit(tunnel, tmp_path):
     a, b = whole.model.state_dict(), rest.model.state_dict()
     for key in a:
         assert np.array_equal(a[key], b[key]), key
+
+
+def test_a_3d_flume_keeps_its_grains_between_side_walls_that_drag_on_the_water(tmp_path):
+    from wavebed.build import coupled_model
+    from wavebed.bed import load_bed, model_from_bed
+    from wavebed.build import buoyant_gravity
+
+    width = 0.006  # three grains wide
+    case = small_case(tmp_path, domain={"length": 0.02, "width": width, "periodic_y": False, "height": 0.05},
+                      grains={"count": None, "layers": 4}, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0},
+                      coupling={"fluid": "column"}, forcing={"kind": "tunnel", "velocity_amplitude": 0.6, "period": 0.5},
+                      time={"end_time": 0.03})
+    make_bed(case)
+    bed = load_bed(case.bed_path(), case)
+    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    assert model.fluid.settings.channel_width == width  # the walls' friction on the water column
+    assert not model.granular.box.periodic_y and len(model.granular.box.walls) == 3
+    run_case(case, tmp_path / "out")
+    with open_particles(tmp_path / "out") as ds:
+        mobile = ds.fixed.values == 0
+        y, r = ds.y.values[:, mobile], 0.5 * ds.diameter.values[mobile]
+        # within the walls, but for the soft springs' overlap (measured at most 0.6 % of d)
+        assert np.all(y >= r - 0.02 * 2e-3) and np.all(y <= width - r + 0.02 * 2e-3)

@@ -2,6 +2,8 @@
 
 import tomllib
 
+import pytest
+
 import tomli_w
 
 from wavebed.cli import EXIT_INPUT, main
@@ -84,3 +86,17 @@ def test_analyze_prints_the_regime_and_draws_figures(tmp_path, capsys):
     assert "regime: " in text and "moving_layer_d: " in text
     for name in ("snapshots.png", "trajectory.png", "profile.png", "animation.gif"):
         assert (out / "figures" / name).stat().st_size > 1000
+
+
+def test_init_scales_a_preset_to_more_grains(tmp_path):
+    from wavebed.config import load_case
+    from wavebed.presets import preset_case
+
+    base = preset_case("tunnel-3d")
+    assert main(["init", "tunnel-3d", str(tmp_path / "big.toml"), "--scale", "4"]) == 0
+    big = load_case(tmp_path / "big.toml")
+    assert big.domain.length == 2 * base.domain.length and big.domain.width == 2 * base.domain.width
+    count = big.grains.number(big.domain.length, big.domain.width)
+    assert count == 4 * base.grains.number(base.domain.length, base.domain.width)
+    assert main(["init", "oda1995-a", str(tmp_path / "long.toml"), "--scale", "3"]) == 0
+    assert load_case(tmp_path / "long.toml").domain.length == pytest.approx(0.6)

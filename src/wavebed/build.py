@@ -36,13 +36,18 @@ def contact_law(case: Case) -> ContactLaw:
 
 def box(case: Case) -> Box:
     """The periodic box, with a bottom wall at z = 0 (under the hemispheres too, so that no grain
-    can leave through gaps in the roughness) and side walls when x is not periodic."""
+    can leave through gaps in the roughness), walls at x = 0 and L when x is not periodic, and at
+    y = 0 and W for a 3D flume."""
     length = case.domain.length
     walls = [Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
     if not case.domain.periodic_x:
         walls += [Wall((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), Wall((length, 0.0, 0.0), (-1.0, 0.0, 0.0))]
+    width = case.domain.width or 0.0
+    side_walls = bool(width) and not case.domain.periodic_y
+    if side_walls:
+        walls += [Wall((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), Wall((0.0, width, 0.0), (0.0, -1.0, 0.0))]
     return Box(length_x=length, periodic_x=case.domain.periodic_x, walls=walls, height=case.domain.height,
-               length_y=case.domain.width or 0.0)
+               length_y=width, walls_y=side_walls)
 
 
 def motion(case: Case) -> str:

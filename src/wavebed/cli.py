@@ -59,7 +59,7 @@ def cmd_init(args) -> int:
     if path.exists() and not args.force:
         print(f"error: {path} exists; use --force to overwrite it", file=sys.stderr)
         return EXIT_INPUT
-    case = preset_case(args.preset, args.steepness)
+    case = preset_case(args.preset, args.steepness, args.scale)
     summary = describe_case(case)
     path.write_text(render_case(case, f"wavebed case from preset {args.preset!r}\n{summary}"))
     print(f"wrote {path}\n{summary}")
@@ -274,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("preset", nargs="?", help="preset name (see --list)")
     p.add_argument("case", nargs="?", help="case file to write")
     p.add_argument("--steepness", type=_steepness, help="wave steepness H/L, e.g. 1/20")
+    p.add_argument("--scale", type=_positive, help="multiply the preset's number of grains by widening its bed (for big machines), e.g. 100")
     p.add_argument("--list", action="store_true", help="list the presets")
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
     p.set_defaults(handler=cmd_init)

@@ -94,7 +94,9 @@ class DomainConfig(Section):
     periodic_x: bool = True
     """Grains leaving through x = L re-enter at x = 0 with their velocity; if false, walls at x = 0 and x = L."""
     width: Annotated[Length, Field(le=10)] | None = None
-    """Width of a 3D bed along y, periodic in y (grains move and spin freely in space, and the fluid is the water column); default none: the paper's quasi-2D slice, grain centres in y = 0."""
+    """Width of a 3D bed along y (grains move and spin freely in space, and the fluid is the water column); default none: the paper's quasi-2D slice, grain centres in y = 0."""
+    periodic_y: bool = True
+    """For a 3D bed: grains leaving through y = width re-enter at y = 0; if false, smooth side walls at y = 0 and y = width (a narrow flume, whose walls also drag on the water column)."""
 
 
 class GrainsConfig(Section):
@@ -475,8 +477,13 @@ class Case(Section):
         if self.domain.width is not None and self.coupling.mode == "two_way" and self.coupling.fluid != "column":
             raise ValueError(f"domain.width = {self.domain.width:g} m (a 3D bed) needs coupling.fluid = 'column' or coupling.mode = 'none': "
                              f"the {self.coupling.fluid!r} grid is x–z only")
-        if self.domain.width is not None and self.column.channel_width is not None:
-            raise ValueError("column.channel_width is for a quasi-2D flume; a 3D bed (domain.width) is periodic in y, without side walls")
+        if self.domain.width is None and not self.domain.periodic_y:
+            raise ValueError("domain.periodic_y = false needs a 3D bed (domain.width): the quasi-2D slice has no y extent")
+        if self.domain.width is not None and self.column.channel_width is not None and (
+            self.domain.periodic_y or not math.isclose(self.column.channel_width, self.domain.width)
+        ):
+            raise ValueError(f"column.channel_width = {self.column.channel_width:g} m: a 3D bed's flume is its own width between side walls "
+                             "(domain.periodic_y = false, channel width taken from domain.width); leave it out")
         if count > MAX_GRAINS:
             raise ValueError(f"grains.layers = {g.layers:g} gives {count} grains over domain.length = {self.domain.length:g} m; allowed: at most {MAX_GRAINS}")
         curve = g.curve()

@@ -116,14 +116,28 @@ presets.register("frey2014")(
 )
 
 
-def preset_case(name: str, steepness: float | None = None) -> Case:
+def preset_case(name: str, steepness: float | None = None, scale: float | None = None) -> Case:
+    """A preset's case; ``steepness`` sets its waves' H/L, ``scale`` multiplies its number of
+    grains by widening the bed (length, and width for a 3D bed, each by the square root of
+    ``scale`` in 3D), the depth of the bed kept."""
+    from wavebed.errors import CaseFileError
+
     data = {key: dict(value) if isinstance(value, dict) else value for key, value in presets[name].items()}
     if steepness is not None:
         if "waves" not in data:
-            from wavebed.errors import CaseFileError
-
             raise CaseFileError(f"preset {name} is not driven by waves: --steepness does not apply (set its [forcing] keys instead)")
         data["waves"] = {**data["waves"], "steepness": steepness}
+    if scale is not None:
+        if not 0.01 <= scale <= 1e5:
+            raise CaseFileError(f"--scale {scale:g}: allowed 0.01 to 1e5")
+        if "count" in data.get("grains", {}):
+            raise CaseFileError(f"preset {name} gives a grain count, not layers: --scale does not apply")
+        domain = {**case_from_dict({}, "defaults").domain.model_dump(), **data.get("domain", {})}
+        factor = math.sqrt(scale) if domain.get("width") else scale
+        domain["length"] *= factor
+        if domain.get("width"):
+            domain["width"] *= factor
+        data["domain"] = {key: value for key, value in domain.items() if value is not None}
     return case_from_dict(data, f"preset {name}")
 
 

@@ -26,10 +26,13 @@ def domain_length(ds: xr.Dataset) -> float:
     return float(case.get("domain", {}).get("length", 0.2))
 
 
+def _case(ds: xr.Dataset) -> dict:
+    return tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+
+
 def domain_width(ds: xr.Dataset) -> float | None:
     """Width of a 3D bed [m] (``domain.width``), None for the quasi-2D slice."""
-    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
-    width = case.get("domain", {}).get("width")
+    width = _case(ds).get("domain", {}).get("width")
     return float(width) if width else None
 
 
@@ -282,7 +285,7 @@ def flight_share(ds: xr.Dataset, *, speed: float = MOVING_SPEED) -> float:
             continue
         dx = (x[fast, None] - x[None, :] + 0.5 * length) % length - 0.5 * length
         dy = y[fast, None] - y[None, :]
-        if width:
+        if width and _case(ds).get("domain", {}).get("periodic_y", True):
             dy = (dy + 0.5 * width) % width - 0.5 * width
         gap = np.sqrt(dx**2 + dy**2 + (z[fast, None] - z[None, :]) ** 2) - (r[fast, None] + r[None, :])
         gap[np.arange(len(fast)), fast] = np.inf

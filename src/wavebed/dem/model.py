@@ -144,11 +144,12 @@ class Box:
     periodic_x: bool = True
     walls: list[Wall] = field(default_factory=list)
     height: float = math.inf  # a grain above it has left the domain
-    length_y: float = 0.0  # width of a 3D bed, periodic in y; 0: the quasi-2D slice at y = 0
+    length_y: float = 0.0  # width of a 3D bed; 0: the quasi-2D slice at y = 0
+    walls_y: bool = False  # a 3D bed between side walls (given in ``walls``), not periodic in y
 
     @property
     def periodic_y(self) -> bool:
-        return self.length_y > 0.0
+        return self.length_y > 0.0 and not self.walls_y
 
 
 def resolve_device(name: str):
@@ -327,7 +328,7 @@ class GranularModel:
         self.capture = bool(capture) and (d.is_cpu or wp.is_conditional_graph_supported())
         self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
-        cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.periodic_y else 1
+        cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.length_y > 0 else 1
         self._grid = wp.HashGrid(cells, cells_y, cells, device=d, dtype=wp.float64)
         self._force_kernel = force_kernel(contact, motion)
         self._kick_drift_kernel = kick_drift_kernel(motion)

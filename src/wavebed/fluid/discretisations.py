@@ -108,7 +108,7 @@ def _column(case, granular, bed_surface: float):
         implicitness=c.implicitness,
         smoothing=(c.smoothing if c.smoothing is not None else 1.25) * case.grains.largest(),
         bed_solid_fraction=c.bed_solid_fraction,
-        channel_width=c.channel_width or 0.0,
+        channel_width=c.channel_width or (case.domain.width if case.domain.width and not case.domain.periodic_y else 0.0),
         lift_coefficient=c.lift_coefficient,
         added_mass_coefficient=c.added_mass_coefficient,
         velocity_fluctuations=c.velocity_fluctuations,
