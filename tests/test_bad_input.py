@@ -362,3 +362,12 @@ def test_a_scheduler_that_does_not_answer_is_one_line_within_the_timeout(made, t
     err = capsys.readouterr().err
     assert code == EXIT_INPUT and f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answered within 2 s" in err
     assert time.monotonic() - start < 20 and "Traceback" not in err
+
+
+def test_nothing_about_cuda_is_said_unless_asked():
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-m", "wavebed.cli", "threshold", "--depth", "5 cm", "--period", "2 s"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and "CUDA" not in result.stderr + result.stdout
