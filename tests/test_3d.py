@@ -115,3 +115,45 @@ def test_a_3d_flume_keeps_its_grains_between_side_walls_that_drag_on_the_water(t
         y, r = ds.y.values[:, mobile], 0.5 * ds.diameter.values[mobile]
         # within the walls, but for the soft springs' overlap (measured at most 0.6 % of d)
         assert np.all(y >= r - 0.02 * 2e-3) and np.all(y <= width - r + 0.02 * 2e-3)
+
+
+def collapsed_pile_angle(rolling_friction: float, steps: int = 150000, dt: float = 1e-5) -> float:
+    """The slope [°] of the free surface (the middle half of its height) of a block of 2 mm glass
+    beads, 12 d wide and 30 d tall, released against a wall in a 4 d periodic strip over a random
+    floor and left 1.5 s to come to rest."""
+    import math
+
+    from wavebed.bed import random_roughness
+    from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+
+    d, length, width = 2e-3, 0.12, 8e-3
+    rng = np.random.default_rng(1)
+    floor = random_roughness(length, d, width, rng)
+    gx, gy, gz = np.meshgrid(np.arange(12), np.arange(3), np.arange(30), indexing="ij")
+    block = np.stack([(gx.ravel() + 0.5) * 1.05 * d, (gy.ravel() + 0.5) * width / 3, d + (gz.ravel() + 0.5) * 1.05 * d], 1)
+    block[:, :2] += rng.uniform(-0.02, 0.02, (len(block), 2)) * d
+    position = np.concatenate([floor, block])
+    fixed = np.concatenate([np.ones(len(floor), bool), np.zeros(len(block), bool)])
+    law = ContactLaw(1000.0, 250.0, 0.02, 0.01, 0.5, rolling_friction=rolling_friction)
+    walls = [Wall((0, 0, 0), (0, 0, 1.0)), Wall((0, 0, 0), (1.0, 0, 0)), Wall((length, 0, 0), (-1.0, 0, 0))]
+    model = GranularModel(ParticleSet(position, np.full(len(position), d), 2500.0, fixed), law,
+                          Box(length, False, walls, height=1.0, length_y=width), gravity=(0, 0, -9.81), skin=0.2 * d, motion="space")
+    model.compute_forces(dt)
+    model.step(dt, steps)
+    x = model.positions()[~fixed]
+    edges = np.arange(0.0, length, d)
+    top = np.array([x[(x[:, 0] >= a) & (x[:, 0] < a + d), 2].max(initial=-0.5 * d) + 0.5 * d for a in edges])
+    middle = (top > 0.25 * top[0]) & (top < 0.75 * top[0])
+    return math.degrees(math.atan(-np.polyfit(edges[middle] + 0.5 * d, top[middle], 1)[0]))
+
+
+@pytest.mark.slow
+def test_rolling_resistance_steepens_a_pile_of_beads():
+    """Spheres with sliding friction alone pile at low angles; rolling resistance, which real
+    grains' shapes give, steepens the pile (Zhou, Wright, Yang, Xu & Yu 1999, Physica A 269, 536;
+    Ai et al. 2011). Glass beads pile at 22–26° in experiments. Asked: the angle rises by 3° or more
+    with μ_r = 0.1, and without rolling resistance stays below the beads' 22° (measured 15.6° and
+    19.7°; this collapse's slope is a lower bound of the static angle of repose)."""
+    without, with_rolling = collapsed_pile_angle(0.0), collapsed_pile_angle(0.1)
+    assert 10.0 < without < 22.0
+    assert with_rolling > without + 3.0
