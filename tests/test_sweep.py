@@ -34,3 +34,15 @@ def test_a_sweep_runs_on_a_local_dask_cluster_and_writes_its_table(tmp_path):
     assert all("units" in table[name].attrs for name in table.data_vars if table[name].dtype.kind not in "OUS")
     assert cf_failures(tmp_path / "sweep" / "summary.nc") == []
     assert (tmp_path / "sweep" / "summary.csv").read_text().startswith("run,waves.steepness,")
+
+
+def test_a_sweep_into_a_folder_of_runs_is_refused_unless_overwrite(tmp_path):
+    from wavebed.errors import OutputError
+
+    case = small_case(tmp_path, time={"end_time": 0.005}, output={"formats": ["netcdf"]})
+    run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1)
+    before = (tmp_path / "sweep" / "steepness=1-100" / "particles.nc").read_bytes()
+    with pytest.raises(OutputError, match="already hold runs: replace them with --overwrite"):
+        run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1)
+    assert (tmp_path / "sweep" / "steepness=1-100" / "particles.nc").read_bytes() == before
+    run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1, overwrite=True)

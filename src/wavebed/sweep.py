@@ -122,14 +122,17 @@ def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool) -
     """Before anything runs: refuse job folders that hold another run (unless ``overwrite``)."""
     from wavebed.run import prepare_output
 
-    held = []
+    held, unusable = [], []
     for _, _, folder in jobs:
         try:
             prepare_output(Path(folder), restart=False, overwrite=overwrite)
         except OutputError as error:
-            held.append(str(error))
+            (held if "holds another run" in str(error) else unusable).append((folder, str(error)))
+    if unusable:
+        raise OutputError(unusable[0][1])
     if held:
-        raise OutputError(f"{len(held)} of {len(jobs)} run folders cannot be used: {held[0]}" + (f" (and {len(held) - 1} more)" if len(held) > 1 else ""))
+        others = f" and {len(held) - 1} more" if len(held) > 1 else ""
+        raise OutputError(f"{held[0][0]}{others} already hold runs: replace them with --overwrite, or choose another output folder")
 
 
 def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None,
