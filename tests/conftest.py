@@ -40,6 +40,20 @@ def two_grains(separation, velocity_a, velocity_b, *, law=PAPER_LAW, length=0.2,
     return GranularModel(particles, law, Box(length, True, list(walls)), gravity=(0.0, 0.0, 0.0), skin=0.2 * DIAMETER)
 
 
+def collide(model, dt, max_steps=200000) -> int:
+    """Step until the contact closes and opens again; returns the steps in contact."""
+    model.compute_forces(dt)
+    started = None
+    for n in range(max_steps):
+        model.step(dt)
+        touching = model.overlaps().max() > 0.0
+        if touching and started is None:
+            started = n
+        if started is not None and not touching:
+            return n - started
+    raise AssertionError("the contact never ended")
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import DIAMETER, MASS, PAPER_LAW, two_grains
+from conftest import DIAMETER, MASS, PAPER_LAW, collide, two_grains
 from wavebed.dem.model import ContactLaw, Wall
 from wavebed.physics.contact import (
     contact_duration,
@@ -19,20 +19,6 @@ from wavebed.physics.contact import (
     restitution_coefficient,
     tangential_models,
 )
-
-
-def collide(model, dt, speed, max_steps=100000):
-    """Step until the contact closes and opens again; returns (steps in contact, model)."""
-    model.compute_forces(dt)
-    started = None
-    for n in range(max_steps):
-        model.step(dt)
-        touching = model.overlaps().max() > 0.0
-        if touching and started is None:
-            started = n
-        if started is not None and not touching:
-            return n - started, model
-    raise AssertionError("the contact never ended")
 
 
 def law(k, eta, tangential="history"):
@@ -46,7 +32,7 @@ def test_grain_grain_restitution_and_contact_time(k, eta):
     dt = t_c / 400.0
     speed = 0.1
     model = two_grains(DIAMETER * 1.0001, [speed, 0, 0], [-speed, 0, 0], law=law(k, eta))
-    steps, model = collide(model, dt, speed)
+    steps = collide(model, dt)
     v = model.velocities()
     e = (v[1, 0] - v[0, 0]) / (2 * speed)
     assert e == pytest.approx(restitution_coefficient(k, eta, m_eff), rel=0.01)
@@ -65,7 +51,7 @@ def test_grain_wall_restitution_and_contact_time(k, eta, partner):
         model = two_grains(-10 * DIAMETER, [speed, 0, 0], [0, 0, 0], law=law(k, eta), walls=[wall])
     else:
         model = two_grains(DIAMETER * 1.0001, [speed, 0, 0], [0, 0, 0], law=law(k, eta), fixed_b=True)
-    steps, model = collide(model, dt, speed)
+    steps = collide(model, dt)
     v = model.velocities()
     assert -v[0, 0] / speed == pytest.approx(restitution_coefficient(k, eta, m_eff), rel=0.01)
     assert steps * dt == pytest.approx(t_c, rel=0.01)
@@ -81,7 +67,7 @@ def test_paper_constants_give_the_restitution_and_contact_time_of_model_md():
     assert restitution_coefficient(k, eta, MASS) == pytest.approx(0.79, abs=0.01)
     # and the simulation at the paper's own dt = 1e-5 s (74 steps per contact) reproduces them
     model = two_grains(DIAMETER * 1.0001, [0.1, 0, 0], [-0.1, 0, 0])
-    steps, model = collide(model, 1e-5, 0.1)
+    steps = collide(model, 1e-5)
     v = model.velocities()
     assert (v[1, 0] - v[0, 0]) / 0.2 == pytest.approx(0.72, abs=0.01)
     assert steps * 1e-5 == pytest.approx(0.74e-3, abs=0.02e-3)
@@ -92,7 +78,8 @@ def test_viscous_repulsive_never_pulls_and_so_restitutes_more():
     m_eff = effective_mass(MASS, MASS)
     dt = contact_duration(k, eta, m_eff) / 400
     repulsive = ContactLaw(k, 25.0, eta, 2.5e-3, 0.577, damping="viscous_repulsive")
-    _, model = collide(two_grains(DIAMETER * 1.0001, [0.1, 0, 0], [-0.1, 0, 0], law=repulsive), dt, 0.1)
+    model = two_grains(DIAMETER * 1.0001, [0.1, 0, 0], [-0.1, 0, 0], law=repulsive)
+    collide(model, dt)
     v = model.velocities()
     e = (v[1, 0] - v[0, 0]) / 0.2
     assert restitution_coefficient(k, eta, m_eff) < e < 1.0
@@ -171,7 +158,7 @@ def test_every_registered_contact_law_conserves_momentum_in_an_oblique_collision
     contact = ContactLaw(100.0, 25.0, 5e-3, 2.5e-3, 0.577, normal=normal, damping=damping, tangential=tangential,
                          youngs_modulus=1e6, restitution=0.7)
     model = two_grains(DIAMETER * 1.0001, [0.1, 0, 0.03], [-0.1, 0, -0.01], law=contact)
-    _, model = collide(model, 1e-6, 0.1)
+    collide(model, 1e-6)
     v, w = model.velocities(), model.angular_velocities()
     assert np.allclose(v.sum(axis=0), [0.0, 0.0, 0.02], atol=1e-15)
     if tangential == "frictionless":

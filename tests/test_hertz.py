@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import DIAMETER, MASS, two_grains
+from conftest import DIAMETER, MASS, collide, two_grains
 from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
 from wavebed.physics.contact import ContactParameters, effective_mass, hertz_damping_for_restitution, make_contact_law
 
@@ -34,19 +34,6 @@ def hertz(restitution=1.0, tangential="mindlin"):
 
 def johnson_contact_time(m_eff, r_eff, speed):
     return 2.868 * (m_eff**2 / (r_eff * E_STAR**2 * speed)) ** 0.2
-
-
-def collide(model, dt, max_steps=200000):
-    model.compute_forces(dt)
-    started = None
-    for n in range(max_steps):
-        model.step(dt)
-        touching = model.overlaps().max() > 0.0
-        if touching and started is None:
-            started = n
-        if started is not None and not touching:
-            return n - started
-    raise AssertionError("the contact never ended")
 
 
 @pytest.mark.parametrize("speed", [0.02, 0.2, 1.0])
