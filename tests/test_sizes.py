@@ -52,7 +52,7 @@ def test_a_sieve_curve_is_drawn_by_mass():
     ({"distribution": "sieve", "sieve_curve": [[2e-3, 0.0], [1e-3, 100.0]]}, "diameters must increase"),
     ({"distribution": "sieve", "sieve_curve": [[1e-3, 10.0], [2e-3, 100.0]]}, "from 0 to 100"),
     ({"distribution": "sieve", "sieve_curve": SIEVE, "diameter": 5e-3}, "is not the sieve curve's d50"),
-    ({"distribution": "lognormal", "polydispersity": 0.2}, "read only by grains.distribution = 'uniform'"),
+    ({"distribution": "lognormal", "polydispersity": 0.2}, "grains.polydispersity = 0.2 is not read by grains.distribution = 'lognormal'"),
     ({"distribution": "weibull"}, "unknown grain-size distribution"),
 ])
 def test_bad_distributions_are_refused_naming_the_key(keys, message):

@@ -83,6 +83,13 @@ class Section(BaseModel):
     # strict: a boolean is not a number, nor a float an integer; inf and nan are never a value
     model_config = ConfigDict(extra="forbid", validate_assignment=True, use_attribute_docstrings=True, strict=True, allow_inf_nan=False)
 
+    def _refuse_unread(self, section: str, unread: list[str], by: str, reads: list[str]) -> None:
+        """Refuse a key in ``unread`` (not read by ``by``) that was changed from its default; a
+        written-out case holds every key at its default, so only a changed one is an error."""
+        for key in sorted(set(unread) & self.model_fields_set):
+            if getattr(self, key) != type(self).model_fields[key].default:
+                raise ValueError(f"{section}.{key} = {getattr(self, key)!r} is not read by {by}; it reads: {', '.join(reads)}")
+
 
 class DomainConfig(Section):
     """The vertical x–z slice the grains live in."""
@@ -123,10 +130,9 @@ class GrainsConfig(Section):
     def _count_or_layers(self) -> "GrainsConfig":
         if (self.count is None) == (self.layers is None):
             raise ValueError("give exactly one of 'count' and 'layers'")
-        reads = {"polydispersity": "uniform", "geometric_std": "lognormal", "sieve_curve": "sieve"}
-        for key, kind in reads.items():
-            if key in self.model_fields_set and self.distribution != kind and getattr(self, key) != type(self).model_fields[key].default:
-                raise ValueError(f"grains.{key} is read only by grains.distribution = {kind!r} (it is {self.distribution!r})")
+        by_kind = {"polydispersity": "uniform", "geometric_std": "lognormal", "sieve_curve": "sieve"}
+        self._refuse_unread("grains", [k for k, kind in by_kind.items() if kind != self.distribution],
+                            f"grains.distribution = {self.distribution!r}", [k for k, kind in by_kind.items() if kind == self.distribution])
         if self.distribution == "sieve":
             curve = self.curve()
             d50 = curve.percentile(50.0)
@@ -240,13 +246,8 @@ class ContactConfig(Section):
             "restitution": hertzian["damping"],
             "impact_speed": hertzian["normal"],
         }
-        # a written-out case holds every key at its default: only a changed one is refused
-        for key in sorted(self.model_fields_set):
-            if not reads.get(key, True) and getattr(self, key) != type(self).model_fields[key].default:
-                raise ValueError(
-                    f"contact.{key} = {getattr(self, key)!r} is not read by the contact law {self.normal}/{self.damping}/{self.tangential}; "
-                    f"it reads: {', '.join(k for k, used in reads.items() if used)}, friction"
-                )
+        self._refuse_unread("contact", [k for k, used in reads.items() if not used], f"the contact law {self.normal}/{self.damping}/{self.tangential}",
+                            [k for k, used in reads.items() if used] + ["friction"])
         return self
 
 
@@ -340,12 +341,7 @@ class ForcingConfig(Section):
     @model_validator(mode="after")
     def _keys_of_the_kind(self) -> "ForcingConfig":
         reads = forcing_kinds[self.kind].keys
-        # a written-out case holds every key at its default: only a changed one is refused
-        for key in sorted(self.model_fields_set - {"kind"}):
-            if key not in reads and getattr(self, key) != type(self).model_fields[key].default:
-                raise ValueError(
-                    f"forcing.{key} = {getattr(self, key)!r} is not read by forcing kind {self.kind!r}; it reads: {', '.join(reads)}"
-                )
+        self._refuse_unread("forcing", [k for k in type(self).model_fields if k not in reads and k != "kind"], f"forcing kind {self.kind!r}", list(reads))
         allowed = free_stream_laws.names() + ["csv"]
         if self.free_stream not in allowed:
             raise ValueError(f"forcing.free_stream = {self.free_stream!r}: unknown; known: {', '.join(allowed)}")
