@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from wavebed.build import buoyant_gravity, granular_model
-from wavebed.config import Case
+from wavebed.config import Case, changed_keys
 from wavebed.dem.model import GranularModel, ParticleSet
 from wavebed.errors import InitialStateError, WavebedError
 from wavebed.output import cf
@@ -257,12 +257,7 @@ def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
         except ValueError:
             made_for = {}
         now = case.model_dump(mode="json", include=set(BED_SECTIONS))
-        changed = [
-            f"{section}.{key}"
-            for section in BED_SECTIONS
-            for key in sorted(set(now.get(section, {})) | set(made_for.get(section, {})))
-            if key != "file" and now.get(section, {}).get(key) != made_for.get(section, {}).get(key)
-        ]
+        changed = [key for key in changed_keys(now, made_for) if key != "bed.file"]
         raise WavebedError(
             f"bed file {path} was made for another case (differs in: {', '.join(changed) or 'unknown'}); "
             "run `wavebed bed` again"

@@ -676,6 +676,18 @@ def key_field(dotted_key: str):
     return model.model_fields[last]
 
 
+def changed_keys(a: dict, b: dict, prefix: str = "") -> list[str]:
+    """The dotted keys whose values differ between two nested case dicts (a key one lacks too)."""
+    found = []
+    for key in sorted(set(a) | set(b)):
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            found += changed_keys(x, y, f"{prefix}{key}.")
+        elif x != y:
+            found.append(f"{prefix}{key}")
+    return found
+
+
 def key_value(case: Case, dotted_key: str) -> Any:
     """The validated (SI) value of a dotted case key."""
     value: Any = case

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import buoyant_gravity, coupled_model
-from wavebed.config import Case
+from wavebed.config import Case, changed_keys
 from wavebed.errors import CheckpointError, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
@@ -40,18 +40,6 @@ def run_fingerprint(case: Case) -> tuple[str, dict]:
     data["time"].pop("end_time", None)
     data["bed"].pop("file", None)
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16], data
-
-
-def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
-    keys = sorted(set(a) | set(b))
-    found = []
-    for key in keys:
-        x, y = a.get(key), b.get(key)
-        if isinstance(x, dict) and isinstance(y, dict):
-            found += _differences(x, y, f"{prefix}{key}.")
-        elif x != y:
-            found.append(f"{prefix}{key}")
-    return found
 
 
 def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
@@ -107,7 +95,7 @@ def restore_latest(simulation: Simulation, source: Path, case: Case) -> Path:
             problems.append(str(error))
             continue
         if "run_fingerprint" in header and header["run_fingerprint"] != fingerprint:
-            changed = _differences(values, json.loads(header.get("run_case", "{}")))
+            changed = changed_keys(values, json.loads(header.get("run_case", "{}")))
             raise CheckpointError(
                 f"checkpoint {path} belongs to another case (differs in: {', '.join(changed) or 'unknown'}); "
                 "restart with the case that wrote it, or start afresh with --overwrite"
