@@ -36,6 +36,10 @@ class OutputError(WavebedError):
     """An output folder or file that cannot be written, or that holds another run."""
 
 
+class FolderHoldsRun(OutputError):
+    """An output folder that holds another run, where a fresh one was asked for."""
+
+
 class RunInterrupted(WavebedError):
     """A run stopped by a signal (SIGINT, SIGTERM) at a step boundary, after writing a checkpoint."""
 

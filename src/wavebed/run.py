@@ -17,7 +17,7 @@ from pathlib import Path
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import buoyant_gravity, coupled_model
 from wavebed.config import Case, changed_keys
-from wavebed.errors import CheckpointError, OutputError, RecoveryWarning
+from wavebed.errors import CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
 from wavebed.output.tracks import TrackWriter, tracked_grains
@@ -69,7 +69,7 @@ def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
     if not found:
         return
     if not overwrite:
-        raise OutputError(
+        raise FolderHoldsRun(
             f"output folder {output} holds another run ({', '.join(found)}): continue it with --restart, "
             "replace it with --overwrite, or choose another folder"
         )

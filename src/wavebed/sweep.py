@@ -19,7 +19,7 @@ from pathlib import Path
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError, OutputError, WavebedError
+from wavebed.errors import CaseFileError, FolderHoldsRun, OutputError, WavebedError
 from wavebed.output.table import Column, write_table
 
 
@@ -122,17 +122,15 @@ def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool) -
     """Before anything runs: refuse job folders that hold another run (unless ``overwrite``)."""
     from wavebed.run import prepare_output
 
-    held, unusable = [], []
+    held = []
     for _, _, folder in jobs:
         try:
             prepare_output(Path(folder), restart=False, overwrite=overwrite)
-        except OutputError as error:
-            (held if "holds another run" in str(error) else unusable).append((folder, str(error)))
-    if unusable:
-        raise OutputError(unusable[0][1])
+        except FolderHoldsRun:
+            held.append(folder)
     if held:
         others = f" and {len(held) - 1} more" if len(held) > 1 else ""
-        raise OutputError(f"{held[0][0]}{others} already hold runs: replace them with --overwrite, or choose another output folder")
+        raise OutputError(f"{held[0]}{others} already hold runs: replace them with --overwrite, or choose another output folder")
 
 
 def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None,

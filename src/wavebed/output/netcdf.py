@@ -107,15 +107,9 @@ class NetCDFParticleWriter:
         self._create(model)
         if coupled:
             self._create_fluid(model)
-        for ds, old, names in ((self._dataset, kept, [n for f in PARTICLE_FIELDS for n in f.components] + ["image"]),
-                               (self._fluid_dataset, kept_fluid, list(model.fluid.FIELDS) if coupled else [])):
-            if ds is None or old is None or not old.sizes["time"]:
-                continue
-            n = old.sizes["time"]
-            ds["time"][:n] = old.time.values
-            for name in names:
-                ds[name][:n] = old[name].values
-            ds.sync()
+        copy_records(self._dataset, kept, PARTICLE_VARIABLES)
+        if coupled:
+            copy_records(self._fluid_dataset, kept_fluid, list(model.fluid.FIELDS))
         interval = getattr(self.schedule, "interval", None)
         if damaged and interval and abs(restart_time / interval - round(restart_time / interval)) < 1e-9:
             # the record due at the checkpoint was written before it, into the file set aside
@@ -144,6 +138,21 @@ class NetCDFParticleWriter:
             if ds is not None and ds.isopen():
                 ds.close()
         self._dataset = self._fluid_dataset = None
+
+
+PARTICLE_VARIABLES = [name for field in PARTICLE_FIELDS for name in field.components] + ["image"]
+"""The per-particle variables of a record, as particles.nc and tracks.nc hold them."""
+
+
+def copy_records(ds: netCDF4.Dataset, old, names: list[str]) -> None:
+    """Write the records kept from an earlier file (``_records_until``) into a new one."""
+    if old is None or not old.sizes["time"]:
+        return
+    n = old.sizes["time"]
+    ds["time"][:n] = old.time.values
+    for name in names:
+        ds[name][:n] = old[name].values
+    ds.sync()
 
 
 class _At:

@@ -17,7 +17,7 @@ import numpy as np
 from wavebed.errors import CaseFileError
 from wavebed.output import cf
 from wavebed.output.fields import PARTICLE_FIELDS, particle_snapshot
-from wavebed.output.netcdf import _records_until
+from wavebed.output.netcdf import PARTICLE_VARIABLES, _records_until, copy_records
 
 
 def tracked_grains(grains: list[int], surface_near: list[float], position: np.ndarray, diameter: np.ndarray,
@@ -78,11 +78,7 @@ class TrackWriter:
     def open(self, model, restart_time: float | None) -> None:
         kept = _records_until(self.path, restart_time)
         self._dataset = self._create()
-        if kept is not None and kept.sizes["time"]:
-            n = kept.sizes["time"]
-            self._dataset["time"][:n] = kept.time.values
-            for name in [n for f in PARTICLE_FIELDS for n in f.components] + ["image"]:
-                self._dataset[name][:n] = kept[name].values
+        copy_records(self._dataset, kept, PARTICLE_VARIABLES)
         self._dataset.sync()
 
     def write(self, clock, model) -> None:
