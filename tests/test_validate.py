@@ -37,12 +37,56 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
     flume = json.loads((tmp_path / "flume.json").read_text())
     assert abs(flume["surface_simulated"] - flume["surface_measured"]) < 1.0
     assert flume["transport_simulated"] > 0.0
-    # sheet flow: the quick run (plane grains, 16 layers, T = 1 s) carries sand both ways, more than
-    # the threshold formulas give at this θ (plane beds slide as crystal layers: the full
-    # validation runs 3D beds), and writes its own table
+    # sheet flow: the quick runs (plane grains, 16 layers, T = 1 s), one per grain model, carry sand
+    # both ways, more than the threshold formulas give at this θ (plane beds slide as crystal
+    # layers: the full validation runs 3D beds), and write their own table
     sheet = list(csv.DictReader(open(tmp_path / "sheet_flow.csv")))
-    assert len(sheet) == 1
-    row = {key: value == "True" if value in ("True", "False") else float(value) for key, value in sheet[0].items() if key != "run"}
-    assert row["transport_positive_m2_s"] > row["ribberink1998_m2_s"] > 0.0 > row["transport_negative_m2_s"]
-    assert row["sheet_layer_d"] > 0.0 and row["dohmen_janssen_d"] == 13.0
+    assert [r["grains"] for r in sheet] == list(Settings.quick().sheet_grains)
+    for text in sheet:
+        row = {key: value == "True" if value in ("True", "False") else float(value) for key, value in text.items() if key not in ("run", "grains")}
+        assert row["transport_positive_m2_s"] > row["ribberink1998_m2_s"] > 0.0 > row["transport_negative_m2_s"]
+        assert row["sheet_layer_d"] > 0.0 and row["dohmen_janssen_d"] == 13.0
     assert "## Sheet flow in an oscillating water tunnel" in report.read_text()
+
+
+@pytest.mark.slow
+def test_the_sand_like_sheet_flow_grains_stop_flowing_near_natural_sands_angle_of_repose():
+    """The sheet-flow runs' sand-like grains (the tunnel preset's spheres with SHEET_GRAINS'
+    rolling resistance) model quartz sand by its dynamic angle of repose: about 30°, between the
+    ~25° of rounded grains and the ~40° of angular ones in rotating drums, dry and under water alike
+    (Kleinhans, Markies, de Vet, in 't Veld & Postema 2011, J. Geophys. Res. 116, E11004). Asked:
+    a thick layer flowing down a rough slope stops within 3° of 30°, where the smooth spheres keep
+    flowing. Measured (bisection to 1°, examples/angle_of_repose.py): sand-like stops at 29.7° and
+    flows at 30.6°; smooth spheres stop at 18.4°, flow at 19.4°."""
+    from wavebed.analysis.repose import inclined_layer
+    from wavebed.build import contact_law
+    from wavebed.config import set_value
+    from wavebed.presets import preset_case
+    from wavebed.validate import SHEET_GRAINS
+
+    def layer(grain_keys):
+        case = preset_case("tunnel")
+        for key, value in grain_keys.items():
+            case = set_value(case, key, value)
+        return inclined_layer(contact_law(case), case.grains.diameter, case.grains.density)
+
+    sand = layer(SHEET_GRAINS["sand_like"])
+    assert sand.stops_at(27.0)
+    assert not sand.stops_at(33.0)
+    assert not layer(SHEET_GRAINS["spheres"]).stops_at(27.0)
+
+
+def test_each_sheet_flow_grain_model_runs_every_shields_number_with_its_own_contact_law():
+    from wavebed.validate import SHEET_GRAINS, sheet_flow_cases
+
+    settings = Settings()
+    cases = sheet_flow_cases(settings)
+    assert list(cases) == list(settings.sheet_grains) == ["spheres", "sand_like"]
+    for grains, (base, runs) in cases.items():
+        assert sorted(runs) == sorted(settings.sheet_shields)
+        for case in (base, *runs.values()):
+            assert case.contact.rolling_friction == SHEET_GRAINS[grains].get("contact.rolling_friction", 0.0)
+            assert case.contact.rolling == SHEET_GRAINS[grains].get("contact.rolling", "constant")
+    # the same free stream for both models, so that their transport compares like for like
+    assert {t: c.forcing.velocity_amplitude for t, c in cases["spheres"][1].items()} == \
+        {t: c.forcing.velocity_amplitude for t, c in cases["sand_like"][1].items()}

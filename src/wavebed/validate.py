@@ -1,6 +1,6 @@
 """``wavebed validate``: the water column against experiments, in one command, with a report.
 
-Three validation cases:
+Four validation cases:
 
 * **Onset of motion in an oscillating water tunnel.** 2 mm quartz, T = 2 s and 5 s, the free
   stream's amplitude U₁ scanned around the threshold. Each run lasts two periods; a run moves when
@@ -18,6 +18,10 @@ Three validation cases:
   it (the ``frey2014`` preset): 6 mm glass beads one bead wide down a 10 % slope. The
   time-averaged solid fraction and bead velocity profiles against the measured ones
   (``wavebed/data/frey2014_exp6.csv``), and the transport rate q = ∫ φ u dz.
+* **Sheet flow in an oscillating water tunnel.** 2 mm quartz at θ_max = 0.5, 1 and 2, a 3D bed
+  40 layers deep: the half-cycle transport against Ribberink (1998), Nielsen (1992) and
+  Meyer-Peter–Müller, the sheet layer against Dohmen-Janssen et al.'s 13 θ d; once with smooth
+  spheres and once with spheres that resist rolling as sand does (``SHEET_GRAINS``).
 """
 
 from __future__ import annotations
@@ -67,6 +71,8 @@ class Settings:
     sheet_length: float = 0.02
     sheet_width: float | None = 0.01
     """A 3D bed 10 d × 5 d, periodic, over a random floor; None: plane grains (which slide as crystal layers)."""
+    sheet_grains: tuple[str, ...] = ("spheres", "sand_like")
+    """The grain models (``SHEET_GRAINS``) the sheet-flow runs are made with, each over its own bed."""
 
     @classmethod
     def quick(cls) -> "Settings":
@@ -149,10 +155,29 @@ def free_stream_for_shields(theta: float, period: float, case: Case) -> float:
     return round(0.5 * (low + high), 4)
 
 
-def sheet_flow_cases(settings: Settings) -> tuple[Case, dict[float, Case]]:
-    """The sheet-flow bed's case and one run per θ_max: the tunnel preset over a bed
-    ``sheet_layers`` deep, two periods, 64 snapshots a period."""
+SHEET_GRAINS = {
+    "spheres": {},
+    "sand_like": {"contact.rolling_friction": 0.4, "contact.rolling": "epsd"},
+}
+"""The sheet-flow grain models, as case keys over the tunnel preset's: smooth spheres, and spheres
+that resist rolling as natural sand does. With μ_r = 0.4 (Ai et al.'s elastic–plastic spring) a
+thick flowing layer of the preset's grains stops at 29.7–30.6° (``examples/angle_of_repose.py
+--case``), against 18.4–19.4° without: natural sand's dynamic angle of repose is about 30°, between
+the ~25° of rounded grains and the ~40° of angular ones (Kleinhans et al. 2011, J. Geophys. Res.
+116, E11004). Spheres of this friction cannot go much higher: the constant-torque model saturates
+at 26–28° (μ_r = 0.4–1), the spring reaches 30.6–31.6° at μ_r = 0.6."""
+
+
+def sheet_flow_cases(settings: Settings) -> dict[str, tuple[Case, dict[float, Case]]]:
+    """Per grain model of ``settings.sheet_grains``: the sheet-flow bed's case and one run per
+    θ_max, the tunnel preset over a bed ``sheet_layers`` deep, two periods, 64 snapshots a period."""
+    return {grains: _sheet_flow_cases(settings, SHEET_GRAINS[grains]) for grains in settings.sheet_grains}
+
+
+def _sheet_flow_cases(settings: Settings, grain_keys: dict) -> tuple[Case, dict[float, Case]]:
     base = preset_case("tunnel")
+    for key, value in grain_keys.items():
+        base = set_value(base, key, value)
     period = settings.sheet_period
     base = set_value(base, "domain.length", settings.sheet_length)
     if settings.sheet_width is not None:
@@ -202,12 +227,15 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
             labels.append(("case_a", name, case))
     flume = flume_case(settings)
     bed = shared_bed(flume, output / "flume_bed.nc")
-    sheet_base, sheet_runs = sheet_flow_cases(settings)
-    bed_sheet = shared_bed(sheet_base, output / "sheet_flow_bed.nc")
+    sheet_runs, sheet_jobs = [], []
+    for grains, (sheet_base, runs) in sheet_flow_cases(settings).items():
+        bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
+        for theta, case in runs.items():
+            sheet_runs.append((grains, theta, case, output / f"sheet_flow_{grains}_theta={theta:g}"))
+            sheet_jobs.append((theta, (case, bed_sheet, sheet_runs[-1][3])))
     # the longest runs first, so that the others fill the workers around them
-    sheet_names = {theta: f"sheet_flow_theta={theta:g}" for theta in sheet_runs}
-    jobs[:0] = [(case, bed_sheet, output / sheet_names[theta]) for theta, case in sorted(sheet_runs.items(), reverse=True)]
-    jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
+    jobs[:0] = [job for _, job in sorted(sheet_jobs, key=lambda item: -item[0])]
+    jobs.insert(len(sheet_jobs), (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
     rows = [measure(kind, output / name, case) for kind, name, case in labels]
     write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
@@ -215,7 +243,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     measured = measure_flume(output / "flume_frey2014_exp6", flume)
     scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
     (output / "flume.json").write_text(json.dumps(scalars, indent=2))
-    sheet = [measure_sheet_flow(output / sheet_names[theta], case, theta) for theta, case in sheet_runs.items()]
+    sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, folder in sheet_runs]
     write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",
                 summary="One row per sheet-flow run: half-cycle transport beside Ribberink (1998), Nielsen (1992) and Meyer-Peter–Müller, and the sheet layer.")
     return write_report(output, rows, measured, sheet)
@@ -300,6 +328,7 @@ SHEET_TRANSPORT_FACTOR = 2.0
 """The simulated half-cycle transport is asked to be within this factor of Ribberink's (1998) formula."""
 
 SHEET_COLUMNS = {
+    "grains": Column(None, "grain model of the run (SHEET_GRAINS): spheres, or sand_like (rolling resistance)"),
     "theta_max": Column("1", "peak Shields number of the free stream (Swart's f_w, k_s = 2.5 d)"),
     "velocity_amplitude_m_s": Column("m s-1", "free-stream velocity amplitude"),
     "transport_positive_m2_s": Column("m2 s-1", "simulated mean transport rate over the positive half cycles of the last period"),
@@ -315,7 +344,7 @@ SHEET_COLUMNS = {
 }
 
 
-def measure_sheet_flow(folder: Path, case: Case, theta: float) -> dict:
+def measure_sheet_flow(folder: Path, case: Case, theta: float, grains: str) -> dict:
     """Half-cycle transport of the last period, q(t) = Σ V_p u_p/(L W) over the mobile grains at
     each snapshot, beside the formulas under the same free stream; the dense moving layer at the
     flow maxima (±T/32 of the crest and of the trough, their mean) beside Dohmen-Janssen's δ_s."""
@@ -333,7 +362,7 @@ def measure_sheet_flow(folder: Path, case: Case, theta: float) -> dict:
     last = t > t[-1] - f.period + 1e-9
     free_stream = f.velocity_amplitude * np.sin(2.0 * np.pi * t / f.period)
     positive, negative, net = transport.half_cycle_means(t[last], rate[last], free_stream[last])
-    row = {"run": folder.name, "theta_max": theta, "velocity_amplitude_m_s": f.velocity_amplitude,
+    row = {"run": folder.name, "grains": grains, "theta_max": theta, "velocity_amplitude_m_s": f.velocity_amplitude,
            "transport_positive_m2_s": positive, "transport_negative_m2_s": negative, "transport_net_m2_s": net}
     for name in transport.transport_formulas.names():
         formula = transport.transport_rate(name, free_stream[last], f.velocity_amplitude, f.period, d, s, g.kinematic_viscosity, g.gravity)
@@ -375,12 +404,14 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
         "beside the quasi-steady formulas under the same free stream: Ribberink (1998; θ′ at k_s = d), Nielsen (1992;",
         "k_s = 2.5 d) and Meyer-Peter–Müller (θ at k_s = 2.5 d). Sheet layer: the dense moving layer (moving grains up",
         "to the 8 % concentration level) at the flow maxima, beside Dohmen-Janssen et al.'s (2001) δ_s ≈ 13 θ d.",
+        "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
+        "at about natural sand's dynamic angle of repose, 30° (`SHEET_GRAINS` in `wavebed.validate`).",
         "",
-        "| θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| grains | θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [
-        f"| {r['theta_max']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['transport_positive_m2_s']:.3g} | {r['transport_negative_m2_s']:.3g} | "
+        f"| {r['grains']} | {r['theta_max']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['transport_positive_m2_s']:.3g} | {r['transport_negative_m2_s']:.3g} | "
         f"{r['ribberink1998_m2_s']:.3g} | {r['nielsen1992_m2_s']:.3g} | {r['meyer_peter_muller_m2_s']:.3g} | {r['ratio_ribberink']:.2f} | "
         f"{r['sheet_layer_d']:.1f} | {r['dohmen_janssen_d']:.1f} | {'yes' if r['moving_to_floor'] else 'no'} |"
         for r in sheet
@@ -388,7 +419,7 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
     lines.append("")
     for r in sheet:
         within = 1.0 / SHEET_TRANSPORT_FACTOR <= r["ratio_ribberink"] <= SHEET_TRANSPORT_FACTOR
-        lines.append(f"- θ_max = {r['theta_max']:g}: transport {r['ratio_ribberink']:.2f} × Ribberink's, "
+        lines.append(f"- {r['grains']}, θ_max = {r['theta_max']:g}: transport {r['ratio_ribberink']:.2f} × Ribberink's, "
                      f"{'within' if within else 'outside'} a factor {SHEET_TRANSPORT_FACTOR:g}.")
     figures.sheet_flow_figure(figures_dir / "sheet_flow.png", sheet)
     return lines + ["", "![sheet flow](figures/sheet_flow.png)", ""]

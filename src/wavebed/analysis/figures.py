@@ -207,26 +207,32 @@ def flume_figure(path, flume: dict) -> None:
 
 
 def sheet_flow_figure(path, sheet: list[dict]) -> None:
-    """Half-cycle transport and sheet-layer thickness against θ_max: the simulated runs beside the
-    formulas (Ribberink 1998, Nielsen 1992, Meyer-Peter–Müller) and Dohmen-Janssen's 13 θ d."""
+    """Half-cycle transport and sheet-layer thickness against θ_max: the simulated runs of each grain
+    model beside the formulas (Ribberink 1998, Nielsen 1992, Meyer-Peter–Müller) and
+    Dohmen-Janssen's 13 θ d."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = sorted(sheet, key=lambda r: r["theta_max"])
-    theta = [r["theta_max"] for r in rows]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    axes[0].plot(theta, [r["transport_positive_m2_s"] for r in rows], "o", color="k", label="wavebed, + half cycle")
-    axes[0].plot(theta, [-r["transport_negative_m2_s"] for r in rows], "s", mfc="none", color="k", label="wavebed, − half cycle")
+    grain_models = list(dict.fromkeys(r["grains"] for r in sheet))
+    for grains, colour in zip(grain_models, ("k", "tab:brown", "tab:purple")):
+        rows = sorted((r for r in sheet if r["grains"] == grains), key=lambda r: r["theta_max"])
+        theta = [r["theta_max"] for r in rows]
+        axes[0].plot(theta, [r["transport_positive_m2_s"] for r in rows], "o", color=colour, label=f"wavebed, {grains}, + half cycle")
+        axes[0].plot(theta, [-r["transport_negative_m2_s"] for r in rows], "s", mfc="none", color=colour, label=f"wavebed, {grains}, − half cycle")
+        axes[1].plot(theta, [r["sheet_layer_d"] for r in rows], "o", color=colour, label=f"wavebed, {grains}, at the flow maxima")
+    # the formulas depend on the free stream alone, the same for every grain model
+    rows = sorted((r for r in sheet if r["grains"] == grain_models[0]), key=lambda r: r["theta_max"])
+    theta = [r["theta_max"] for r in rows]
     for key, label in (("ribberink1998_m2_s", "Ribberink (1998)"), ("nielsen1992_m2_s", "Nielsen (1992)"), ("meyer_peter_muller_m2_s", "Meyer-Peter–Müller")):
-        axes[0].plot(theta, [r[key] for r in rows], "-", label=label)
+        axes[0].plot(theta, [r[key] for r in rows], "-", marker=".", label=label)
     axes[0].set_xlabel("θ_max (Swart's f_w, k_s = 2.5 d)")
     axes[0].set_ylabel("half-cycle mean transport q [m²/s]")
     axes[0].set_xscale("log")
     axes[0].set_yscale("log")
-    axes[1].plot(theta, [r["sheet_layer_d"] for r in rows], "o", color="k", label="wavebed, at the flow maxima")
-    axes[1].plot(theta, [r["dohmen_janssen_d"] for r in rows], "-", label="Dohmen-Janssen et al. (2001): 13 θ")
+    axes[1].plot(theta, [r["dohmen_janssen_d"] for r in rows], "-", marker=".", label="Dohmen-Janssen et al. (2001): 13 θ")
     axes[1].set_xlabel("θ_max")
     axes[1].set_ylabel("sheet-layer thickness δ_s / d")
     for ax in axes:
