@@ -227,15 +227,13 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
             labels.append(("case_a", name, case))
     flume = flume_case(settings)
     bed = shared_bed(flume, output / "flume_bed.nc")
-    sheet_runs, sheet_jobs = [], []
+    sheet_runs = []  # (grain model, θ_max, case, bed file, output folder)
     for grains, (sheet_base, runs) in sheet_flow_cases(settings).items():
         bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
-        for theta, case in runs.items():
-            sheet_runs.append((grains, theta, case, output / f"sheet_flow_{grains}_theta={theta:g}"))
-            sheet_jobs.append((theta, (case, bed_sheet, sheet_runs[-1][3])))
-    # the longest runs first, so that the others fill the workers around them
-    jobs[:0] = [job for _, job in sorted(sheet_jobs, key=lambda item: -item[0])]
-    jobs.insert(len(sheet_jobs), (flume, bed, output / "flume_frey2014_exp6"))
+        sheet_runs += [(grains, theta, case, bed_sheet, output / f"sheet_flow_{grains}_theta={theta:g}") for theta, case in runs.items()]
+    # the longest runs (the highest θ) first, so that the others fill the workers around them
+    jobs[:0] = [(case, bed_sheet, folder) for _, _, case, bed_sheet, folder in sorted(sheet_runs, key=lambda run: -run[1])]
+    jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
     rows = [measure(kind, output / name, case) for kind, name, case in labels]
     write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
@@ -243,7 +241,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     measured = measure_flume(output / "flume_frey2014_exp6", flume)
     scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
     (output / "flume.json").write_text(json.dumps(scalars, indent=2))
-    sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, folder in sheet_runs]
+    sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, _, folder in sheet_runs]
     write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",
                 summary="One row per sheet-flow run: half-cycle transport beside Ribberink (1998), Nielsen (1992) and Meyer-Peter–Müller, and the sheet layer.")
     return write_report(output, rows, measured, sheet)
