@@ -21,9 +21,11 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
             row[key] = float(row[key])
         row["moves"] = row["moves"] == "True"
     tunnel = [r for r in rows if r["kind"] == "tunnel"]
-    below, first = onset(tunnel, "shields_swart")
-    assert math.isfinite(first) and first >= CRITICAL_SHIELDS_SCATTER[0]
-    assert math.isfinite(below) and below <= CRITICAL_SHIELDS_SCATTER[1]
+    assert sorted({r["grains"] for r in tunnel}) == sorted(Settings.quick().grains)
+    for grains in Settings.quick().grains:
+        below, first = onset([r for r in tunnel if r["grains"] == grains], "shields_swart")
+        assert math.isfinite(first) and first >= CRITICAL_SHIELDS_SCATTER[0]
+        assert math.isfinite(below) and below <= CRITICAL_SHIELDS_SCATTER[1]
     # the column's own bed shear stress, as a Shields number, is of the order of Swart's estimate
     for r in tunnel:
         assert 0.3 * r["shields_swart"] < r["shields_simulated"] < 3.0 * r["shields_swart"]
@@ -41,7 +43,7 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
     # both ways, more than the threshold formulas give at this θ (plane beds slide as crystal
     # layers: the full validation runs 3D beds), and write their own table
     sheet = list(csv.DictReader(open(tmp_path / "sheet_flow.csv")))
-    assert [r["grains"] for r in sheet] == list(Settings.quick().sheet_grains)
+    assert [r["grains"] for r in sheet] == list(Settings.quick().grains)
     for text in sheet:
         row = {key: value == "True" if value in ("True", "False") else float(value) for key, value in text.items() if key not in ("run", "grains")}
         assert row["transport_positive_m2_s"] > row["ribberink1998_m2_s"] > 0.0 > row["transport_negative_m2_s"]
@@ -50,43 +52,43 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
 
 
 @pytest.mark.slow
-def test_the_sand_like_sheet_flow_grains_stop_flowing_near_natural_sands_angle_of_repose():
-    """The sheet-flow runs' sand-like grains (the tunnel preset's spheres with SHEET_GRAINS'
-    rolling resistance) model quartz sand by its dynamic angle of repose: about 30°, between the
-    ~25° of rounded grains and the ~40° of angular ones in rotating drums, dry and under water alike
-    (Kleinhans, Markies, de Vet, in 't Veld & Postema 2011, J. Geophys. Res. 116, E11004). Asked:
-    a thick layer flowing down a rough slope stops within 3° of 30°, where the smooth spheres keep
+def test_the_sand_like_grains_stop_flowing_near_natural_sands_angle_of_repose():
+    """The tunnel's sand-like grains (the preset's spheres with GRAIN_MODELS' rolling resistance)
+    model quartz sand by its dynamic angle of repose: about 30°, between the ~25° of rounded
+    grains and the ~40° of angular ones in rotating drums, dry and under water alike (Kleinhans,
+    Markies, de Vet, in 't Veld & Postema 2011, J. Geophys. Res. 116, E11004). Asked: a thick
+    layer flowing down a rough slope stops within 3° of 30°, where the smooth spheres keep
     flowing. Measured (bisection to 1°, examples/angle_of_repose.py): sand-like stops at 29.7° and
     flows at 30.6°; smooth spheres stop at 18.4°, flow at 19.4°."""
     from wavebed.analysis.repose import inclined_layer
     from wavebed.build import contact_law
-    from wavebed.config import set_value
-    from wavebed.presets import preset_case
-    from wavebed.validate import SHEET_GRAINS
+    from wavebed.validate import tunnel_preset
 
-    def layer(grain_keys):
-        case = preset_case("tunnel")
-        for key, value in grain_keys.items():
-            case = set_value(case, key, value)
+    def layer(grains):
+        case = tunnel_preset(grains)
         return inclined_layer(contact_law(case), case.grains.diameter, case.grains.density)
 
-    sand = layer(SHEET_GRAINS["sand_like"])
+    sand = layer("sand_like")
     assert sand.stops_at(27.0)
     assert not sand.stops_at(33.0)
-    assert not layer(SHEET_GRAINS["spheres"]).stops_at(27.0)
+    assert not layer("spheres").stops_at(27.0)
 
 
-def test_each_sheet_flow_grain_model_runs_every_shields_number_with_its_own_contact_law():
-    from wavebed.validate import SHEET_GRAINS, sheet_flow_cases
+def test_each_grain_model_runs_every_tunnel_case_with_its_own_contact_law():
+    from wavebed.validate import GRAIN_MODELS, sheet_flow_cases, tunnel_cases
 
     settings = Settings()
+    for grains in settings.grains:
+        for case in tunnel_cases(settings, grains).values():
+            assert case.contact.rolling_friction == GRAIN_MODELS[grains].get("contact.rolling_friction", 0.0)
+            assert case.contact.rolling == GRAIN_MODELS[grains].get("contact.rolling", "constant")
     cases = sheet_flow_cases(settings)
-    assert list(cases) == list(settings.sheet_grains) == ["spheres", "sand_like"]
+    assert list(cases) == list(settings.grains) == ["spheres", "sand_like"]
     for grains, (base, runs) in cases.items():
         assert sorted(runs) == sorted(settings.sheet_shields)
         for case in (base, *runs.values()):
-            assert case.contact.rolling_friction == SHEET_GRAINS[grains].get("contact.rolling_friction", 0.0)
-            assert case.contact.rolling == SHEET_GRAINS[grains].get("contact.rolling", "constant")
+            assert case.contact.rolling_friction == GRAIN_MODELS[grains].get("contact.rolling_friction", 0.0)
+            assert case.contact.rolling == GRAIN_MODELS[grains].get("contact.rolling", "constant")
     # the same free stream for both models, so that their transport compares like for like
     assert {t: c.forcing.velocity_amplitude for t, c in cases["spheres"][1].items()} == \
         {t: c.forcing.velocity_amplitude for t, c in cases["sand_like"][1].items()}

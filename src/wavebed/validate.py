@@ -3,7 +3,7 @@
 Four validation cases:
 
 * **Onset of motion in an oscillating water tunnel.** 2 mm quartz, T = 2 s and 5 s, the free
-  stream's amplitude U₁ scanned around the threshold. Each run lasts two periods; a run moves when
+  stream's amplitude U₁ scanned around the threshold, for each grain model (``GRAIN_MODELS``). Each run lasts two periods; a run moves when
   at least ``ONSET_SHARE`` of the surface grains leave their pockets in the second period
   (:func:`wavebed.analysis.runs.surface_motion`; the first period compacts the fresh bed). The
   onset's Shields number, θ = ½ f_w U₁²/((s − 1) g d) with Swart's (1974) f_w at k_s = 2.5 d (the
@@ -20,8 +20,10 @@ Four validation cases:
   (``wavebed/data/frey2014_exp6.csv``), and the transport rate q = ∫ φ u dz.
 * **Sheet flow in an oscillating water tunnel.** 2 mm quartz at θ_max = 0.5, 1 and 2, a 3D bed
   40 layers deep: the half-cycle transport against Ribberink (1998), Nielsen (1992) and
-  Meyer-Peter–Müller, the sheet layer against Dohmen-Janssen et al.'s 13 θ d; once with smooth
-  spheres and once with spheres that resist rolling as sand does (``SHEET_GRAINS``).
+  Meyer-Peter–Müller, the sheet layer against Dohmen-Janssen et al.'s 13 θ d.
+
+The quartz of the tunnel cases is modelled twice (``GRAIN_MODELS``): as smooth spheres, and as
+spheres that resist rolling as sand does. Frey's glass beads are spheres; case A is the paper's.
 """
 
 from __future__ import annotations
@@ -71,8 +73,8 @@ class Settings:
     sheet_length: float = 0.02
     sheet_width: float | None = 0.01
     """A 3D bed 10 d × 5 d, periodic, over a random floor; None: plane grains (which slide as crystal layers)."""
-    sheet_grains: tuple[str, ...] = ("spheres", "sand_like")
-    """The grain models (``SHEET_GRAINS``) the sheet-flow runs are made with, each over its own bed."""
+    grains: tuple[str, ...] = ("spheres", "sand_like")
+    """The grain models (``GRAIN_MODELS``) of the tunnel's quartz, onset and sheet flow, each over its own beds."""
 
     @classmethod
     def quick(cls) -> "Settings":
@@ -118,12 +120,12 @@ def swart_shields(velocity: float, period: float, case: Case) -> float:
     )
 
 
-def tunnel_cases(settings: Settings) -> dict[float, Case]:
-    """One base case per period: the tunnel preset, two periods, NetCDF output only."""
+def tunnel_cases(settings: Settings, grains: str) -> dict[float, Case]:
+    """One base case per period for one of ``GRAIN_MODELS``: the tunnel preset, two periods,
+    NetCDF output only."""
     result = {}
     for period in settings.periods:
-        case = preset_case("tunnel")
-        case = set_value(case, "domain.length", settings.length)
+        case = set_value(tunnel_preset(grains), "domain.length", settings.length)
         case = set_value(case, "forcing.period", period)
         case = set_value(case, "coupling.fluid_every", settings.fluid_every)
         case = set_value(case, "time.end_time", 2 * period)
@@ -155,12 +157,12 @@ def free_stream_for_shields(theta: float, period: float, case: Case) -> float:
     return round(0.5 * (low + high), 4)
 
 
-SHEET_GRAINS = {
+GRAIN_MODELS = {
     "spheres": {},
     "sand_like": {"contact.rolling_friction": 0.4, "contact.rolling": "epsd"},
 }
-"""The sheet-flow grain models, as case keys over the tunnel preset's: smooth spheres, and spheres
-that resist rolling as natural sand does. With μ_r = 0.4 (Ai et al.'s elastic–plastic spring) a
+"""The grain models of the tunnel's quartz, as case keys over the tunnel preset's: smooth spheres,
+and spheres that resist rolling as natural sand does. With μ_r = 0.4 (Ai et al.'s elastic–plastic spring) a
 thick flowing layer of the preset's grains stops at 29.7–30.6° (``examples/angle_of_repose.py
 --case``), against 18.4–19.4° without: natural sand's dynamic angle of repose is about 30°, between
 the ~25° of rounded grains and the ~40° of angular ones (Kleinhans et al. 2011, J. Geophys. Res.
@@ -169,15 +171,21 @@ at 26–28° (μ_r = 0.4–1), the spring reaches 30.6–31.6° at μ_r = 0.6.""
 
 
 def sheet_flow_cases(settings: Settings) -> dict[str, tuple[Case, dict[float, Case]]]:
-    """Per grain model of ``settings.sheet_grains``: the sheet-flow bed's case and one run per
+    """Per grain model of ``settings.grains``: the sheet-flow bed's case and one run per
     θ_max, the tunnel preset over a bed ``sheet_layers`` deep, two periods, 64 snapshots a period."""
-    return {grains: _sheet_flow_cases(settings, SHEET_GRAINS[grains]) for grains in settings.sheet_grains}
+    return {grains: _sheet_flow_cases(settings, grains) for grains in settings.grains}
 
 
-def _sheet_flow_cases(settings: Settings, grain_keys: dict) -> tuple[Case, dict[float, Case]]:
-    base = preset_case("tunnel")
-    for key, value in grain_keys.items():
-        base = set_value(base, key, value)
+def tunnel_preset(grains: str) -> Case:
+    """The tunnel preset with the case keys of one of ``GRAIN_MODELS``."""
+    case = preset_case("tunnel")
+    for key, value in GRAIN_MODELS[grains].items():
+        case = set_value(case, key, value)
+    return case
+
+
+def _sheet_flow_cases(settings: Settings, grains: str) -> tuple[Case, dict[float, Case]]:
+    base = tunnel_preset(grains)
     period = settings.sheet_period
     base = set_value(base, "domain.length", settings.sheet_length)
     if settings.sheet_width is not None:
@@ -210,13 +218,14 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     output.mkdir(parents=True, exist_ok=True)
     warnings.simplefilter("ignore")
     jobs, labels = [], []
-    for period, base in tunnel_cases(settings).items():
-        bed = shared_bed(base, output / "tunnel_bed.nc")
-        for velocity in settings.velocities[period]:
-            case = set_value(base, "forcing.velocity_amplitude", velocity)
-            name = f"tunnel_T={period:g}_U={velocity:g}"
-            jobs.append((case, bed, output / name))
-            labels.append(("tunnel", name, case))
+    for grains in settings.grains:
+        for period, base in tunnel_cases(settings, grains).items():
+            bed = shared_bed(base, output / f"tunnel_{grains}_bed.nc")
+            for velocity in settings.velocities[period]:
+                case = set_value(base, "forcing.velocity_amplitude", velocity)
+                name = f"tunnel_{grains}_T={period:g}_U={velocity:g}"
+                jobs.append((case, bed, output / name))
+                labels.append(("tunnel", grains, name, case))
     base = case_a(settings)
     bed = shared_bed(base, output / "case_a_bed.nc")
     for fluid in ("in_bed", "column"):
@@ -224,7 +233,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
             case = set_value(set_value(base, "coupling.fluid", fluid), "waves.steepness", steepness)
             name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
             jobs.append((case, bed, output / name))
-            labels.append(("case_a", name, case))
+            labels.append(("case_a", "spheres", name, case))
     flume = flume_case(settings)
     bed = shared_bed(flume, output / "flume_bed.nc")
     sheet_runs = []  # (grain model, θ_max, case, bed file, output folder)
@@ -235,7 +244,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     jobs[:0] = [(case, bed_sheet, folder) for _, _, case, bed_sheet, folder in sorted(sheet_runs, key=lambda run: -run[1])]
     jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
-    rows = [measure(kind, output / name, case) for kind, name, case in labels]
+    rows = [measure(kind, output / name, case, grains) for kind, grains, name, case in labels]
     write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
                 summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")
     measured = measure_flume(output / "flume_frey2014_exp6", flume)
@@ -247,8 +256,11 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     return write_report(output, rows, measured, sheet)
 
 
+GRAINS_COLUMN = Column(None, "grain model of the run (GRAIN_MODELS): spheres, or sand_like (rolling resistance)")
+
 ROW_COLUMNS = {
     "kind": Column(None, "validation case: tunnel or case_a"),
+    "grains": GRAINS_COLUMN,
     "fluid": Column(None, "fluid discretisation (coupling.fluid)"),
     "surface_share": Column("1", "share of the surface grains that left their pockets after the first period"),
     "surface_share_first_period": Column("1", "share of the surface grains that left their pockets in the first period"),
@@ -262,12 +274,12 @@ ROW_COLUMNS = {
 }
 
 
-def measure(kind: str, folder: Path, case: Case) -> dict:
-    """The numbers the report shows for one run."""
+def measure(kind: str, folder: Path, case: Case, grains: str) -> dict:
+    """The numbers the report shows for one run of grain model ``grains``."""
     from wavebed.analysis.runs import bed_shear_stress, bed_surface, surface_motion
     from wavebed.output.netcdf import open_fluid, open_particles
 
-    row = {"run": folder.name, "kind": kind, "fluid": case.coupling.fluid}
+    row = {"run": folder.name, "kind": kind, "grains": grains, "fluid": case.coupling.fluid}
     with open_particles(folder) as ds:
         period = case.forcing.period if kind == "tunnel" else case.waves.period
         share, count = surface_motion(ds, period)
@@ -326,7 +338,7 @@ SHEET_TRANSPORT_FACTOR = 2.0
 """The simulated half-cycle transport is asked to be within this factor of Ribberink's (1998) formula."""
 
 SHEET_COLUMNS = {
-    "grains": Column(None, "grain model of the run (SHEET_GRAINS): spheres, or sand_like (rolling resistance)"),
+    "grains": GRAINS_COLUMN,
     "theta_max": Column("1", "peak Shields number of the free stream (Swart's f_w, k_s = 2.5 d)"),
     "velocity_amplitude_m_s": Column("m s-1", "free-stream velocity amplitude"),
     "transport_positive_m2_s": Column("m2 s-1", "simulated mean transport rate over the positive half cycles of the last period"),
@@ -403,7 +415,7 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
         "k_s = 2.5 d) and Meyer-Peter–Müller (θ at k_s = 2.5 d). Sheet layer: the dense moving layer (moving grains up",
         "to the 8 % concentration level) at the flow maxima, beside Dohmen-Janssen et al.'s (2001) δ_s ≈ 13 θ d.",
         "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
-        "at about natural sand's dynamic angle of repose, 30° (`SHEET_GRAINS` in `wavebed.validate`).",
+        "at about natural sand's dynamic angle of repose, 30° (`GRAIN_MODELS` in `wavebed.validate`).",
         "",
         "| grains | θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -444,17 +456,20 @@ def write_report(output: Path, rows: list[dict], flume: dict, sheet: list[dict])
         f"Soulsby & Whitehouse (1997): θ_cr = {critical:.3f}; measured thresholds scatter about a factor 2 around it",
         f"(the band {CRITICAL_SHIELDS_SCATTER[0]}–{CRITICAL_SHIELDS_SCATTER[1]} asked here).",
         "",
-        "| T [s] | U₁ [m/s] | θ (Swart) | θ_sim | surface grains | share that left | moves |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
+        "at about natural sand's dynamic angle of repose, 30° (`GRAIN_MODELS` in `wavebed.validate`).",
+        "",
+        "| grains | T [s] | U₁ [m/s] | θ (Swart) | θ_sim | surface grains | share that left | moves |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [
-        f"| {r['period_s']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['shields_simulated']:.3f} | "
+        f"| {r['grains']} | {r['period_s']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['shields_swart']:.3f} | {r['shields_simulated']:.3f} | "
         f"{r['surface_grains']} | {r['surface_share']:.0%} | {'yes' if r['moves'] else 'no'} |"
         for r in tunnel
     ]
     lines.append("")
-    for period in sorted({r["period_s"] for r in tunnel}):
-        scan = [r for r in tunnel if r["period_s"] == period]
+    for grains, period in dict.fromkeys((r["grains"], r["period_s"]) for r in tunnel):
+        scan = [r for r in tunnel if r["grains"] == grains and r["period_s"] == period]
         below, first = onset(scan, "shields_swart")
         u_below, u_first = onset(scan, "velocity_amplitude_m_s")
         komar_miller = thresholds.komar_miller_threshold_velocity(d, period, s)
@@ -462,7 +477,7 @@ def write_report(output: Path, rows: list[dict], flume: dict, sheet: list[dict])
             not math.isfinite(below) or below <= CRITICAL_SHIELDS_SCATTER[1]
         )
         lines.append(
-            f"- T = {period:g} s: motion starts between U₁ = {u_below:.3f} and {u_first:.3f} m/s, θ = {below:.3f}–{first:.3f} "
+            f"- {grains}, T = {period:g} s: motion starts between U₁ = {u_below:.3f} and {u_first:.3f} m/s, θ = {below:.3f}–{first:.3f} "
             f"(Soulsby–Whitehouse {critical:.3f}; Komar–Miller's critical orbital velocity {komar_miller:.3f} m/s): "
             f"{'inside' if inside else 'outside'} the experimental scatter."
         )

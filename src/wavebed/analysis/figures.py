@@ -153,16 +153,18 @@ def animation(path, ds, *, fps: int = 10, title: str = ""):
 
 def onset_figure(path, tunnel: list[dict], paper: list[dict], critical: float, share: float) -> None:
     """The share of surface grains that left their pockets against the Shields number (Swart's
-    f_w): the tunnel scans by period, and the paper's case A in both fluid modes."""
+    f_w): the tunnel scans by grain model and period, and the paper's case A in both fluid modes."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for period in sorted({r["period_s"] for r in tunnel}):
-        scan = sorted((r for r in tunnel if r["period_s"] == period), key=lambda r: r["shields_swart"])
-        axes[0].plot([r["shields_swart"] for r in scan], [r["surface_share"] for r in scan], "o-", label=f"tunnel, T = {period:g} s")
+    grain_models = list(dict.fromkeys(r["grains"] for r in tunnel))
+    for grains, line in zip(grain_models, ("o-", "s--", "^:")):
+        for period in sorted({r["period_s"] for r in tunnel}):
+            scan = sorted((r for r in tunnel if r["grains"] == grains and r["period_s"] == period), key=lambda r: r["shields_swart"])
+            axes[0].plot([r["shields_swart"] for r in scan], [r["surface_share"] for r in scan], line, label=f"tunnel, {grains}, T = {period:g} s")
     for fluid, marker in (("in_bed", "s--"), ("column", "o-")):
         scan = sorted((r for r in paper if r["fluid"] == fluid), key=lambda r: r["shields_swart"])
         axes[1].plot([r["shields_swart"] for r in scan], [r["surface_share"] for r in scan], marker, label=f"case A, {fluid}")
