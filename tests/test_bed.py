@@ -182,3 +182,19 @@ def test_bed_that_does_not_fit_the_domain_is_refused(tmp_path):
     case = small_case(tmp_path, domain={"height": 0.01})
     with pytest.raises(InitialStateError, match="domain.height"):
         initial_grains(case)
+
+
+@pytest.mark.parametrize("contact, hinted", [
+    ({"rolling_friction": 0.2}, True),  # the constant torque, the default rolling model
+    ({"rolling_friction": 0.2, "rolling": "epsd"}, False),
+    ({}, False),
+])
+def test_a_bed_that_does_not_settle_says_when_its_rolling_resistance_lets_grains_creep(tmp_path, contact, hinted):
+    """A rolling resistance without a spring cannot hold a loaded grain (docs/model.md: it rolls
+    on at ω = R F Δt/I), so a bed made with it may never reach the kinetic-energy tolerance: the
+    error says so and names the model that holds, and says nothing of it for the others."""
+    case = small_case(tmp_path, bed={"max_settling_time": 0.002, "check_interval": 0.001}, contact=contact)
+    with pytest.raises(WavebedError, match="did not settle within bed.max_settling_time") as error:
+        make_bed(case)
+    assert ("keeps no spring" in str(error.value)) == hinted
+    assert ("use contact.rolling = 'epsd'" in str(error.value)) == hinted

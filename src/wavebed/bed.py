@@ -186,8 +186,21 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
         raise WavebedError(
             f"the bed did not settle within bed.max_settling_time = {case.bed.max_settling_time} s: "
             f"E_k / (N m g' d) = {ratio:.3e} > bed.kinetic_energy_tolerance = {case.bed.kinetic_energy_tolerance:.1e}"
+            + _creep_hint(case)
         )
     return SettlingResult(model, time, ratio)
+
+
+def _creep_hint(case: Case) -> str:
+    """Why a bed with a rolling resistance that keeps no spring may never settle, and what does."""
+    from wavebed.physics.contact import rolling_models
+
+    contact = case.contact
+    if contact.rolling_friction <= 0.0 or rolling_models[contact.rolling].history:
+        return ""
+    spring = next(name for name in rolling_models.names() if rolling_models[name].history)
+    return (f"; contact.rolling = {contact.rolling!r} keeps no spring, so loaded grains creep and such a bed may never come to rest: "
+            f"use contact.rolling = {spring!r}, whose spring holds them, or a larger bed.kinetic_energy_tolerance")
 
 
 def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, width: float | None = None) -> float:
