@@ -3,9 +3,10 @@
 Four validation cases:
 
 * **Onset of motion in an oscillating water tunnel.** 2 mm quartz, T = 2 s and 5 s, the free
-  stream's amplitude U₁ scanned around the threshold, for each grain model (``GRAIN_MODELS``). Each run lasts two periods; a run moves when
-  at least ``ONSET_SHARE`` of the surface grains leave their pockets in the second period
-  (:func:`wavebed.analysis.runs.surface_motion`; the first period compacts the fresh bed). The
+  stream's amplitude U₁ scanned around the threshold, for each grain model (``GRAIN_MODELS``).
+  Each run lasts two periods; a run moves when at least ``ONSET_SHARE`` of the surface grains
+  leave their pockets in the second period (:func:`wavebed.analysis.runs.surface_motion`; the
+  first period compacts the fresh bed). The
   onset's Shields number, θ = ½ f_w U₁²/((s − 1) g d) with Swart's (1974) f_w at k_s = 2.5 d (the
   convention of the data Soulsby & Whitehouse 1997 fitted), is reported beside their critical
   value, 0.040 for 2 mm quartz, and Komar & Miller's (1973) critical orbital velocity; and the
@@ -241,7 +242,7 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
         bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
         sheet_runs += [(grains, theta, case, bed_sheet, output / f"sheet_flow_{grains}_theta={theta:g}") for theta, case in runs.items()]
     # the longest runs (the highest θ) first, so that the others fill the workers around them
-    jobs[:0] = [(case, bed_sheet, folder) for _, _, case, bed_sheet, folder in sorted(sheet_runs, key=lambda run: -run[1])]
+    jobs[:0] = [(case, bed_file, folder) for _, _, case, bed_file, folder in sorted(sheet_runs, key=lambda run: -run[1])]
     jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
     run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
     rows = [measure(kind, output / name, case, grains) for kind, grains, name, case in labels]
@@ -256,6 +257,11 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
     return write_report(output, rows, measured, sheet)
 
 
+GRAINS_NOTE = (
+    "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
+    "at about natural sand's dynamic angle of repose, 30° (`GRAIN_MODELS` in `wavebed.validate`).",
+)
+"""The report's lines on the grain models, under each table that has both."""
 GRAINS_COLUMN = Column(None, "grain model of the run (GRAIN_MODELS): spheres, or sand_like (rolling resistance)")
 
 ROW_COLUMNS = {
@@ -414,8 +420,7 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
         "beside the quasi-steady formulas under the same free stream: Ribberink (1998; θ′ at k_s = d), Nielsen (1992;",
         "k_s = 2.5 d) and Meyer-Peter–Müller (θ at k_s = 2.5 d). Sheet layer: the dense moving layer (moving grains up",
         "to the 8 % concentration level) at the flow maxima, beside Dohmen-Janssen et al.'s (2001) δ_s ≈ 13 θ d.",
-        "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
-        "at about natural sand's dynamic angle of repose, 30° (`GRAIN_MODELS` in `wavebed.validate`).",
+        *GRAINS_NOTE,
         "",
         "| grains | θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -456,8 +461,7 @@ def write_report(output: Path, rows: list[dict], flume: dict, sheet: list[dict])
         f"Soulsby & Whitehouse (1997): θ_cr = {critical:.3f}; measured thresholds scatter about a factor 2 around it",
         f"(the band {CRITICAL_SHIELDS_SCATTER[0]}–{CRITICAL_SHIELDS_SCATTER[1]} asked here).",
         "",
-        "Grains: `spheres`, smooth; `sand_like`, the same spheres with a rolling resistance that makes them stop flowing",
-        "at about natural sand's dynamic angle of repose, 30° (`GRAIN_MODELS` in `wavebed.validate`).",
+        *GRAINS_NOTE,
         "",
         "| grains | T [s] | U₁ [m/s] | θ (Swart) | θ_sim | surface grains | share that left | moves |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
