@@ -88,8 +88,8 @@ def log_clock(clock: wp.array(dtype=wp.float64), steps: wp.array(dtype=wp.int64)
 
 def test_a_coupled_step_runs_every_n_steps_at_its_time_in_the_loop_and_across_rebuilds():
     """``GranularModel.couple``: a stand-in fluid step (one recorded launch that logs the clock)
-    runs after steps 3, 6, 9, … with the clock at n Δt as the host computes it, counted from the
-    step number the caller set; the same in the recorded loop (through list rebuilds and a list
+    runs after every step whose number n is a multiple of 3 (102, 105, … from the step number
+    100 the caller set), with the clock at n Δt as the host computes it; the same in the recorded loop (through list rebuilds and a list
     that grows mid-call, where the host finishes the step) as launched kernel by kernel."""
     logs = []
     for capture in (True, False):

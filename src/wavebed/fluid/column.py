@@ -308,7 +308,7 @@ class ColumnModel(RecordedFluid):
         )
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
-        """ε and ū_p from the attached grains (the column needs no previous ε)."""
+        """ε and w̄_p from the attached grains (the column needs no previous ε)."""
         self._launches["deposit"].launch()
         self._launches["finish"].launch()
         self._launches["top"].launch()
