@@ -42,7 +42,7 @@ def test_a_sweep_into_a_folder_of_runs_is_refused_unless_overwrite(tmp_path):
     case = small_case(tmp_path, time={"end_time": 0.005}, output={"formats": ["netcdf"]})
     run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1)
     before = (tmp_path / "sweep" / "steepness=1-100" / "particles.nc").read_bytes()
-    with pytest.raises(OutputError, match="already hold runs: replace them with --overwrite"):
+    with pytest.raises(OutputError, match="already hold runs: continue the study with --resume"):
         run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1)
     assert (tmp_path / "sweep" / "steepness=1-100" / "particles.nc").read_bytes() == before
     run_sweep(case, parse_sets(["waves.steepness=1/100"]), tmp_path / "sweep", workers=1, overwrite=True)

@@ -12,7 +12,7 @@ import warnings
 from pathlib import Path
 
 from wavebed import units
-from wavebed.errors import CaseFileError, InstabilityError, RunInterrupted, WavebedError
+from wavebed.errors import CaseFileError, InstabilityError, RunInterrupted, StudyInterrupted, WavebedError
 
 EXIT_INTERNAL, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
 EXIT_SIGNAL_BASE = 128
@@ -112,22 +112,25 @@ def cmd_bed(args) -> int:
 
 def cmd_run(args) -> int:
     from wavebed.bed import make_bed
-    from wavebed.run import prepare_output, run_case
-
+    from wavebed.build import check_device
     from wavebed.config import set_value
+    from wavebed.output.lock import FolderLock
+    from wavebed.run import prepare_output, run_case
 
     case = _load(args)
     if args.end_time is not None:
         case = set_value(case, "time.end_time", args.end_time, origin="--end-time")
+    check_device(case.device)
     output = Path(args.output)
     restart = None
     if args.restart is not None:
         restart = Path(args.restart) if args.restart != "latest" else output
     prepare_output(output, restart=restart is not None, overwrite=args.overwrite)  # before minutes of settling
-    if restart is None and not case.bed_path().exists():
-        print(f"no bed file {case.bed_path()}: making it first (wavebed bed)", file=sys.stderr)
-        make_bed(case, progress=not args.quiet)
-    simulation = run_case(case, output, restart=restart, progress=not args.quiet)
+    with FolderLock(output):
+        if restart is None and not case.bed_path().exists():
+            print(f"no bed file {case.bed_path()}: making it first (wavebed bed)", file=sys.stderr)
+            make_bed(case, progress=not args.quiet)
+        simulation = run_case(case, output, restart=restart, progress=not args.quiet, overwrite=args.overwrite)
     print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s; output in {output}")
     return 0
 
@@ -181,7 +184,7 @@ def cmd_threshold(args) -> int:
 
 
 def _job_options(args) -> dict:
-    return {"overwrite": args.overwrite, "scheduler_timeout": args.scheduler_timeout, "progress": not args.quiet}
+    return {"overwrite": args.overwrite, "resume": args.resume, "scheduler_timeout": args.scheduler_timeout, "progress": not args.quiet}
 
 
 def _add_job_options(p) -> None:
@@ -191,6 +194,7 @@ def _add_job_options(p) -> None:
     p.add_argument("--scheduler-timeout", type=_positive, default=SCHEDULER_TIMEOUT, help=f"seconds to wait for --scheduler to answer (default {SCHEDULER_TIMEOUT:g})")
     p.add_argument("--workers", type=_positive_int, help="local worker processes (default: one per core, up to 2)")
     p.add_argument("--overwrite", action="store_true", help="replace runs already in the output folder")
+    p.add_argument("--resume", action="store_true", help="continue a stopped study: keep its finished runs, continue stopped ones from their checkpoints, run the rest")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -354,6 +358,9 @@ def main(argv: list[str] | None = None) -> int:
         kept = f"\nthe last good checkpoint is kept: {error.checkpoint}" if getattr(error, "checkpoint", None) else ""
         print(f"error: the run went unstable: {error}{kept}", file=sys.stderr)
         return EXIT_UNSTABLE
+    except StudyInterrupted as interrupted:
+        print(f"\n{interrupted}\ncontinue with: {resume_command(argv)}", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + interrupted.signal_number
     except RunInterrupted as interrupted:
         print(f"\n{interrupted}", file=sys.stderr)
         return EXIT_SIGNAL_BASE + interrupted.signal_number
@@ -373,6 +380,14 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if previous_term is not None:
             signal.signal(signal.SIGTERM, previous_term)
+
+
+def resume_command(argv: list[str] | None) -> str:
+    """The command line that continues a stopped study: this one with --resume (not --overwrite)."""
+    import shlex
+
+    words = [w for w in (sys.argv[1:] if argv is None else argv) if w != "--overwrite"]
+    return shlex.join(["wavebed", *words, *([] if "--resume" in words else ["--resume"])])
 
 
 def _terminate_as_interrupt():

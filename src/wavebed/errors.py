@@ -40,6 +40,10 @@ class FolderHoldsRun(OutputError):
     """An output folder that holds another run, where a fresh one was asked for."""
 
 
+class FolderInUse(OutputError):
+    """An output folder that another live process is writing (it holds the folder's lock)."""
+
+
 class RunInterrupted(WavebedError):
     """A run stopped by a signal (SIGINT, SIGTERM) at a step boundary, after writing a checkpoint."""
 
@@ -47,6 +51,11 @@ class RunInterrupted(WavebedError):
         super().__init__(message)
         self.signal_number = signal_number
         self.checkpoint = checkpoint
+
+
+class StudyInterrupted(RunInterrupted):
+    """A study (sweep, reproduce, validate) stopped by a signal: its runs in flight wrote a
+    checkpoint and stopped; the message says which runs are done and which stopped where."""
 
 
 class RecoveryWarning(UserWarning):

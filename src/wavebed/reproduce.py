@@ -28,7 +28,7 @@ from wavebed.physics import thresholds, waves
 from wavebed.presets import preset_case
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.output.table import Column, write_table
-from wavebed.sweep import run_jobs
+from wavebed.sweep import run_jobs, study_folder
 
 STEEPNESS = {"oda1995-a": ["1/100", "1/60", "1/40", "1/20", "3/50"], "oda1995-b": ["1/100", "2/100", "5/100"]}
 """The paper's runs: the figures and findings are made from these."""
@@ -85,28 +85,28 @@ def bed_name(preset: str, seed: int = 1) -> str:
 
 def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
     """Run the study into ``output`` and write ``output/report.md``; returns the report's path.
-    ``options`` go to :func:`wavebed.sweep.run_jobs` (overwrite, scheduler_timeout, progress)."""
+    ``options`` go to :func:`wavebed.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
     output = Path(output)
-    output.mkdir(parents=True, exist_ok=True)
-    warnings.simplefilter("ignore")
-    jobs, labels = [], []
-    for preset, base in cases(settings).items():
-        for seed in range(1, (settings.beds if preset == "oda1995-a" else 1) + 1):
-            seeded = set_value(base, "bed.seed", seed)
-            bed = output / bed_name(preset, seed)
-            seeded.bed.file = str(bed)
-            if not bed.exists():
-                make_bed(seeded, bed)
-            for steepness in ONSET_SCAN if preset == "oda1995-a" else STEEPNESS[preset]:
-                case = set_value(seeded, "waves.steepness", steepness)
-                jobs.append((case, bed, output / run_name(preset, steepness, seed)))
-                labels.append((preset, steepness, seed, case))
-    summaries = run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
-    rows = [run_row(preset, steepness, seed, case, summary) for (preset, steepness, seed, case), summary in zip(labels, summaries)]
-    report = write_report(output, rows, settings)
-    write_table(output, rows, ROW_COLUMNS, title="wavebed reproduction of Oda, Shigematsu & Wada",
-                summary="One row per run of the source paper's study: the case, its wave, and what the run measured.")
-    return report
+    with study_folder(output):
+        warnings.simplefilter("ignore")
+        jobs, labels = [], []
+        for preset, base in cases(settings).items():
+            for seed in range(1, (settings.beds if preset == "oda1995-a" else 1) + 1):
+                seeded = set_value(base, "bed.seed", seed)
+                bed = output / bed_name(preset, seed)
+                seeded.bed.file = str(bed)
+                if not bed.exists():
+                    make_bed(seeded, bed)
+                for steepness in ONSET_SCAN if preset == "oda1995-a" else STEEPNESS[preset]:
+                    case = set_value(seeded, "waves.steepness", steepness)
+                    jobs.append((case, bed, output / run_name(preset, steepness, seed)))
+                    labels.append((preset, steepness, seed, case))
+        summaries = run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
+        rows = [run_row(preset, steepness, seed, case, summary) for (preset, steepness, seed, case), summary in zip(labels, summaries)]
+        report = write_report(output, rows, settings)
+        write_table(output, rows, ROW_COLUMNS, title="wavebed reproduction of Oda, Shigematsu & Wada",
+                    summary="One row per run of the source paper's study: the case, its wave, and what the run measured.")
+        return report
 
 
 ROW_COLUMNS = {

@@ -13,6 +13,7 @@ import shutil
 import sys
 import warnings
 from pathlib import Path
+from typing import Literal
 
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import buoyant_gravity, coupled_model
@@ -20,6 +21,7 @@ from wavebed.config import Case, changed_since
 from wavebed.errors import CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
+from wavebed.output.lock import FolderLock
 from wavebed.output.tracks import TrackWriter, tracked_grains
 from wavebed.presets import render_case
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
@@ -44,9 +46,10 @@ def run_fingerprint(case: Case) -> tuple[str, dict]:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16], data
 
 
-def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
-    """Make the output folder, refusing one that cannot be written or (for a fresh run) that
-    holds another run, unless ``overwrite``, which removes that run's files first."""
+def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> list[str]:
+    """Make the output folder and check it, refusing one that cannot be written or (for a fresh
+    run) that holds another run, unless ``overwrite``. Nothing is deleted here: returns what an
+    overwrite will replace (:func:`remove_run`), once the new run is built and ready to write."""
     try:
         output.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
@@ -61,20 +64,29 @@ def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> None:
         probe.unlink()
     except OSError as error:
         raise OutputError(f"output folder {output}: cannot be written ({error.strerror})") from None
+    FolderLock(output).probe()  # a live run here is the first thing to say
     for name in ("particles.nc", "fluid.nc"):
         if (output / name).is_dir():
             raise OutputError(f"{output / name}: is a folder, where the run writes a NetCDF file; move it away")
     if restart:
-        return
-    found = [name for name in RUN_FILES if (output / name).exists()]
-    found += [f"{name}/" for name in RUN_FOLDERS if (output / name).is_dir() and any((output / name).iterdir())]
-    if not found:
-        return
-    if not overwrite:
+        return []
+    found = run_contents(output)
+    if found and not overwrite:
         raise FolderHoldsRun(
             f"output folder {output} holds another run ({', '.join(found)}): continue it with --restart, "
             "replace it with --overwrite, or choose another folder"
         )
+    return found
+
+
+def run_contents(output: Path) -> list[str]:
+    """The files and non-empty folders of a run in ``output`` (folders with a trailing /)."""
+    found = [name for name in RUN_FILES if (output / name).exists()]
+    return found + [f"{name}/" for name in RUN_FOLDERS if (output / name).is_dir() and any((output / name).iterdir())]
+
+
+def remove_run(output: Path) -> None:
+    """Delete the run in ``output`` (what :data:`RUN_FILES` and :data:`RUN_FOLDERS` name)."""
     for name in RUN_FILES:
         (output / name).unlink(missing_ok=True)
     for name in RUN_FOLDERS:
@@ -116,12 +128,29 @@ def restore_latest(simulation: Simulation, source: Path, case: Case) -> Path:
 
 
 def build_simulation(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False) -> Simulation:
-    """The simulation of ``case`` writing into ``output``; from a checkpoint when ``restart``."""
+    """The simulation of ``case`` writing into ``output``; from a checkpoint when ``restart``.
+
+    The folder is locked for as long as the simulation exists (:class:`FolderLock`). With
+    ``overwrite`` the run already there is deleted only once the new model is built, so that a
+    case, bed or device that fails to build leaves it as it was."""
     output = Path(output)
-    prepare_output(output, restart=restart is not None, overwrite=overwrite)
+    replaced = prepare_output(output, restart=restart is not None, overwrite=overwrite)
+    lock = FolderLock(output).acquire()
+    try:
+        simulation = _assemble(case, output, restart=restart, progress=progress, replaced=replaced)
+    except BaseException:
+        lock.release()
+        raise
+    simulation.folder_lock = lock
+    return simulation
+
+
+def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool, replaced: list[str]) -> Simulation:
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
     model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    if replaced:
+        remove_run(output)
     attributes = {"case_name": case.name, "case": render_case(case)}
     writers = {
         name: output_writers[name](output, TimeInterval(case.output.interval), attributes=attributes)
@@ -153,9 +182,48 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
     return simulation
 
 
-def run_case(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False) -> Simulation:
+def run_case(case: Case, output: Path, *, restart: Path | None = None, progress: bool = False, overwrite: bool = False,
+             stop_request=None) -> Simulation:
+    """Build and run ``case`` into ``output`` (see :func:`build_simulation`); the folder's lock is
+    released when the run ends, however it ends. ``stop_request`` is the simulation's."""
     output = Path(output)
     simulation = build_simulation(case, output, restart=restart, progress=progress, overwrite=overwrite)
-    (output / "case.toml").write_text(render_case(case, f"case as run by wavebed into {output.name}"))
-    simulation.run()
+    try:
+        simulation.stop_request = stop_request
+        (output / "case.toml").write_text(render_case(case, f"case as run by wavebed into {output.name}"))
+        simulation.run()
+    finally:
+        simulation.folder_lock.release()
     return simulation
+
+
+RunState = Literal["empty", "finished", "stopped", "unfinished", "other"]
+
+
+def run_state(case: Case, output: Path) -> RunState:
+    """What a study finds in one of its run folders: nothing of a run ("empty"), this case's run
+    finished (its summary.json carries the case's fingerprint), "stopped" with a checkpoint of this
+    case to continue from, "unfinished" without one (a run killed before its first checkpoint:
+    replaced), or the run of "other" case."""
+    output = Path(output)
+    if not run_contents(output):
+        return "empty"
+    fingerprint, _ = run_fingerprint(case)
+    summary = output / "summary.json"
+    if summary.exists():
+        try:
+            recorded = json.loads(summary.read_text()).get("run_fingerprint")
+        except (OSError, ValueError, AttributeError):
+            recorded = None
+        if recorded == fingerprint:
+            return "finished"
+    found = checkpoints(output)
+    if not found:
+        return "unfinished"
+    for path in found:
+        try:
+            header, _ = read_checkpoint(path)
+        except CheckpointError:
+            continue
+        return "stopped" if header.get("run_fingerprint") == fingerprint else "other"
+    return "unfinished"

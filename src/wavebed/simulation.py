@@ -46,6 +46,11 @@ class Simulation:
     callbacks: dict[str, Callback] = field(default_factory=dict)
     restarted: bool = False
     wall_time: float = 0.0
+    stop_request: Callable[[], int | None] | None = None
+    """Polled between chunks of steps: a signal number asks the run to checkpoint and stop as if
+    it had received that signal (a study's runs on Dask workers, where no handler can be installed)."""
+    folder_lock: object | None = None
+    """The lock on the output folder that this simulation writes (held while it exists)."""
 
     @property
     def time(self) -> float:
@@ -111,8 +116,11 @@ class Simulation:
                 self._check()
                 self._actuate()
                 while self.time < self.stop_time - 1e-9 * self.dt:
-                    if signals.received is not None:
-                        self._stop_on_signal(signals.received)
+                    received = signals.received
+                    if received is None and self.stop_request is not None:
+                        received = self.stop_request()
+                    if received is not None:
+                        self._stop_on_signal(received)
                     steps = self._steps_to_next_event()
                     self.model.step(self.dt, steps)
                     self.iteration += steps

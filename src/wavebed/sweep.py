@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import signal
 import shutil
 import warnings
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from pathlib import Path
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError, FolderHoldsRun, OutputError, WavebedError
+from wavebed.errors import CaseFileError, OutputError, StudyInterrupted, WavebedError
 from wavebed.output.table import Column, write_table
 
 
@@ -65,45 +66,152 @@ def variants(case: Case, sets: dict[str, list[str]]) -> list[Variant]:
     return result
 
 
-def run_one(case_text: str, bed_path: str, output: str) -> dict:
-    """One run of a sweep (executed on a Dask worker): run it, then summarise it."""
+STOPPED = "stopped"
+"""The key of what :func:`run_one` returns for a run that a study's stop request ended."""
+
+STOP_POLL_INTERVAL = 1.0
+"""Wall-clock seconds between a study run's looks at the study's stop request."""
+
+STOP_GRACE = 60.0
+"""Seconds a stopped study waits for its runs in flight to write their checkpoints (Slurm's
+default KillWait between SIGTERM and SIGKILL is 30 s; a chunk of steps between polls is short)."""
+
+
+def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None = None) -> dict:
+    """One run of a study (executed on a Dask worker): run it, summarise it, return the summary.
+
+    A study owns its runs' folders, so a task that Dask retries after losing a worker finds its
+    own half-run: a finished run is read back, a stopped one continues from its newest checkpoint
+    (to the bit), and one that had none yet is replaced. Between chunks the run polls the Dask
+    event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: time}``."""
     import tomllib
 
-    from wavebed.analysis.runs import summary_dict
     from wavebed.config import case_from_dict
-    from wavebed.output.netcdf import open_particles
-    from wavebed.run import run_case
+    from wavebed.errors import RunInterrupted
+    from wavebed.run import run_case, run_state
 
     warnings.simplefilter("ignore")
     case = case_from_dict(tomllib.loads(case_text))
     case.bed.file = bed_path
-    simulation = run_case(case, Path(output))
-    with open_particles(output) as ds:
+    folder = Path(output)
+    poll = _stop_poll(stop_event)
+    if poll is not None and poll(now=True) is not None:
+        return {STOPPED: None}
+    state = run_state(case, folder)
+    if state == "finished":
+        return read_summary(folder)
+    if state == "other":
+        raise OutputError(f"{folder} holds the run of another case, which this study did not write; move it away, or rerun with --overwrite")
+    try:
+        simulation = run_case(case, folder, restart=folder if state == "stopped" else None, overwrite=state == "unfinished", stop_request=poll)
+    except RunInterrupted as interrupted:
+        return {STOPPED: interrupted.checkpoint and str(interrupted.checkpoint)}
+    return write_summary(case, folder, simulation.wall_time)
+
+
+def write_summary(case: Case, folder: Path, wall_time: float) -> dict:
+    """Summarise the finished run in ``folder`` into its summary.json (with the case's
+    fingerprint, which marks the run finished for a resumed study) and return the summary."""
+    from wavebed.analysis.runs import summary_dict
+    from wavebed.output.netcdf import open_particles
+    from wavebed.run import run_fingerprint
+
+    with open_particles(folder) as ds:
         summary = summary_dict(ds)
-    summary["wall_time_s"] = simulation.wall_time
-    Path(output, "summary.json").write_text(json.dumps(summary, indent=2))
+    summary["wall_time_s"] = wall_time
+    record = {"run_fingerprint": run_fingerprint(case)[0], **summary}
+    tmp = folder / "summary.json.tmp"
+    tmp.write_text(json.dumps(record, indent=2))
+    tmp.replace(folder / "summary.json")
     return summary
+
+
+def read_summary(folder: Path) -> dict:
+    """The summary a finished run of a study wrote (:func:`write_summary`)."""
+    record = json.loads((Path(folder) / "summary.json").read_text())
+    record.pop("run_fingerprint", None)
+    return record
+
+
+def _stop_poll(name: str | None):
+    """A ``stop_request`` for :class:`~wavebed.simulation.Simulation` that looks at the Dask event
+    ``name`` at most every :data:`STOP_POLL_INTERVAL` s (None outside a Dask worker)."""
+    import time
+
+    if name is None:
+        return None
+    from dask.distributed import Event, get_worker
+
+    try:
+        get_worker()
+    except ValueError:
+        return None
+    event = Event(name)
+    last = [time.monotonic()]
+
+    def poll(now: bool = False):
+        if _worker_signal is not None:
+            return _worker_signal
+        moment = time.monotonic()
+        if not now and moment - last[0] < STOP_POLL_INTERVAL:
+            return None
+        last[0] = moment
+        return signal.SIGTERM if event.is_set() else None
+
+    return poll
+
+
+_worker_signal: int | None = None
+"""The SIGTERM a local worker process received (see :func:`_hold_signals_in_local_worker`)."""
+
+
+def _hold_signals_in_local_worker() -> None:
+    """Run in each process of a local cluster. Ctrl-C in a terminal and a batch system's SIGTERM
+    reach every process of the job, and by default kill a worker with its run in flight, past its
+    last checkpoint. So SIGINT is left to the study, which stops the runs through its event, and a
+    SIGTERM becomes a stop request of the run in flight (a second one ends the process at once)."""
+    import os
+
+    def hold(number, frame):
+        global _worker_signal
+        if _worker_signal is not None:
+            os._exit(128 + number)
+        _worker_signal = number
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, hold)
 
 
 def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler: str | None = None, workers: int | None = None, **options) -> list[dict]:
     """Make the shared bed, run every variant on Dask, write ``summary.csv`` and ``summary.nc``;
-    ``options`` go to :func:`run_jobs` (overwrite, scheduler_timeout, progress)."""
+    ``options`` go to :func:`run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
     output = Path(output)
     runs = variants(case, sets)
-    check_job_folders([(v.case, None, output / v.name) for v in runs], overwrite=options.get("overwrite", False))
-    bed_path = output / "bed.nc"
-    if not bed_path.exists():
-        if case.bed_path().exists():
-            shutil.copyfile(case.bed_path(), bed_path)  # the case's own bed, checked in each run
-        else:
-            make_bed(case, bed_path)
-    summaries = run_jobs([(v.case, bed_path, output / v.name) for v in runs], scheduler=scheduler, workers=workers, **options)
-    rows = []
-    for variant, summary in zip(runs, summaries):
-        rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values}, **summary})
-    columns = {**RUN_COLUMNS, **{key: Column(_units(key), f"case key {key}") for key in sets}}
-    write_table(output, rows, columns, title="wavebed sweep summary", summary=f"One row per run of a sweep of {', '.join(sets) or 'one case'}: the case keys swept and what each run measured.")
+    jobs = [(v.case, output / "bed.nc", output / v.name) for v in runs]
+    with study_folder(output):
+        check_job_folders(jobs, overwrite=options.get("overwrite", False), resume=options.get("resume", False))
+        bed_path = output / "bed.nc"
+        if not bed_path.exists():
+            if case.bed_path().exists():
+                shutil.copyfile(case.bed_path(), bed_path)  # the case's own bed, checked in each run
+            else:
+                make_bed(case, bed_path)
+        summaries = run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
+        rows = []
+        for variant, summary in zip(runs, summaries):
+            rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values}, **summary})
+        columns = {**RUN_COLUMNS, **{key: Column(_units(key), f"case key {key}") for key in sets}}
+        write_table(output, rows, columns, title="wavebed sweep summary", summary=f"One row per run of a sweep of {', '.join(sets) or 'one case'}: the case keys swept and what each run measured.")
     return rows
+
+
+def study_folder(output: Path):
+    """Make a study's folder and lock it for as long as the study writes it (beds, tables, report)."""
+    from wavebed.output.lock import FolderLock
+    from wavebed.run import prepare_output
+
+    prepare_output(Path(output), restart=True, overwrite=False)  # made and writable; a study is no run
+    return FolderLock(Path(output))
 
 
 def _units(key: str) -> str | None:
@@ -118,34 +226,61 @@ SCHEDULER_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler given by address to answer (``--scheduler-timeout``)."""
 
 
-def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool) -> None:
-    """Before anything runs: refuse job folders that hold another run (unless ``overwrite``)."""
-    from wavebed.run import prepare_output
+def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool, resume: bool = False) -> list[str]:
+    """Before anything runs, the state of each job's folder (:func:`wavebed.run.run_state`). Runs
+    already there are refused unless ``resume`` (which keeps this study's own runs and refuses
+    another case's) or ``overwrite`` (which deletes them all, here, before any job starts)."""
+    from wavebed.run import prepare_output, remove_run, run_state
 
-    held = []
-    for _, _, folder in jobs:
-        try:
-            prepare_output(Path(folder), restart=False, overwrite=overwrite)
-        except FolderHoldsRun:
-            held.append(folder)
-    if held:
-        others = f" and {len(held) - 1} more" if len(held) > 1 else ""
-        raise OutputError(f"{held[0]}{others} already hold runs: replace them with --overwrite, or choose another output folder")
+    if overwrite and resume:
+        raise CaseFileError("--overwrite and --resume: give one (--overwrite redoes every run, --resume keeps the finished ones)")
+    states = []
+    for case, _, folder in jobs:
+        prepare_output(Path(folder), restart=True, overwrite=False)
+        states.append(run_state(case, Path(folder)))
+    held = [folder for (_, _, folder), state in zip(jobs, states) if state != "empty"]
+    if overwrite:
+        for folder in held:
+            remove_run(Path(folder))
+        return ["empty"] * len(jobs)
+    if not held:
+        return states
+    others = [folder for (_, _, folder), state in zip(jobs, states) if state == "other"]
+    if resume and others:
+        more = f" and {len(others) - 1} more" if len(others) > 1 else ""
+        raise OutputError(f"{others[0]}{more} hold runs of another case than this study's: --resume continues only its own runs; "
+                          "replace them with --overwrite, or choose another output folder")
+    if not resume:
+        more = f" and {len(held) - 1} more" if len(held) > 1 else ""
+        raise OutputError(f"{held[0]}{more} already hold runs: continue the study with --resume (finished runs are kept, "
+                          "stopped ones continue from their checkpoints), replace them with --overwrite, or choose another output folder")
+    return states
 
 
 def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None,
-             overwrite: bool = False, scheduler_timeout: float = SCHEDULER_TIMEOUT, progress: bool = False) -> list[dict]:
+             overwrite: bool = False, resume: bool = False, scheduler_timeout: float = SCHEDULER_TIMEOUT, progress: bool = False) -> list[dict]:
     """Run (case, bed file, output folder) jobs on Dask and return their summaries in order:
     on a local cluster of single-threaded worker processes (``workers``, default one per core
-    up to 2), or on the scheduler at ``scheduler``. A folder holding another run is refused
-    before any job starts, unless ``overwrite``. ``progress`` shows one bar over the jobs."""
+    up to 2), or on the scheduler at ``scheduler``. Folders holding runs are refused before any
+    job starts, unless ``overwrite`` (replace them) or ``resume`` (keep the finished runs, continue
+    the stopped ones). ``progress`` shows one bar over the jobs.
+
+    SIGINT or SIGTERM (a batch scheduler's time limit) stops the study: the runs in flight write a
+    checkpoint and stop, those not started do not start, and :class:`StudyInterrupted` says which
+    runs are done and which stopped where; ``resume`` then continues it, to the same numbers."""
     import os
+    import uuid
 
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import Client, Event, LocalCluster, as_completed, wait
 
+    from wavebed.errors import RunInterrupted
     from wavebed.presets import render_case
 
-    check_job_folders(jobs, overwrite=overwrite)
+    states = check_job_folders(jobs, overwrite=overwrite, resume=resume)
+    results: list[dict | None] = [read_summary(out) if state == "finished" else None for state, (_, _, out) in zip(states, jobs)]
+    todo = [i for i, result in enumerate(results) if result is None]
+    if not todo:
+        return results
     cluster = None
     if scheduler is None:
         count = workers or max(1, min(2, os.cpu_count() or 1))
@@ -157,16 +292,58 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
             raise WavebedError(f"--scheduler {scheduler}: no Dask scheduler answered within {scheduler_timeout:g} s ({type(error).__name__}); "
                                "check the address, or leave --scheduler out for a local cluster") from None
         with client:
+            if cluster is not None:
+                client.run(_hold_signals_in_local_worker)
+            stop = Event(f"wavebed-stop-{uuid.uuid4().hex}", client=client)
             futures = [
-                client.submit(run_one, render_case(case), str(Path(bed).resolve()), str(Path(out).resolve()), key=f"wavebed-{Path(out).name}-{i}", pure=False)
-                for i, (case, bed, out) in enumerate(jobs)
+                client.submit(run_one, render_case(jobs[i][0]), str(Path(jobs[i][1]).resolve()), str(Path(jobs[i][2]).resolve()), stop.name,
+                              key=f"wavebed-{Path(jobs[i][2]).name}-{i}", pure=False)
+                for i in todo
             ]
-            if progress:
-                _show_progress(futures, as_completed)
-            return client.gather(futures)
+            try:
+                if progress:
+                    _show_progress(futures, as_completed)
+                gathered = client.gather(futures)
+            except (KeyboardInterrupt, RunInterrupted) as interrupt:
+                number = interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
+                stop.set()
+                wait(futures, timeout=STOP_GRACE)
+                raise StudyInterrupted(describe_stop(number, jobs), signal_number=number) from None
+            if any(STOPPED in result for result in gathered):  # the event was set by another client
+                raise StudyInterrupted(describe_stop(signal.SIGTERM, jobs), signal_number=signal.SIGTERM)
+            for i, result in zip(todo, gathered):
+                results[i] = result
+            return results
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
+    """What a stopped study leaves: the runs done, those stopped (and at what time their newest
+    checkpoint is), and those not started."""
+    from wavebed.output.checkpoint import checkpoints, read_checkpoint
+    from wavebed.run import run_state
+
+    done, stopped, lost, waiting = [], [], [], []
+    for case, _, folder in jobs:
+        state = run_state(case, Path(folder))
+        if state == "finished":
+            done.append(folder)
+        elif state == "stopped":
+            header, _ = read_checkpoint(checkpoints(Path(folder))[0])
+            stopped.append(f"{Path(folder).name} at t = {header['time']:.6g} s")
+        elif state == "unfinished":
+            lost.append(Path(folder).name)
+        else:
+            waiting.append(folder)
+    name = signal.Signals(number).name
+    lines = [f"{name}: the study stopped; {len(done)} of {len(jobs)} runs done, {len(stopped)} stopped with a checkpoint, {len(waiting)} not started"]
+    if stopped:
+        lines.append("stopped: " + "; ".join(stopped))
+    if lost:
+        lines.append("killed before their first checkpoint (they start again): " + ", ".join(lost))
+    return "\n".join(lines)
 
 
 def _show_progress(futures, as_completed) -> None:

@@ -43,7 +43,7 @@ from wavebed.config import Case, set_value
 from wavebed.physics import thresholds, waves
 from wavebed.presets import preset_case
 from wavebed.output.table import Column, write_table
-from wavebed.sweep import run_jobs
+from wavebed.sweep import run_jobs, study_folder
 
 ONSET_SHARE = 0.05
 """A run moves when at least this share of its surface grains leave their pockets in a period."""
@@ -214,47 +214,47 @@ def shared_bed(case: Case, path: Path) -> Path:
 
 def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
     """Run the validation cases into ``output``; returns the report's path. ``options`` go to
-    :func:`wavebed.sweep.run_jobs` (overwrite, scheduler_timeout, progress)."""
+    :func:`wavebed.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
     output = Path(output)
-    output.mkdir(parents=True, exist_ok=True)
-    warnings.simplefilter("ignore")
-    jobs, labels = [], []
-    for grains in settings.grains:
-        for period, base in tunnel_cases(settings, grains).items():
-            bed = shared_bed(base, output / f"tunnel_{grains}_bed.nc")
-            for velocity in settings.velocities[period]:
-                case = set_value(base, "forcing.velocity_amplitude", velocity)
-                name = f"tunnel_{grains}_T={period:g}_U={velocity:g}"
+    with study_folder(output):
+        warnings.simplefilter("ignore")
+        jobs, labels = [], []
+        for grains in settings.grains:
+            for period, base in tunnel_cases(settings, grains).items():
+                bed = shared_bed(base, output / f"tunnel_{grains}_bed.nc")
+                for velocity in settings.velocities[period]:
+                    case = set_value(base, "forcing.velocity_amplitude", velocity)
+                    name = f"tunnel_{grains}_T={period:g}_U={velocity:g}"
+                    jobs.append((case, bed, output / name))
+                    labels.append(("tunnel", grains, name, case))
+        base = case_a(settings)
+        bed = shared_bed(base, output / "case_a_bed.nc")
+        for fluid in ("in_bed", "column"):
+            for steepness in settings.steepness:
+                case = set_value(set_value(base, "coupling.fluid", fluid), "waves.steepness", steepness)
+                name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
                 jobs.append((case, bed, output / name))
-                labels.append(("tunnel", grains, name, case))
-    base = case_a(settings)
-    bed = shared_bed(base, output / "case_a_bed.nc")
-    for fluid in ("in_bed", "column"):
-        for steepness in settings.steepness:
-            case = set_value(set_value(base, "coupling.fluid", fluid), "waves.steepness", steepness)
-            name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
-            jobs.append((case, bed, output / name))
-            labels.append(("case_a", "spheres", name, case))
-    flume = flume_case(settings)
-    bed = shared_bed(flume, output / "flume_bed.nc")
-    sheet_runs = []  # (grain model, θ_max, case, bed file, output folder)
-    for grains, (sheet_base, runs) in sheet_flow_cases(settings).items():
-        bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
-        sheet_runs += [(grains, theta, case, bed_sheet, output / f"sheet_flow_{grains}_theta={theta:g}") for theta, case in runs.items()]
-    # the longest runs (the highest θ) first, so that the others fill the workers around them
-    jobs[:0] = [(case, bed_file, folder) for _, _, case, bed_file, folder in sorted(sheet_runs, key=lambda run: -run[1])]
-    jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
-    run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
-    rows = [measure(kind, output / name, case, grains) for kind, grains, name, case in labels]
-    write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
-                summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")
-    measured = measure_flume(output / "flume_frey2014_exp6", flume)
-    scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
-    (output / "flume.json").write_text(json.dumps(scalars, indent=2))
-    sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, _, folder in sheet_runs]
-    write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",
-                summary="One row per sheet-flow run: half-cycle transport beside Ribberink (1998), Nielsen (1992) and Meyer-Peter–Müller, and the sheet layer.")
-    return write_report(output, rows, measured, sheet)
+                labels.append(("case_a", "spheres", name, case))
+        flume = flume_case(settings)
+        bed = shared_bed(flume, output / "flume_bed.nc")
+        sheet_runs = []  # (grain model, θ_max, case, bed file, output folder)
+        for grains, (sheet_base, runs) in sheet_flow_cases(settings).items():
+            bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
+            sheet_runs += [(grains, theta, case, bed_sheet, output / f"sheet_flow_{grains}_theta={theta:g}") for theta, case in runs.items()]
+        # the longest runs (the highest θ) first, so that the others fill the workers around them
+        jobs[:0] = [(case, bed_file, folder) for _, _, case, bed_file, folder in sorted(sheet_runs, key=lambda run: -run[1])]
+        jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
+        run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
+        rows = [measure(kind, output / name, case, grains) for kind, grains, name, case in labels]
+        write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
+                    summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")
+        measured = measure_flume(output / "flume_frey2014_exp6", flume)
+        scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
+        (output / "flume.json").write_text(json.dumps(scalars, indent=2))
+        sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, _, folder in sheet_runs]
+        write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",
+                    summary="One row per sheet-flow run: half-cycle transport beside Ribberink (1998), Nielsen (1992) and Meyer-Peter–Müller, and the sheet layer.")
+        return write_report(output, rows, measured, sheet)
 
 
 GRAINS_NOTE = (
