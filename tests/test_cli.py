@@ -1,5 +1,6 @@
 """The command line: init, check, bed, run, restart, and clear errors for bad input."""
 
+import math
 import tomllib
 
 import pytest
@@ -91,6 +92,18 @@ def test_threshold_prints_equation_1_and_the_shields_numbers(tmp_path, capsys):
     assert main(["threshold", str(case)]) == 0
     assert "L = 1.3890 m" in capsys.readouterr().out
     assert main(["threshold"]) == EXIT_INPUT
+
+
+@pytest.mark.parametrize("diameter_mm", [0.1, 0.2, 0.4])
+def test_threshold_works_for_fine_sand_whatever_a_contact_would_need(capsys, diameter_mm):
+    """Equation (1) and the Shields numbers read no contact model (issue: 0.2 mm was refused for an
+    overdamped contact). The critical Shields number is Soulsby & Whitehouse's (1997, eq. 77 of
+    Soulsby 1997), worked here from D* = d ((s-1) g / nu^2)^(1/3)."""
+    assert main(["threshold", "--depth", "5 cm", "--period", "2 s", "--diameter", f"{diameter_mm} mm", "--steepness", "1/60"]) == 0
+    out = capsys.readouterr().out
+    d_star = diameter_mm * 1e-3 * (1.65 * 9.81 / 1e-12) ** (1 / 3)
+    theta_cr = 0.30 / (1 + 1.2 * d_star) + 0.055 * (1 - math.exp(-0.020 * d_star))
+    assert f"(1/2 f_w convention): {theta_cr:.4f}" in out
 
 
 def test_analyze_prints_the_regime_and_draws_figures(tmp_path, capsys):

@@ -148,7 +148,7 @@ def cmd_threshold(args) -> int:
         diameter, relative_density = case.grains.diameter, case.grains.density / case.fluid.density
         viscosity, gravity = case.fluid.kinematic_viscosity, case.fluid.gravity
     else:
-        from wavebed.config import case_from_options
+        from wavebed.config import DEEP_WATER_KH, sections_from_options
 
         if args.depth is None or args.period is None:
             print("error: give a case file, or --depth and --period", file=sys.stderr)
@@ -159,10 +159,16 @@ def cmd_threshold(args) -> int:
                    "--diameter": ("grains.diameter", args.diameter), "--relative-density": ("grains.density", args.relative_density * 1000.0)}
         if args.steepness:
             options["--steepness"] = ("waves.steepness", args.steepness)
-        case = case_from_options(options, "wavebed threshold", base={"grains": {"layers": 1.0}})
-        depth, period, diameter = case.waves.depth, case.waves.period, case.grains.diameter
-        steepness = case.waves.steepness if args.steepness else None
-        relative_density, viscosity, gravity = args.relative_density, case.fluid.kinematic_viscosity, case.fluid.gravity
+        # equation (1) and the Shields numbers read the wave, the grain and the water: no contact
+        sections = sections_from_options(options, "wavebed threshold", ("waves", "grains", "fluid"))
+        wave, grain, fluid = sections["waves"], sections["grains"], sections["fluid"]
+        depth, period, diameter = wave.depth, wave.period, grain.diameter
+        steepness = wave.steepness if args.steepness else None
+        relative_density, viscosity, gravity = args.relative_density, fluid.kinematic_viscosity, fluid.gravity
+        kh = waves.wavenumber(depth, period, gravity) * depth
+        if kh > DEEP_WATER_KH:
+            raise CaseFileError(f"wavebed threshold: --depth {args.depth} with --period {args.period} is deep water (kh = {kh:.3g}): "
+                                f"the waves do not reach the bed; allowed: kh <= {DEEP_WATER_KH:g}")
     length = waves.wavelength(depth, period, gravity)
     print(f"h = {depth:g} m, T = {period:g} s: L = {length:.4f} m; d = {diameter * 1e3:g} mm, s = {relative_density:g}")
     print("equation (1), table 1 (the paper's threshold criteria):")

@@ -660,6 +660,32 @@ def case_from_dict(data: dict, origin: str = "case") -> Case:
 def case_from_options(options: dict[str, tuple[str, Any]], origin: str, base: dict | None = None) -> Case:
     """A case from command-line options, each given as ``option: (dotted key, value)``, over the
     sections of ``base``, validated like a case file; an error names the option, not the key."""
+    data = _option_data(options, base)
+    try:
+        return Case.model_validate(data)
+    except ValidationError as error:
+        raise _option_error(error, options, origin, ()) from None
+
+
+def sections_from_options(options: dict[str, tuple[str, Any]], origin: str, sections: tuple[str, ...]) -> dict[str, Section]:
+    """The named sections alone (e.g. ``("waves", "grains", "fluid")``) from command-line options,
+    each validated on its own: for a command that reads only these, so that no check of a section
+    it does not use (the contact of a grain size) can refuse it. An error names the option."""
+    data = _option_data(options, None)
+    result = {}
+    for name in sections:
+        model = Case.model_fields[name].annotation
+        values = data.get(name, {})
+        if name == "grains" and "count" not in values:
+            values = {"layers": 1.0, **values}
+        try:
+            result[name] = model.model_validate(values)
+        except ValidationError as error:
+            raise _option_error(error, options, origin, (name,)) from None
+    return result
+
+
+def _option_data(options: dict[str, tuple[str, Any]], base: dict | None) -> dict:
     data: dict = {section: dict(values) for section, values in (base or {}).items()}
     for key, value in options.values():
         *sections, last = key.split(".")
@@ -667,20 +693,21 @@ def case_from_options(options: dict[str, tuple[str, Any]], origin: str, base: di
         for section in sections:
             target = target.setdefault(section, {})
         target[last] = value
-    try:
-        return Case.model_validate(data)
-    except ValidationError as error:
-        by_key = {tuple(key.split(".")): (option, value) for option, (key, value) in options.items()}
-        lines = []
-        for item in error.errors():
-            loc = tuple(str(k) for k in item["loc"])
-            message = item["msg"].removeprefix("Value error, ")
-            if loc in by_key:
-                option, value = by_key[loc]
-                lines.append(f"{origin}: {option} {value!r}: {message}")
-            else:
-                lines.append(f"{origin}: {message}")
-        raise CaseFileError("\n".join(lines)) from None
+    return data
+
+
+def _option_error(error: ValidationError, options: dict[str, tuple[str, Any]], origin: str, prefix: tuple[str, ...]) -> CaseFileError:
+    by_key = {tuple(key.split(".")): (option, value) for option, (key, value) in options.items()}
+    lines = []
+    for item in error.errors():
+        loc = prefix + tuple(str(k) for k in item["loc"])
+        message = item["msg"].removeprefix("Value error, ")
+        if loc in by_key:
+            option, value = by_key[loc]
+            lines.append(f"{origin}: {option} {value!r}: {message}")
+        else:
+            lines.append(f"{origin}: {message}")
+    return CaseFileError("\n".join(lines))
 
 
 def load_case(path: str | Path) -> Case:
