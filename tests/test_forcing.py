@@ -81,9 +81,9 @@ def test_csv_series_is_read_resampled_and_repeated(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("time_s,velocity_m_s\n0,1\n1,x\n2,3\n", "rows 'time_s, velocity_m_s' of numbers"),
+        ("time_s,velocity_m_s\n0,1\n1,x\n2,3\n", "line 3: 'x' is not a number"),
         ("time_s,velocity_m_s\n0,1\n", "at least 3 rows"),
-        ("time_s,velocity_m_s\n0,1\n2,1\n1,0\n", "rise strictly"),
+        ("time_s,velocity_m_s\n0,1\n2,1\n1,0\n", "rising strictly"),
         ("time_s,velocity_m_s\n0,1\n1,nan\n2,0\n", "finite"),
     ],
 )

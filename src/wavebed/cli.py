@@ -71,6 +71,7 @@ def cmd_check(args) -> int:
     from wavebed.build import buoyant_gravity, contact_law, granular_model
     from wavebed.physics.contact import effective_mass, restitution_coefficient
     from wavebed.presets import describe_case
+    from wavebed.resources import estimate
 
     case = _load(args)
     c, m, r = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
@@ -88,6 +89,7 @@ def cmd_check(args) -> int:
     mobile, fixed = tiles * int((~particles.fixed).sum()), tiles * int(particles.fixed.sum())
     tiled = f" ({case.bed.tiles[0]} × {case.bed.tiles[1]} tiles)" if tiles > 1 else ""
     print(f"{mobile} mobile grains, {fixed} fixed{tiled}; {describe_case(case)}")
+    print(estimate(case).describe())
     print(f"{args.case}: valid")
     return 0
 

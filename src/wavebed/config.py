@@ -368,6 +368,12 @@ class ForcingConfig(Section):
             raise ValueError(f"forcing.free_stream = {self.free_stream!r}: unknown; known: {', '.join(allowed)}")
         if (self.free_stream == "csv") != (self.file is not None):
             raise ValueError("forcing.file is given exactly when forcing.free_stream = 'csv'")
+        if self.kind == "tunnel" and self.free_stream in ("sine", "stokes2", "skewed", "csv"):
+            law_keys = {"sine": ("velocity_amplitude", "period"), "stokes2": ("velocity_amplitude", "period", "second_harmonic"),
+                        "skewed": ("velocity_amplitude", "period", "skewness", "skewness_phase"), "csv": ("file", "repeat")}
+            read = law_keys[self.free_stream]
+            every = {key for keys in law_keys.values() for key in keys}
+            self._refuse_unread("forcing", sorted(every - set(read)), f"forcing.free_stream = {self.free_stream!r}", list(read))
         return self
 
 
@@ -725,7 +731,20 @@ def load_case(path: str | Path) -> Case:
         raise CaseFileError(f"{path}: not valid TOML: {error}") from None
     case = case_from_dict(data, str(path))
     case.source = path.resolve()
+    check_files(case)
+    from wavebed.resources import check_memory  # it builds the column's faces, which import the fluid
+
+    check_memory(case)
     return case
+
+
+def check_files(case: Case) -> None:
+    """Read the files a case names besides its bed (a free-stream CSV) and refuse a bad one,
+    naming the key, the file and what is allowed: at load, before any output is made."""
+    from wavebed.physics.forcing import read_series
+
+    if case.coupling.fluid != "in_bed" and case.forcing.kind == "tunnel" and case.forcing.free_stream == "csv":
+        read_series(case.resolve(case.forcing.file))
 
 
 def annotation_markers(annotation, kind: type) -> list:

@@ -5,11 +5,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from typing import Generic, TypeVar
 
+from wavebed.errors import WavebedError
+
 T = TypeVar("T")
 
 
-class UnknownNameError(KeyError):
-    """A name that is not in a registry; the message lists the known names."""
+class UnknownNameError(WavebedError, KeyError):
+    """A name that is not in a registry (a preset, a law); the message lists the known names."""
 
     def __str__(self) -> str:
         return str(self.args[0])

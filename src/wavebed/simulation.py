@@ -13,9 +13,10 @@ import sys
 import threading
 import time as _time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-from wavebed.errors import CheckpointError, InstabilityError, RunInterrupted
+from wavebed.errors import CheckpointError, InstabilityError, OutputError, RunInterrupted
 from wavebed.schedules import Schedule
 
 
@@ -82,9 +83,10 @@ class Simulation:
         return max(1, min(candidates))
 
     def _actuate(self) -> None:
-        for writer in self.output_writers.values():
+        for name, writer in self.output_writers.items():
             if writer.schedule(self):
-                writer.write(self, self.model)
+                with _naming_the_file(name, writer, self):
+                    writer.write(self, self.model)
         for callback in self.callbacks.values():
             if callback.schedule(self):
                 callback.function(self)
@@ -105,8 +107,9 @@ class Simulation:
         start = _time.monotonic()
         with _DeferredSignals() as signals:
             try:
-                for writer in self.output_writers.values():
-                    writer.open(self.model, restart_time)
+                for name, writer in self.output_writers.items():
+                    with _naming_the_file(name, writer, self):
+                        writer.open(self.model, restart_time)
                     writer.schedule.initialize(self)
                 for callback in self.callbacks.values():
                     callback.schedule.initialize(self)
@@ -154,8 +157,25 @@ class Simulation:
     def _write_final_checkpoint(self):
         checkpoint = self.output_writers.get("checkpoint")
         if checkpoint is not None:
-            return checkpoint.write(self, self.model)
+            with _naming_the_file("checkpoint", checkpoint, self):
+                return checkpoint.write(self, self.model)
         return None
+
+
+@contextmanager
+def _naming_the_file(name: str, writer, simulation: Simulation):
+    """A writer that cannot write (a full disk, a quota, a folder gone) stops the run with a
+    message naming the file and how to continue, not an OSError without a name. The checkpoints
+    are written to a temporary name and renamed, so the newest complete one stays usable."""
+    try:
+        yield
+    except OSError as error:
+        target = error.filename or getattr(writer, "path", None) or getattr(writer, "folder", None) or name
+        checkpoint = simulation.output_writers.get("checkpoint")
+        kept = getattr(checkpoint, "last_written", None)
+        after = (f"the last complete checkpoint is {kept}: free space and continue with --restart" if kept
+                 else "no checkpoint was written yet: free space and run again")
+        raise OutputError(f"{name} output: cannot write {target} at t = {simulation.time:.6g} s ({error.strerror or error}); {after}") from None
 
 
 class _DeferredSignals:

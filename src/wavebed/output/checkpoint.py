@@ -34,10 +34,15 @@ class Checkpointer:
         header = {"iteration": clock.iteration, "dt": clock.dt, "time": clock.time, "version": wavebed.__version__, **self.metadata}
         path = self.folder / f"checkpoint_{clock.iteration:012d}.npz"
         tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as handle:
-            np.savez(handle, header=np.array(json.dumps(header)), **{f"model/{k}": v for k, v in state.items()})
-            handle.flush()
-            os.fsync(handle.fileno())
+        try:
+            with open(tmp, "wb") as handle:
+                np.savez(handle, header=np.array(json.dumps(header)), **{f"model/{k}": v for k, v in state.items()})
+                handle.flush()
+                os.fsync(handle.fileno())
+        except OSError as error:
+            tmp.unlink(missing_ok=True)  # a partial file would hold the space a restart needs
+            error.filename = error.filename or str(tmp)
+            raise
         tmp.replace(path)
         for old in sorted(self.folder.glob(PATTERN))[: -self.keep]:
             old.unlink()

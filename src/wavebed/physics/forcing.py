@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wavebed.errors import CaseFileError
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
@@ -140,29 +141,68 @@ def with_current(forcing: Forcing, *, pressure_gradient: float = 0.0, bed_slope:
     return replace(forcing, pressure_acceleration=-pressure_gradient / density, bed_slope=bed_slope)
 
 
-class ForcingFileError(ValueError):
-    """A free-stream time series that cannot be used; the message names the file."""
+class ForcingFileError(CaseFileError):
+    """A free-stream time series that cannot be used; the message names the key, the file and what is allowed."""
+
+
+SERIES_HEADER = ("time_s", "velocity_m_s")
+"""The header of a free-stream CSV: its columns by name, so that a file in other units or order is refused."""
+
+MAX_SERIES_SPEED = 10.0
+"""|U∞| a tunnel series may reach [m/s] (the bound of forcing.velocity_amplitude)."""
+
+MAX_TABLE_POINTS = 10_000_000
+"""Points of the uniform table a series is resampled to (two float64 arrays: 160 MB at most)."""
 
 
 def read_series(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """A CSV of two columns, time [s] and U∞ [m/s], with one header line; times strictly rising."""
+    """A CSV of two columns named ``time_s`` and ``velocity_m_s`` (the header line), comma
+    separated: times from 0, strictly rising; |U∞| <= :data:`MAX_SERIES_SPEED`."""
     path = Path(path)
+    where = f"forcing.file = {str(path)!r}"
+    allowed = f"a header line '{','.join(SERIES_HEADER)}', then at least 3 rows of two numbers separated by a comma"
+    if path.is_dir():
+        raise ForcingFileError(f"{where}: is a folder; allowed: a CSV file ({allowed})")
     try:
         with path.open(newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError) as error:
-        raise ForcingFileError(f"{path}: cannot read the free-stream series ({error})") from None
-    try:
-        data = np.array([[float(v) for v in row[:2]] for row in rows[1:] if row], dtype=np.float64)
-    except (ValueError, IndexError):
-        raise ForcingFileError(f"{path}: expected a header line, then rows 'time_s, velocity_m_s' of numbers") from None
-    if data.ndim != 2 or data.shape[0] < 3 or data.shape[1] != 2:
-        raise ForcingFileError(f"{path}: needs at least 3 rows of 'time_s, velocity_m_s'")
-    if not np.all(np.isfinite(data)):
-        raise ForcingFileError(f"{path}: holds a value that is not a finite number")
+            rows = [row for row in csv.reader(handle) if any(cell.strip() for cell in row)]
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+        raise ForcingFileError(f"{where}: cannot read the free-stream series ({reason})") from None
+    if not rows:
+        raise ForcingFileError(f"{where}: is empty; allowed: {allowed}")
+    header = tuple(cell.strip().lower() for cell in rows[0])
+    if len(header) == 1 and ";" in rows[0][0]:
+        raise ForcingFileError(f"{where}: its columns are separated by ';'; allowed: {allowed}")
+    if header != SERIES_HEADER:
+        raise ForcingFileError(f"{where}: header {','.join(rows[0])!r}; allowed: {allowed} (seconds and m/s, in that order)")
+    if len(rows) < 4:
+        raise ForcingFileError(f"{where}: holds {len(rows) - 1} row{'' if len(rows) == 2 else 's'} of data; allowed: {allowed}")
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != 2:
+            raise ForcingFileError(f"{where}: line {number} has {len(row)} columns ({','.join(row)!r}); allowed: {allowed}")
+        for cell in row:
+            try:
+                value = float(cell)
+            except ValueError:
+                raise ForcingFileError(f"{where}: line {number}: {cell.strip()!r} is not a number; allowed: {allowed}") from None
+            if not math.isfinite(value):
+                raise ForcingFileError(f"{where}: line {number}: {cell.strip()!r} is not a finite number; allowed: finite times and velocities")
+    data = np.array([[float(v) for v in row] for row in rows[1:]], dtype=np.float64)
     time, velocity = data[:, 0], data[:, 1]
-    if time[0] != 0.0 or not np.all(np.diff(time) > 0.0):
-        raise ForcingFileError(f"{path}: times must start at 0 and rise strictly")
+    if time[0] != 0.0:
+        raise ForcingFileError(f"{where}: its times start at {time[0]:g} s; allowed: times from 0, rising strictly")
+    falling = np.flatnonzero(np.diff(time) <= 0.0)
+    if falling.size:
+        line = int(falling[0]) + 3
+        raise ForcingFileError(f"{where}: line {line}: time {time[falling[0] + 1]:g} s does not rise from {time[falling[0]]:g} s; allowed: times rising strictly")
+    fastest = int(np.argmax(np.abs(velocity)))
+    if abs(velocity[fastest]) > MAX_SERIES_SPEED:
+        raise ForcingFileError(f"{where}: line {fastest + 2}: velocity {velocity[fastest]:g} m/s; allowed: |U| <= {MAX_SERIES_SPEED:g} m/s, as forcing.velocity_amplitude")
+    points = time[-1] / float(np.min(np.diff(time)))
+    if points > MAX_TABLE_POINTS:
+        raise ForcingFileError(f"{where}: its shortest time step {np.min(np.diff(time)):.3g} s over {time[-1]:g} s makes a table of {points:.3g} points "
+                               f"({16 * points / 1e9:.3g} GB); allowed: at most {MAX_TABLE_POINTS:.0e} (resample the series evenly)")
     return time, velocity
 
 
