@@ -172,3 +172,32 @@ def assert_same_output_netcdf(a, b):
             assert np.array_equal(x[name].values, y[name].values), name
     with open_fluid(a) as x, open_fluid(b) as y:
         assert np.array_equal(x.p.values, y.p.values) and np.array_equal(x.u.values, y.u.values)
+
+
+COLUMN = {"coupling": {"fluid": "column"}}
+CONTRADICTIONS = [
+    ({"grains": {"layers": 1e-6}}, "grains.layers = 1e-06 gives no grain"),
+    ({"grains": {"distribution": "lognormal", "diameter": 0.1, "geometric_std": 2.0, "layers": 1}}, "grains.geometric_std: the largest grain drawn is 0.5657 m"),
+    ({"grains": {"distribution": "sieve", "sieve_curve": [[1e-5, 0], [1e-4, 0], [1e-3, 50], [2e-3, 100]], "layers": 3}}, "its finest rows hold no mass"),
+    ({**COLUMN, "column": {"floor_roughness": 1.0}}, "column.floor_roughness = 1 m under grains of at most 0.002 m"),
+    ({**COLUMN, "forcing": {"kind": "tunnel"}, "column": {"top": 0.05, "uniform_height": 0.06}}, "column.uniform_height = 0.06 m is not below column.top"),
+    ({**COLUMN, "forcing": {"kind": "tunnel"}, "column": {"top": 0.05, "cell_size": 0.04}}, "column.cell_size = 0.04 m is coarser than half the column"),
+    ({**COLUMN, "forcing": {"kind": "tunnel", "period": 1e-4}}, "forcing.period = 0.0001 s is under 100 time steps"),
+    ({**COLUMN, "forcing": {"kind": "tunnel", "free_stream": "stokes2", "second_harmonic": 0.9}}, "forcing.second_harmonic = 0.9 m/s is above a quarter"),
+    ({**COLUMN, "forcing": {"kind": "current", "bed_slope": 0.01, "pressure_gradient": 3.0}, "column": {"top": 0.05}}, "drive opposite currents"),
+    ({"contact": {"normal": "hertz", "damping": "hertz", "tangential": "mindlin", "impact_speed": 1e-9}, "time": {"dt": 1e-7}}, "contact.impact_speed = 1e-09 m/s is below"),
+    ({**COLUMN, "forcing": {"kind": "tunnel"}, "waves": {"depth": 0.3}}, "waves.depth = 0.3 is not read by forcing.kind = 'tunnel'"),
+    ({"grid": {"cell_size_y": 1e-3}}, "grid.cell_size_y = 0.001 is not read by coupling.fluid = 'in_bed'"),
+    ({"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel"}, "domain": {"length": 0.04}, "grid": {"cell_size_x": 1.0}}, "grid.cell_size_x = 1 m is larger than domain.length"),
+    ({"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel"}, "grid": {"cell_size_y": 1e-2}}, "grid.cell_size_y = 0.01 m is not read by a 2D bed"),
+]
+
+
+@pytest.mark.parametrize("data, message", CONTRADICTIONS, ids=[m[:40] for _, m in CONTRADICTIONS])
+def test_keys_that_contradict_each_other_or_are_read_by_nothing_are_refused_naming_them(data, message):
+    from wavebed.config import case_from_dict
+    from wavebed.errors import CaseFileError
+
+    with pytest.raises(CaseFileError) as error:
+        case_from_dict(data)
+    assert message in str(error.value) and len(str(error.value).splitlines()) == 1

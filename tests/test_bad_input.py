@@ -145,6 +145,54 @@ def test_every_key_of_every_preset_refuses_bad_values(preset, folders, capsys):
     assert not failures, f"{len(failures)} of {len(keys)} bad values not refused cleanly:\n" + "\n".join(failures[:30])
 
 
+@pytest.mark.parametrize("preset", ["tunnel", "tunnel-3d", "oda1995-a"])
+def test_every_bad_value_is_refused_by_run_before_anything_is_written(preset, folders, capsys):
+    """The same fuzz through `wavebed run` into a folder that holds an earlier run: exit 2, the key
+    named, and no file made or changed (the run fails before its folder or bed is touched)."""
+    folder, base = folders[preset]
+    failures = []
+    for key, value in [(key, value) for p, key, value in CASES if p == preset]:
+        path = folder / "case.toml"
+        path.write_text(_toml(set_key(base, key, value)))
+        before = snapshot(folder)
+        code = main(["run", str(path), "-o", str(folder / "out"), "-q", "--overwrite", "--end-time", "1e-4 s"])
+        err = capsys.readouterr().err
+        if code != EXIT_INPUT or "Traceback" in err or key not in err or snapshot(folder) != before:
+            failures.append(f"{key} = {value!r}: exit {code}: {err.strip()[:200]}")
+    assert not failures, f"{len(failures)} bad values not refused cleanly by run:\n" + "\n".join(failures[:30])
+
+
+def tiny_values():
+    """(key, value): 1e-9 for every length, time and number key (1 for a count), where a value
+    too small to mean anything must give a valid case or one line naming the key, never an
+    internal error, a hang or an allocation the machine cannot hold."""
+    for key, field in leaf_keys(Case):
+        kinds = _base_types(field.annotation)
+        if kinds & {int, float} and bool not in kinds:
+            yield key, (1 if int in kinds and float not in kinds else 1e-9)
+
+
+@pytest.mark.parametrize("preset", ["tunnel", "tunnel-3d", "oda1995-a"])
+def test_tiny_values_of_every_key_are_valid_or_refused_naming_the_key(preset, folders, capsys):
+    import time
+
+    folder, base = folders[preset]
+    failures = []
+    for key, value in tiny_values():
+        data = set_key(base, key, value)
+        if key == "grains.count":
+            data["grains"].pop("layers", None)
+        path = folder / "case.toml"
+        path.write_text(_toml(data))
+        start = time.monotonic()
+        code = main(["check", str(path)])
+        err = capsys.readouterr().err
+        took = time.monotonic() - start
+        if code not in (0, EXIT_INPUT) or "internal error" in err or (code == EXIT_INPUT and key not in err) or took > 10:
+            failures.append(f"{key} = {value!r}: exit {code} in {took:.1f} s: {err.strip()[:200]}")
+    assert not failures, f"{len(failures)} tiny values not handled:\n" + "\n".join(failures)
+
+
 def test_the_fuzz_covers_every_key_of_the_schema():
     assert {key for _, key, _ in CASES} == {key for key, _ in leaf_keys(Case)}
     assert len(CASES) > 700

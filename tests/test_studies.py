@@ -67,8 +67,9 @@ def test_a_sweep_stopped_at_a_random_moment_resumes_to_the_unbroken_table(study,
     assert process.returncode == 128 + number, err
     assert f"{signal.Signals(number).name}: the study stopped;" in err and "runs done" in err, err
     assert "--resume" in err.splitlines()[-1] and "Traceback" not in err, err
-    refused = wavebed("sweep", path, "-o", output, *SETS, "-q")
-    assert refused.wait(timeout=120) == 2 and "--resume" in refused.stderr.read()
+    if list(output.glob("*/checkpoints/*.npz")):  # a rerun without --resume does not mix into runs begun
+        refused = wavebed("sweep", path, "-o", output, *SETS, "-q")
+        assert refused.wait(timeout=120) == 2 and "--resume" in refused.stderr.read()
     resumed = wavebed(*err.splitlines()[-1].removeprefix("continue with: wavebed ").split())
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
     assert table(output) == table(tmp / "unbroken"), f"signal {number} at {delay:.2f} s"

@@ -159,6 +159,10 @@ class GrainsConfig(Section):
             raise ValueError(f"grains.sieve_curve = {table}: diameters must increase, from above 0 to at most 0.1 m")
         if not (np.all(np.diff(pct) >= 0) and pct[0] == 0 and pct[-1] == 100):
             raise ValueError(f"grains.sieve_curve = {table}: percent finer must rise from 0 to 100")
+        if pct[1] == 0 or pct[-2] == 100:
+            tail = "finest" if pct[1] == 0 else "coarsest"
+            raise ValueError(f"grains.sieve_curve = {table}: its {tail} rows hold no mass (percent finer stays at {pct[1] if pct[1] == 0 else 100:g}); "
+                             "allowed: one row at 0 % and one at 100 %, the sizes between holding mass")
         return MassCurve(d, pct)
 
     def largest(self) -> float:
@@ -351,7 +355,7 @@ class ForcingConfig(Section):
     skewness_phase: Annotated[float, _quantity(units.DIMENSIONLESS), Field(ge=-math.pi, le=math.pi), SIUnit("rad")] = 0.0
     """Abreu et al.'s φ: 0 acceleration-skewed, "-90 deg" velocity-skewed."""
     file: str | None = None
-    """CSV of the "csv" free stream, relative to the case file: a header line, then rows `time_s, velocity_m_s`, times from 0."""
+    """CSV of the "csv" free stream, relative to the case file: the header line `time_s,velocity_m_s`, then rows of two numbers separated by commas, times from 0 rising strictly, |U| <= 10 m/s; read and checked when the case is loaded."""
     repeat: bool = True
     """Repeat the CSV series with its length as period (else it holds its last value)."""
     pressure_gradient: Annotated[PressureGradient, Field(ge=-1.0e5, le=1.0e5)] = 0.0
@@ -555,7 +559,7 @@ class Case(Section):
         if c.damping != "hertz" and zeta >= 1.0:
             critical = 2.0 * math.sqrt(c.normal_stiffness * 0.5 * lightest)
             raise ValueError(
-                f"contact.normal_damping = {c.normal_damping:g} kg/s overdamps the contact of the lightest grains (damping ratio {zeta:.3g}): "
+                f"contact.normal_damping = {c.normal_damping:g} kg/s with contact.normal_stiffness = {c.normal_stiffness:g} N/m overdamps the contact of the lightest grains (damping ratio {zeta:.3g}): "
                 f"they would never rebound, and no contact time would bound dt; allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s"
             )
         from wavebed.build import contact_law
@@ -587,11 +591,60 @@ class Case(Section):
             raise ValueError(f"grains.count = {g.count} is not a whole number of grains for each of the {nx * ny} tiles of bed.tiles; allowed: a multiple of {nx * ny}")
         if not t.dt <= b.check_interval <= b.max_settling_time:
             raise ValueError(f"bed.check_interval = {b.check_interval:g} s; allowed: from time.dt = {t.dt:g} s to bed.max_settling_time = {b.max_settling_time:g} s")
+        self._keys_that_agree(count)
         for key, interval in (("output.interval", self.output.interval), ("output.checkpoint.interval", self.output.checkpoint.interval),
                               ("output.tracks.interval", self.output.tracks.interval)):
             if interval is not None and interval < t.dt:
                 raise ValueError(f"{key} = {interval:g} s is shorter than time.dt = {t.dt:g} s; allowed: at least one step")
         return self
+
+    def _keys_that_agree(self, count: int) -> None:
+        """Keys each valid alone that together make no sense, and sections the chosen kinds never read."""
+        g, c, f, t = self.grains, self.column, self.forcing, self.time
+        largest = g.largest()
+        width = self.domain.width
+        if width is not None and width < (4.0 if self.domain.periodic_y else 1.0) * largest:
+            need = "4 grain diameters (a periodic box holds more than twice the neighbour cut-off)" if self.domain.periodic_y else "one grain diameter"
+            raise ValueError(f"domain.width = {width:g} m is narrower than {need}, {(4.0 if self.domain.periodic_y else 1.0) * largest:.4g} m; "
+                             "allowed: a wider 3D bed, or no domain.width for the quasi-2D slice")
+        if count < 1:
+            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain")
+        if largest > 0.1 or largest > 0.5 * self.domain.height:
+            raise ValueError(f"grains.{'geometric_std' if g.distribution == 'lognormal' else 'diameter'}: the largest grain drawn is {largest:.4g} m, "
+                             f"above {min(0.1, 0.5 * self.domain.height):.4g} m (0.1 m, and half of domain.height); allowed: a narrower or finer distribution")
+        column_fluid = self.coupling.mode == "two_way" and self.coupling.fluid in ("column", "grid")
+        if column_fluid:
+            if c.floor_roughness is not None and c.floor_roughness > 10.0 * largest:
+                raise ValueError(f"column.floor_roughness = {c.floor_roughness:g} m under grains of at most {largest:.4g} m; "
+                                 f"allowed: at most 10 grain diameters ({10.0 * largest:.4g} m): the floor under a bed is its own fixed grains")
+            if c.top is not None and c.uniform_height is not None and c.uniform_height >= c.top:
+                raise ValueError(f"column.uniform_height = {c.uniform_height:g} m is not below column.top = {c.top:g} m; allowed: a height inside the column")
+            if c.top is not None and c.cell_size is not None and c.cell_size > 0.5 * c.top:
+                raise ValueError(f"column.cell_size = {c.cell_size:g} m is coarser than half the column (column.top = {c.top:g} m); allowed: at most {0.5 * c.top:.4g} m")
+            if self.forcing.kind != "waves" and self.coupling.fluid != "in_bed":
+                self.waves._refuse_unread("waves", ["theory", "depth", "period", "steepness"], f"forcing.kind = {f.kind!r}", ["none: the forcing is the tunnel's or the current's"])
+        if self.coupling.fluid == "grid":
+            for key, extent, name in (("cell_size_x", self.domain.length, "domain.length"), ("cell_size_y", self.domain.width, "domain.width")):
+                size = getattr(self.grid, key)
+                if size is not None and extent is not None and size > extent:
+                    raise ValueError(f"grid.{key} = {size:g} m is larger than {name} = {extent:g} m; allowed: at most {extent:g} m (one column)")
+            if self.domain.width is None and self.grid.cell_size_y is not None:
+                raise ValueError(f"grid.cell_size_y = {self.grid.cell_size_y:g} m is not read by a 2D bed (no domain.width): plane grains take one cell across")
+        else:
+            self.grid._refuse_unread("grid", list(type(self.grid).model_fields), f"coupling.fluid = {self.coupling.fluid!r}", ["none: [grid] is for coupling.fluid = 'grid'"])
+        if f.kind == "tunnel" and f.free_stream != "csv" and f.period < 100.0 * t.dt:
+            raise ValueError(f"forcing.period = {f.period:g} s is under 100 time steps of time.dt = {t.dt:g} s; allowed: at least {100.0 * t.dt:g} s")
+        if f.kind == "tunnel" and f.free_stream == "stokes2" and f.second_harmonic > 0.25 * f.velocity_amplitude:
+            raise ValueError(f"forcing.second_harmonic = {f.second_harmonic:g} m/s is above a quarter of forcing.velocity_amplitude = {f.velocity_amplitude:g} m/s: "
+                             f"U1 sin wt - U2 cos 2wt then has a second crest each period, no longer a Stokes wave; allowed: at most {0.25 * f.velocity_amplitude:.4g} m/s")
+        if f.bed_slope * f.pressure_gradient > 0.0:
+            raise ValueError(f"forcing.bed_slope = {f.bed_slope:g} and forcing.pressure_gradient = {f.pressure_gradient:g} Pa/m drive opposite currents "
+                             "(a slope down +x drives +x, a positive gradient drives -x); allowed: one of them, or both driving the same way")
+        if self.contact.normal == "hertz":
+            settling = math.sqrt(2.0 * reduced_gravity(self) * largest)
+            if self.contact.impact_speed < settling:
+                raise ValueError(f"contact.impact_speed = {self.contact.impact_speed:g} m/s is below a grain's speed after falling one diameter "
+                                 f"(sqrt(2 g' d) = {settling:.3g} m/s, in water), the slowest impact a bed sees; allowed: at least {settling:.3g} m/s")
 
     @property
     def source(self) -> Path | None:
@@ -611,6 +664,11 @@ class Case(Section):
 
     def bed_path(self) -> Path:
         return self.resolve(self.bed.file)
+
+
+def reduced_gravity(case: "Case") -> float:
+    """The reduced gravity g (1 − ρ_f/ρ_s) of the case's grains [m/s²]."""
+    return case.fluid.gravity * (1.0 - case.fluid.density / case.grains.density)
 
 
 def _allowed(model: type[BaseModel], loc: tuple) -> list[str]:
@@ -651,7 +709,8 @@ def format_validation_error(error: ValidationError, data: dict, origin: str) -> 
             lines.append(f"{origin}: {message}")
             continue
         value = _lookup(data, loc)
-        shown = f" = {value!r}" if value is not None else ""
+        # a check of a whole section names its keys itself: its table would bury them
+        shown = f" = {value!r}" if value is not None and not isinstance(value, dict) else ""
         lines.append(f"{origin}: {key}{shown}: {message}")
     return "\n".join(lines)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import json
 import signal
+import threading
 import shutil
 import warnings
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ from pathlib import Path
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError, OutputError, StudyInterrupted, WavebedError
+from wavebed.errors import CaseFileError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
 from wavebed.output.table import Column, write_table
 
 
@@ -87,7 +88,6 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
     import tomllib
 
     from wavebed.config import case_from_dict
-    from wavebed.errors import RunInterrupted
     from wavebed.run import run_case, run_state
 
     warnings.simplefilter("ignore")
@@ -142,6 +142,8 @@ def _stop_poll(name: str | None):
         return None
     from dask.distributed import Event, get_worker
 
+    from wavebed import worker_signals
+
     try:
         get_worker()
     except ValueError:
@@ -150,8 +152,8 @@ def _stop_poll(name: str | None):
     last = [time.monotonic()]
 
     def poll(now: bool = False):
-        if _worker_signal is not None:
-            return _worker_signal
+        if worker_signals.received is not None:
+            return worker_signals.received
         moment = time.monotonic()
         if not now and moment - last[0] < STOP_POLL_INTERVAL:
             return None
@@ -159,27 +161,6 @@ def _stop_poll(name: str | None):
         return signal.SIGTERM if event.is_set() else None
 
     return poll
-
-
-_worker_signal: int | None = None
-"""The SIGTERM a local worker process received (see :func:`_hold_signals_in_local_worker`)."""
-
-
-def _hold_signals_in_local_worker() -> None:
-    """Run in each process of a local cluster. Ctrl-C in a terminal and a batch system's SIGTERM
-    reach every process of the job, and by default kill a worker with its run in flight, past its
-    last checkpoint. So SIGINT is left to the study, which stops the runs through its event, and a
-    SIGTERM becomes a stop request of the run in flight (a second one ends the process at once)."""
-    import os
-
-    def hold(number, frame):
-        global _worker_signal
-        if _worker_signal is not None:
-            os._exit(128 + number)
-        _worker_signal = number
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, hold)
 
 
 def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler: str | None = None, workers: int | None = None, **options) -> list[dict]:
@@ -268,24 +249,33 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
     SIGINT or SIGTERM (a batch scheduler's time limit) stops the study: the runs in flight write a
     checkpoint and stop, those not started do not start, and :class:`StudyInterrupted` says which
     runs are done and which stopped where; ``resume`` then continues it, to the same numbers."""
-    import os
-    import uuid
-
-    from dask.distributed import Client, Event, LocalCluster, as_completed, wait
-
-    from wavebed.errors import RunInterrupted
-    from wavebed.presets import render_case
-
     states = check_job_folders(jobs, overwrite=overwrite, resume=resume)
     results: list[dict | None] = [read_summary(out) if state == "finished" else None for state, (_, _, out) in zip(states, jobs)]
     todo = [i for i, result in enumerate(results) if result is None]
     if not todo:
         return results
-    cluster = None
-    if scheduler is None:
-        count = workers or max(1, min(2, os.cpu_count() or 1))
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
     try:
+        return _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress)
+    except StudyInterrupted:
+        raise
+    except (KeyboardInterrupt, RunInterrupted) as interrupt:  # before the runs were submitted
+        number = interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
+        raise StudyInterrupted(describe_stop(number, jobs), signal_number=number) from None
+
+
+def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress) -> list[dict]:
+    """Run the jobs numbered ``todo`` on Dask into ``results``, stopping them all on a signal."""
+    import os
+    import uuid
+
+    from dask.distributed import Client, Event, as_completed, wait
+
+    from wavebed.presets import render_case
+
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = _local_cluster(workers or max(1, min(2, os.cpu_count() or 1)), jobs)
         try:
             client = Client(cluster if cluster is not None else scheduler, timeout=scheduler_timeout)
         except (OSError, TimeoutError) as error:
@@ -293,7 +283,9 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
                                "check the address, or leave --scheduler out for a local cluster") from None
         with client:
             if cluster is not None:
-                client.run(_hold_signals_in_local_worker)
+                from wavebed.worker_signals import LocalWorkerSignals
+
+                client.register_plugin(LocalWorkerSignals(), name="wavebed-signals")
             stop = Event(f"wavebed-stop-{uuid.uuid4().hex}", client=client)
             futures = [
                 client.submit(run_one, render_case(jobs[i][0]), str(Path(jobs[i][1]).resolve()), str(Path(jobs[i][2]).resolve()), stop.name,
@@ -317,6 +309,33 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _local_cluster(count: int, jobs):
+    """A local cluster of ``count`` single-threaded worker processes, started so that a signal
+    meant for the study cannot kill them half-born: they inherit an ignored SIGINT (Ctrl-C reaches
+    every process of the terminal's group; a Ctrl-C in these few seconds is not seen), and a
+    SIGTERM in these seconds stops the study once they are up."""
+    from dask.distributed import LocalCluster
+
+    if threading.current_thread() is not threading.main_thread():
+        return LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
+    received = []
+    interrupt = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    terminate = signal.signal(signal.SIGTERM, lambda number, frame: received.append(number))
+    try:
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
+    except Exception:
+        if received:  # the workers died of the SIGTERM meant for the whole job
+            raise StudyInterrupted(describe_stop(received[0], jobs), signal_number=received[0]) from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, interrupt)
+        signal.signal(signal.SIGTERM, terminate)
+    if received:
+        cluster.close()
+        raise StudyInterrupted(describe_stop(received[0], jobs), signal_number=received[0])
+    return cluster
 
 
 def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
