@@ -201,3 +201,16 @@ def test_keys_that_contradict_each_other_or_are_read_by_nothing_are_refused_nami
     with pytest.raises(CaseFileError) as error:
         case_from_dict(data)
     assert message in str(error.value) and len(str(error.value).splitlines()) == 1
+
+
+def test_check_answers_in_seconds_at_any_size(tmp_path, capsys):
+    """tunnel-3d --scale 2000: 4·10⁶ grains, untiled. check places and checks a patch of it."""
+    import time
+
+    assert main(["init", "tunnel-3d", str(tmp_path / "big.toml"), "--scale", "2000"]) == 0
+    capsys.readouterr()
+    start = time.monotonic()
+    assert main(["check", str(tmp_path / "big.toml")]) == 0
+    assert time.monotonic() - start < 30
+    out = capsys.readouterr().out
+    assert "4000000 mobile grains, about " in out and "placed and checked on a patch of 20000 grains" in out

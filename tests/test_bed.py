@@ -198,3 +198,36 @@ def test_a_bed_that_does_not_settle_says_when_its_rolling_resistance_lets_grains
         make_bed(case)
     assert ("keeps no spring" in str(error.value)) == hinted
     assert ("use contact.rolling = 'epsd'" in str(error.value)) == hinted
+
+
+def test_the_random_floor_placed_through_cells_is_the_one_placed_against_every_grain():
+    """random_roughness compares a candidate with the grains of its neighbouring cells only; the
+    reference below (the plain random sequential adsorption, against all accepted grains) must
+    give the same floor to the bit, in 2D and 3D, on boxes of 2 to 25 cells across."""
+    import numpy as np
+
+    from wavebed.bed import random_roughness
+
+    def reference(length, diameter, width, rng):
+        area_cells = int(length / diameter) * (int(width / diameter) if width else 1)
+        candidates = rng.uniform(0.0, 1.0, (200 * area_cells + 1000, 2)) * [length, width or 0.0]
+        accepted, misses = [], 0
+        for point in candidates:
+            if accepted:
+                gap = np.asarray(accepted) - point
+                gap[:, 0] -= length * np.round(gap[:, 0] / length)
+                if width:
+                    gap[:, 1] -= width * np.round(gap[:, 1] / width)
+                if np.min(np.hypot(gap[:, 0], gap[:, 1])) < diameter:
+                    misses += 1
+                    if misses >= 20 * area_cells:
+                        break
+                    continue
+            accepted.append(point)
+            misses = 0
+        xy = np.asarray(accepted)
+        return np.stack([xy[:, 0], xy[:, 1], -0.5 * diameter * rng.uniform(0.0, 1.0, len(xy))], axis=1)
+
+    for args in ((0.04, 0.002, None), (0.02, 0.002, 0.01), (0.05, 0.003, 0.02), (0.0045, 0.002, 0.0045)):
+        for seed in (1, 2):
+            assert np.array_equal(random_roughness(*args, np.random.default_rng(seed)), reference(*args, np.random.default_rng(seed))), (args, seed)

@@ -46,14 +46,25 @@ def roughness_hemispheres(length: float, diameter: float, width: float | None = 
 def random_roughness(length: float, diameter: float, width: float | None, rng: np.random.Generator) -> np.ndarray:
     """Fixed grains at random over the floor: random sequential adsorption of their footprints
     (no two closer than one diameter across the floor, periodic), each centre at a random depth
-    from 0 to d/2 below z = 0, until 20 candidates in a row find no room."""
+    from 0 to d/2 below z = 0, until 20 candidates in a row find no room.
+
+    A candidate is compared with the accepted grains of its own and the neighbouring cells of a
+    grid at least one diameter wide (periodic), which hold every grain closer than a diameter: the
+    same decisions as against all of them, in time linear in the floor's area."""
     area_cells = int(length / diameter) * (int(width / diameter) if width else 1)
     candidates = rng.uniform(0.0, 1.0, (200 * area_cells + 1000, 2)) * [length, width or 0.0]
+    nx = max(1, int(length // diameter))
+    ny = max(1, int(width // diameter)) if width else 1
+    cell_x, cell_y = length / nx, (width / ny if width else 1.0)
+    offsets_y = (-1, 0, 1) if width else (0,)
+    cells: dict[tuple[int, int], list[int]] = {}
     accepted: list[np.ndarray] = []
     misses = 0
     for point in candidates:
-        if accepted:
-            gap = np.asarray(accepted) - point
+        i, j = int(point[0] // cell_x) % nx, int(point[1] // cell_y) % ny
+        near = [k for cell in {((i + di) % nx, (j + dj) % ny) for di in (-1, 0, 1) for dj in offsets_y} for k in cells.get(cell, ())]
+        if near:
+            gap = np.asarray([accepted[k] for k in near]) - point
             gap[:, 0] -= length * np.round(gap[:, 0] / length)
             if width:
                 gap[:, 1] -= width * np.round(gap[:, 1] / width)
@@ -62,6 +73,7 @@ def random_roughness(length: float, diameter: float, width: float | None, rng: n
                 if misses >= 20 * area_cells:
                     break
                 continue
+        cells.setdefault((i, j), []).append(len(accepted))
         accepted.append(point)
         misses = 0
     xy = np.asarray(accepted)
@@ -410,6 +422,39 @@ def tile_case(case: Case) -> Case:
     from wavebed.config import case_from_dict
 
     return case_from_dict(data, f"a tile of {case.name}")
+
+
+CHECK_GRAINS = 20_000
+"""Mobile grains ``wavebed check`` places at most: a larger bed is checked on a patch of it."""
+
+
+def patch_case(case: Case, most: int = CHECK_GRAINS) -> tuple[Case, float] | None:
+    """(the case over a patch of its floor holding about ``most`` mobile grains, the patch's share
+    of the floor), so that ``check`` answers in seconds at any size; None for a case that small,
+    or where no smaller valid case exists (a grid periodic over whole wavelengths)."""
+    mobile = case.grains.number(case.domain.length, case.domain.width)
+    if mobile <= most:
+        return None
+    share = most / mobile
+    data = case.model_dump(mode="json")
+    least = 4.0 * case.grains.largest()
+    scale = share ** 0.5 if case.domain.width is not None else share
+    length = max(least, case.domain.length * scale)
+    data["domain"]["length"] = length
+    width = case.domain.width
+    if width is not None:
+        width = max(least, width * scale)
+        data["domain"]["width"] = width
+    area = length * (width or 1.0) / (case.domain.length * (case.domain.width or 1.0))
+    if case.grains.count is not None:
+        data["grains"]["count"] = max(1, int(round(case.grains.count * area)))
+    from wavebed.config import case_from_dict
+    from wavebed.errors import CaseFileError
+
+    try:
+        return case_from_dict(data, f"a patch of {case.name}"), area
+    except CaseFileError:
+        return None
 
 
 def tile_bed(case: Case, tile: SettlingResult) -> SettlingResult:

@@ -67,7 +67,7 @@ def cmd_init(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from wavebed.bed import initial_grains, tile_case
+    from wavebed.bed import initial_grains, patch_case, tile_case
     from wavebed.build import buoyant_gravity, contact_law, granular_model
     from wavebed.physics.contact import effective_mass, restitution_coefficient
     from wavebed.presets import describe_case
@@ -81,14 +81,18 @@ def cmd_check(args) -> int:
         e = c.restitution if c.damping == "hertz" else restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
         at = f" at {c.impact_speed:g} m/s" if c.normal == "hertz" else ""
         print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
-    # what `wavebed bed` places: the case's grains, or one tile of them
+    # what `wavebed bed` places: the case's grains, or one tile of them; of a big one, a patch
     tile = tile_case(case)
-    particles = initial_grains(tile)
-    granular_model(tile, particles, gravity=buoyant_gravity(tile))
+    patch = patch_case(tile)
+    placed, share = patch if patch else (tile, 1.0)
+    particles = initial_grains(placed)
+    granular_model(placed, particles, gravity=buoyant_gravity(placed))
     tiles = case.bed.tiles[0] * case.bed.tiles[1]
-    mobile, fixed = tiles * int((~particles.fixed).sum()), tiles * int(particles.fixed.sum())
+    fixed = tiles * int(particles.fixed.sum()) / share
+    mobile = tiles * (int((~particles.fixed).sum()) if patch is None else tile.grains.number(tile.domain.length, tile.domain.width))
     tiled = f" ({case.bed.tiles[0]} × {case.bed.tiles[1]} tiles)" if tiles > 1 else ""
-    print(f"{mobile} mobile grains, {fixed} fixed{tiled}; {describe_case(case)}")
+    fixed_text = f"{fixed:.0f} fixed" if patch is None else f"about {fixed:.3g} fixed (placed and checked on a patch of {int((~particles.fixed).sum())} grains)"
+    print(f"{mobile} mobile grains, {fixed_text}{tiled}; {describe_case(case)}")
     print(estimate(case).describe())
     print(f"{args.case}: valid")
     return 0
