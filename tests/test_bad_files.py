@@ -91,12 +91,15 @@ def test_a_case_bigger_than_the_machine_is_refused_by_check_naming_the_key(tmp_p
     assert main(["check", str(path)]) == EXIT_INPUT
     err = capsys.readouterr().err
     assert err.startswith("error: grains.layers = ") and "of memory" in err and "GB" in err, err
-    data["grid"] = {"cell_size_x": 1e-9}
+    # the preset's own bed under an extended grid of one-grain columns, on a 5 MB machine: the cells dominate
+    monkeypatch.setattr(wavebed.resources, "machine_memory", lambda: 5.0e6)
+    data = preset_case("tunnel-3d", None, None).model_dump(mode="json", exclude_none=True)
+    data["grid"] = {"cell_size_x": data["grains"]["diameter"]}
     data["coupling"]["fluid"] = "grid"
-    data["domain"].update(length=0.02, width=0.01, periodic_y=True)
+    data["domain"]["periodic_y"] = True
     path.write_text(tomli_w.dumps(data))
     assert main(["check", str(path)]) == EXIT_INPUT
-    assert capsys.readouterr().err.startswith("error: grid.cell_size_x = 1e-09: the case needs about")
+    assert capsys.readouterr().err.startswith("error: grid.cell_size_x = 0.002: the case needs about")
 
 
 def test_check_prints_the_memory_estimate(tmp_path, capsys):
@@ -190,6 +193,7 @@ CONTRADICTIONS = [
     ({"grid": {"cell_size_y": 1e-3}}, "grid.cell_size_y = 0.001 is not read by coupling.fluid = 'in_bed'"),
     ({"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel"}, "domain": {"length": 0.04}, "grid": {"cell_size_x": 1.0}}, "grid.cell_size_x = 1 m is larger than domain.length"),
     ({"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel"}, "grid": {"cell_size_y": 1e-2}}, "grid.cell_size_y = 0.01 m is not read by a 2D bed"),
+    ({"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel"}, "grid": {"cell_size_x": 2e-5}}, "grid.cell_size_x = 2e-05 m is narrower than the largest grain"),
 ]
 
 

@@ -628,6 +628,9 @@ class Case(Section):
                 size = getattr(self.grid, key)
                 if size is not None and extent is not None and size > extent:
                     raise ValueError(f"grid.{key} = {size:g} m is larger than {name} = {extent:g} m; allowed: at most {extent:g} m (one column)")
+                if size is not None and size < largest:
+                    raise ValueError(f"grid.{key} = {size:g} m is narrower than the largest grain ({largest:.4g} m): a volume average over a "
+                                     f"column needs grains whole within a few cells; allowed: at least {largest:.4g} m (default 4 grain diameters)")
             if self.domain.width is None and self.grid.cell_size_y is not None:
                 raise ValueError(f"grid.cell_size_y = {self.grid.cell_size_y:g} m is not read by a 2D bed (no domain.width): plane grains take one cell across")
         else:
