@@ -218,3 +218,33 @@ def test_check_answers_in_seconds_at_any_size(tmp_path, capsys):
     assert time.monotonic() - start < 30
     out = capsys.readouterr().out
     assert "4000000 mobile grains, about " in out and "placed and checked on a patch of 20000 grains" in out
+
+
+BAD_SIEVES = {
+    "one row": ([[1e-3, 100]], "at least two"),
+    "diameters falling": ([[2e-3, 0], [1e-3, 100]], "diameters must increase"),
+    "a zero diameter": ([[0.0, 0], [1e-3, 100]], "diameters must increase"),
+    "above 10 cm": ([[1e-3, 0], [0.2, 100]], "at most 0.1 m"),
+    "percent falling": ([[1e-3, 0], [2e-3, 60], [3e-3, 40], [4e-3, 100]], "must rise from 0 to 100"),
+    "not from 0": ([[1e-3, 10], [2e-3, 100]], "must rise from 0 to 100"),
+    "not to 100": ([[1e-3, 0], [2e-3, 90]], "must rise from 0 to 100"),
+    "a row of three": ([[1e-3, 0, 1], [2e-3, 100]], "at least two [diameter, percent finer] pairs"),
+    "a zero-mass fine tail": ([[1e-5, 0], [1e-4, 0], [1e-3, 50], [2e-3, 100]], "its finest rows hold no mass"),
+    "a zero-mass coarse tail": ([[1e-3, 0], [2e-3, 100], [5e-3, 100]], "its coarsest rows hold no mass"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_SIEVES))
+def test_a_bad_sieve_curve_is_one_line_naming_the_key_and_nothing_is_written(tmp_path, capsys, name):
+    curve, words = BAD_SIEVES[name]
+    data = preset_case("tunnel-3d", None, None).model_dump(mode="json", exclude_none=True)
+    data["grains"].update(distribution="sieve", sieve_curve=curve)
+    data["grains"].pop("diameter")
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(data))
+    before = files(tmp_path)
+    for command in (["check", str(path)], ["run", str(path), "-o", str(tmp_path / "out"), "-q"]):
+        assert main(command) == EXIT_INPUT
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "grains.sieve_curve" in err[0] and words in err[0], err
+    assert files(tmp_path) == before

@@ -602,11 +602,15 @@ class Case(Section):
         """Keys each valid alone that together make no sense, and sections the chosen kinds never read."""
         g, c, f, t = self.grains, self.column, self.forcing, self.time
         largest = g.largest()
-        width = self.domain.width
-        if width is not None and width < (4.0 if self.domain.periodic_y else 1.0) * largest:
-            need = "4 grain diameters (a periodic box holds more than twice the neighbour cut-off)" if self.domain.periodic_y else "one grain diameter"
-            raise ValueError(f"domain.width = {width:g} m is narrower than {need}, {(4.0 if self.domain.periodic_y else 1.0) * largest:.4g} m; "
-                             "allowed: a wider 3D bed, or no domain.width for the quasi-2D slice")
+        # a periodic length holds more than twice the neighbour list's reach (the grain model's own rule)
+        reach = 2.0 * (1.0 + t.neighbor_skin) * largest
+        for key, extent, periodic in (("domain.length", self.domain.length, self.domain.periodic_x), ("domain.width", self.domain.width, self.domain.periodic_y)):
+            if extent is None:
+                continue
+            least = reach if periodic else largest
+            if extent <= least:
+                why = "twice the neighbour list's reach, 2 (1 + time.neighbor_skin) × the largest grain" if periodic else "the largest grain"
+                raise ValueError(f"{key} = {extent:g} m is not longer than {why}, {least:.4g} m; allowed: more than {least:.4g} m")
         if count < 1:
             raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain")
         if largest > 0.1 or largest > 0.5 * self.domain.height:
