@@ -602,8 +602,6 @@ class Case(Section):
         """Keys each valid alone that together make no sense, and sections the chosen kinds never read."""
         g, c, f, t = self.grains, self.column, self.forcing, self.time
         largest = g.largest()
-        if count < 1:
-            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain")
         if largest > 0.1 or largest > 0.5 * self.domain.height:
             raise ValueError(f"grains.{'geometric_std' if g.distribution == 'lognormal' else 'diameter'}: the largest grain drawn is {largest:.4g} m, "
                              f"above {min(0.1, 0.5 * self.domain.height):.4g} m (0.1 m, and half of domain.height); allowed: a narrower or finer distribution")
@@ -616,6 +614,8 @@ class Case(Section):
             if extent <= least:
                 why = "twice the neighbour list's reach, 2 (1 + time.neighbor_skin) × the largest grain" if periodic else "the largest grain"
                 raise ValueError(f"{key} = {extent:g} m is not longer than {why}, {least:.4g} m; allowed: more than {least:.4g} m")
+        if count < 1:
+            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain")
         column_fluid = self.coupling.mode == "two_way" and self.coupling.fluid in ("column", "grid")
         if column_fluid:
             if c.floor_roughness is not None and c.floor_roughness > 10.0 * largest:
