@@ -26,7 +26,7 @@ SETS = ["--set", "waves.steepness=1/100,1/60,1/40"]
 def study(tmp_path_factory):
     """A case of a few seconds a run, its bed, and the unbroken sweep of three runs over it."""
     tmp = tmp_path_factory.mktemp("study")
-    case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.5},
+    case = small_case(tmp, bed={"kinetic_energy_tolerance": 1e-2, "settling_damping": 0.0}, time={"end_time": 0.8},
                       output={"interval": 0.01, "formats": ["netcdf"], "checkpoint": {"interval": 0.1}})
     make_bed(case)
     path = tmp / "case.toml"
@@ -55,7 +55,8 @@ def table(folder):
 def test_a_sweep_stopped_at_a_random_moment_resumes_to_the_unbroken_table(study, number):
     case, path, tmp = study
     output = tmp / f"stopped_{number}"
-    delay = random.Random().uniform(3.0, 8.0)
+    # after the local workers are up (a Ctrl-C while they start is not seen), before the last run ends
+    delay = random.Random().uniform(5.0, 9.0)
     # a new session: the signal goes to every process of the study, as Ctrl-C in a terminal or a
     # batch system's SIGTERM does
     process = wavebed("sweep", path, "-o", output, *SETS, "-q", start_new_session=True)
