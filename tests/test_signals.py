@@ -2,7 +2,6 @@
 continued, equals the unbroken run to the bit; a kill -9 duplicates nothing; a folder holding a run
 is not overwritten unasked; a damaged output file does not block a restart."""
 
-import os
 import signal
 import subprocess
 import sys

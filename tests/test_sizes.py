@@ -17,7 +17,7 @@ from conftest import small_case
 from wavebed.bed import initial_grains, make_bed, load_bed
 from wavebed.config import case_from_dict
 from wavebed.errors import CaseFileError
-from wavebed.physics.sizes import lognormal_curve, mass_percentiles, size_distributions
+from wavebed.physics.sizes import mass_percentiles, size_distributions
 
 
 def grains(**keys):

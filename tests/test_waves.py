@@ -42,8 +42,12 @@ def test_shoaling_coefficient_matches_the_tabulated_value():
 def test_kinematics_satisfy_continuity_and_linear_momentum():
     H, h, T = 0.02, 0.5, 4.0
     x, z, t, e = 0.3, 0.2, 0.7, 1e-6
-    u = lambda x, z, t: waves.orbital_velocity(x, z, t, H, h, T)
-    p = lambda x, z, t: waves.dynamic_pressure(x, z, t, H, h, T)
+    def u(x, z, t):
+        return waves.orbital_velocity(x, z, t, H, h, T)
+
+    def p(x, z, t):
+        return waves.dynamic_pressure(x, z, t, H, h, T)
+
     divergence = (u(x + e, z, t)[0] - u(x - e, z, t)[0] + u(x, z + e, t)[1] - u(x, z - e, t)[1]) / (2 * e)
     assert abs(divergence) < 1e-7
     dudt = (u(x, z, t + e)[0] - u(x, z, t - e)[0]) / (2 * e)

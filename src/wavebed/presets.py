@@ -81,7 +81,7 @@ presets.register("oda1995-a-3d")(
     {
         "name": "oda1995-a-3d",
         "description": (
-            f"Case A's waves (h = 5 cm, T = 2 s, H/L = 1/20) over a 3D bed of 2 mm quartz, 10 % polydisperse, "
+            "Case A's waves (h = 5 cm, T = 2 s, H/L = 1/20) over a 3D bed of 2 mm quartz, 10 % polydisperse, "
             "periodic in x and y over a disordered floor, in the water column (the paper's in-bed grid is x–z only). "
             "Sized for 2 cores (about 600 grains); widen domain.length and width for more."
         ),

@@ -331,7 +331,6 @@ def explicit_terms(
     (``view_bed``)."""
     col, k = wp.tid()
     nx = shape.nx
-    ny = shape.ny
     nz = shape.nz
     i = col % nx
     j = col / nx

@@ -278,7 +278,7 @@ class FluidModel(RecordedFluid):
             finish.set_param_by_name("keep_old", 1)
 
     def _record(self, dt: float) -> None:
-        d, grid, s = self.device, self.grid, self.settings
+        d, grid = self.device, self.grid
         faces = (self.nx + 1) * self.nz + self.nx * (self.nz + 1)
         self._launches["top"] = wp.launch(
             kernels.wave_top_row, dim=self.nx + 3, inputs=[grid, self.wave_shape, self.clock, self.top_row], device=d, record_cmd=True,
