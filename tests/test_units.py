@@ -45,3 +45,23 @@ def test_paper_table_2_in_cgs_reads_as_the_si_values_of_model_md():
 def test_wrong_units_are_refused_with_the_expected_dimension(text, dimension, message):
     with pytest.raises(units.UnitError, match=message):
         units.to_si(text, dimension)
+
+
+def test_a_bare_number_in_a_string_is_si_and_a_colon_ratio_is_a_ratio():
+    assert units.to_si("0.01", units.TIME) == 0.01 and units.to_si("1/20", units.TIME) == 0.05  # --end-time 0.01, as in a case file
+    assert units.to_si("1:20", units.DIMENSIONLESS) == 0.05 and units.to_si(" 3 : 4 ", units.DIMENSIONLESS) == 0.75
+    with pytest.raises(units.UnitError, match="zero denominator"):
+        units.to_si("1:0", units.DIMENSIONLESS)
+    with pytest.raises(units.UnitError):
+        units.to_si("1:20", units.TIME)
+
+
+def test_a_bare_number_too_large_for_a_length_says_it_is_metres():
+    from wavebed.config import case_from_dict
+    from wavebed.errors import CaseFileError
+
+    with pytest.raises(CaseFileError, match=r"grains.diameter = 2: .*\(a bare number is in m: did you mean '2 mm'\?\)"):
+        case_from_dict({"grains": {"diameter": 2, "layers": 3}})
+    with pytest.raises(CaseFileError) as error:
+        case_from_dict({"grain": {"diameter": 0.002, "layers": 3}})
+    assert str(error.value).startswith("case: unknown section [grain]; allowed in [top level]: ") and "0.002" not in str(error.value)

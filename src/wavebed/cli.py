@@ -293,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
 
     p = commands.add_parser("init", help="write an annotated case file from a preset")
     p.add_argument("preset", nargs="?", help="preset name (see --list)")
-    p.add_argument("case", nargs="?", help="case file to write")
+    p.add_argument("case", nargs="?", help="case file (TOML) to write")
     p.add_argument("--steepness", type=_steepness, help="wave steepness H/L, e.g. 1/20")
     p.add_argument("--scale", type=_positive, help="multiply the preset's number of grains by widening its bed (for big machines), e.g. 100")
     p.add_argument("--list", action="store_true", help="list the presets")
@@ -301,19 +301,19 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=cmd_init)
 
     p = commands.add_parser("check", help="validate a case file and print its derived numbers")
-    p.add_argument("case")
+    p.add_argument("case", help="case file (TOML), e.g. from wavebed init")
     p.add_argument("--device")
     p.set_defaults(handler=cmd_check)
 
     p = commands.add_parser("bed", help="place and settle the bed, write the bed file")
-    p.add_argument("case")
+    p.add_argument("case", help="case file (TOML), e.g. from wavebed init")
     p.add_argument("-o", "--output", help="bed file (default: bed.file of the case)")
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_bed)
 
     p = commands.add_parser("run", help="run a case into an output folder")
-    p.add_argument("case")
+    p.add_argument("case", help="case file (TOML), e.g. from wavebed init")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--restart", nargs="?", const="latest", help="continue from the latest checkpoint of the output folder, or from a given checkpoint file")
     p.add_argument("--end-time", help="override time.end_time, e.g. '0.5 s'")
@@ -323,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=cmd_run)
 
     p = commands.add_parser("sweep", help="run one case at many parameter values on Dask, from one bed")
-    p.add_argument("case")
+    p.add_argument("case", help="case file (TOML), e.g. from wavebed init")
     p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2", help="e.g. waves.steepness=1/100,1/60 (repeatable)")
     p.add_argument("-o", "--output", required=True, help="sweep folder (one subfolder per run, summary.csv)")
     _add_job_options(p)

@@ -709,7 +709,10 @@ def format_validation_error(error: ValidationError, data: dict, origin: str) -> 
         if item["type"] == "extra_forbidden":
             allowed = ", ".join(_allowed(Case, loc)) or "none"
             section = ".".join(str(k) for k in loc[:-1]) or "top level"
-            lines.append(f"{origin}: unknown key '{key}' (value {item['input']!r}); allowed in [{section}]: {allowed}")
+            if isinstance(item["input"], dict):  # a misspelled section: its table would bury the name
+                lines.append(f"{origin}: unknown section [{key}]; allowed in [{section}]: {allowed}")
+            else:
+                lines.append(f"{origin}: unknown key '{key}' (value {item['input']!r}); allowed in [{section}]: {allowed}")
             continue
         message = item["msg"].removeprefix("Value error, ")
         if not loc:  # a check across sections names its keys itself
@@ -718,8 +721,27 @@ def format_validation_error(error: ValidationError, data: dict, origin: str) -> 
         value = _lookup(data, loc)
         # a check of a whole section names its keys itself: its table would bury them
         shown = f" = {value!r}" if value is not None and not isinstance(value, dict) else ""
-        lines.append(f"{origin}: {key}{shown}: {message}")
+        lines.append(f"{origin}: {key}{shown}: {message}{_bare_number_hint(loc, value, item['type'])}")
     return "\n".join(lines)
+
+
+SMALLER_UNITS = {"m": "mm", "s": "ms"}
+"""The unit a bare number too large for a length or a time was probably meant in."""
+
+
+def _bare_number_hint(loc: tuple, value: Any, kind: str) -> str:
+    """For a bare number above a length's or a time's range: that bare numbers are SI, and the
+    quantity it was probably meant as (``grains.diameter = 2`` -> '2 mm')."""
+    if kind not in ("less_than_equal", "less_than") or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return ""
+    try:
+        field = key_field(".".join(str(k) for k in loc))
+    except CaseFileError:
+        return ""
+    unit = field_units(field)
+    if unit not in SMALLER_UNITS:
+        return ""
+    return f" (a bare number is in {unit}: did you mean '{value:g} {SMALLER_UNITS[unit]}'?)"
 
 
 def case_from_dict(data: dict, origin: str = "case") -> Case:

@@ -103,6 +103,8 @@ def parse_unit(unit: str) -> tuple[float, Dimension]:
     return factor, (dim[0], dim[1], dim[2])
 
 
+_RATIO = re.compile(r"^\s*(\d+(?:\.\d*)?)\s*:\s*(\d+(?:\.\d*)?)\s*$")
+
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?:\s*/\s*\d+(?:\.\d*)?)?)\s*(.*)$")
 
 
@@ -120,6 +122,12 @@ def to_si(value: object, dimension: Dimension) -> float:
         return number
     if not isinstance(value, str):
         raise UnitError(f"expected {DIMENSION_NAMES[dimension]}, got {type(value).__name__}")
+    ratio = _RATIO.match(value)
+    if ratio and dimension == DIMENSIONLESS:  # "1:20", as wave steepness is often written
+        numerator, denominator = float(ratio.group(1)), float(ratio.group(2))
+        if denominator == 0:
+            raise UnitError(f"{value!r}: a ratio with a zero denominator")
+        return numerator / denominator
     match = _NUMBER.match(value)
     if not match:
         raise UnitError(f"cannot read {value!r} as {DIMENSION_NAMES[dimension]}")
@@ -132,6 +140,8 @@ def to_si(value: object, dimension: Dimension) -> float:
     else:
         number = float(number_text)
     factor, dim = parse_unit(unit_text)
+    if not unit_text.strip():
+        dim = dimension  # a bare number is SI, in a string as in a TOML number or --set
     if dim != dimension:
         raise UnitError(
             f"{value!r} has unit {unit_text!r}, but {DIMENSION_NAMES[dimension]} is expected"
