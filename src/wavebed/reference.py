@@ -16,9 +16,10 @@ HEADER = """# Case-file reference
 
 A case file is TOML. Every key below may be omitted (its default is shown); an unknown key or
 an invalid value stops with an error that names the key, the value and what is allowed.
-Quantities are SI when written as plain numbers, or carry their unit as a string:
-`diameter = "2 mm"`, `dt = "1e-5 s"`, `density = "2.65 g/cm^3"`, `normal_stiffness = "1.0e5 dyn/cm"`;
-a unit of the wrong dimension is an error. Ratios may be written as fractions: `steepness = "1/20"`.
+Quantities are SI when written as plain numbers (`0.002`, or `"0.002"` in a string or on the command
+line), or carry their unit as a string: `diameter = "2 mm"`, `dt = "1e-5 s"`, `density = "2.65 g/cm^3"`,
+`normal_stiffness = "1.0e5 dyn/cm"`; a unit of the wrong dimension is an error. Ratios may be written
+as fractions or with a colon: `steepness = "1/20"` or `"1:20"`.
 
 `wavebed init PRESET case.toml` writes a complete, commented case; `wavebed init --list` lists the
 presets (`oda1995-a`, `oda1995-b`: the source paper's cases A and B, with `--steepness`; `tunnel`: 2 mm quartz in an oscillating water tunnel, the water column; `frey2014`: a bedload flume; `tunnel-3d`, `oda1995-a-3d`: 3D beds, `domain.width`).
