@@ -166,3 +166,22 @@ def test_overwrite_with_an_option_that_fails_leaves_the_old_run_as_it_was(study)
         assert process.returncode == 2 and len(errors(err)) == 1, err
         after = {p.relative_to(output): p.read_bytes() for p in output.rglob("*") if p.is_file()}
         assert after == before, bad
+
+
+def test_a_file_system_without_locks_warns_and_runs(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    from wavebed.output import lock
+
+    real = fcntl.flock
+
+    def refuse(handle, operation):
+        if operation & fcntl.LOCK_EX:
+            raise OSError(errno.ENOLCK, "No locks available")
+        return real(handle, operation)
+
+    monkeypatch.setattr(lock.fcntl, "flock", refuse)
+    with pytest.warns(lock.LockWarning, match="takes no locks"):
+        held = lock.FolderLock(tmp_path).acquire()
+    held.release()

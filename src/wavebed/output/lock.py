@@ -13,11 +13,16 @@ from __future__ import annotations
 import fcntl
 import os
 import threading
+import warnings
 from pathlib import Path
 
 from wavebed.errors import FolderInUse
 
 LOCK_NAME = ".wavebed.lock"
+
+class LockWarning(UserWarning):
+    """A run folder on a file system that takes no locks."""
+
 
 _held: dict[tuple[Path, int], list] = {}  # (folder, thread) -> [file handle, depth]
 _guard = threading.Lock()
@@ -50,6 +55,10 @@ class FolderLock:
                     f"output folder {self.folder} is being written by another wavebed process (PID {holder}); "
                     "wait for it to end, stop it, or choose another folder"
                 ) from None
+            except OSError as error:
+                # some cluster file systems are mounted without locks (Lustre's noflock): run, but say so
+                warnings.warn(f"output folder {self.folder}: its file system takes no locks ({error.strerror}); "
+                              "nothing keeps a second process from writing it", LockWarning, stacklevel=3)
             handle.seek(0)
             handle.truncate()
             handle.write(f"{os.getpid()}\n")
