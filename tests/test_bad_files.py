@@ -33,6 +33,7 @@ BAD_SERIES = {
     "nan": ("time_s,velocity_m_s\n0,1\n1,nan\n2,3\n", "'nan' is not a finite number"),
     "inf": ("time_s,velocity_m_s\n0,1\ninf,1\n2,3\n", "'inf' is not a finite number"),
     "text": ("time_s,velocity_m_s\n0,1\n1,fast\n2,3\n", "'fast' is not a number"),
+    "a blank line before the fault": ("time_s,velocity_m_s\n0,1\n\n1,fast\n2,3\n", "line 4: 'fast' is not a number"),
     "30 m/s": ("time_s,velocity_m_s\n0,1\n1,30\n2,3\n", "velocity 30 m/s"),
     "1e300": ("time_s,velocity_m_s\n0,1\n1,1e300\n2,-1e300\n", "velocity 1e+300 m/s"),
     "a 745 GiB table": ("time_s,velocity_m_s\n0,0\n1e-9,0.1\n50,0.2\n100,0\n", "makes a table of 1e+11 points"),

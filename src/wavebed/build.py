@@ -6,6 +6,7 @@ import math
 import warnings
 
 from wavebed.config import Case
+from wavebed.config import buoyant_gravity as buoyant_gravity  # its home is the schema's layer; re-exported for the builders' callers
 from wavebed.errors import WavebedError
 from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
 from wavebed.physics import waves
@@ -56,11 +57,6 @@ def box(case: Case) -> Box:
 def motion(case: Case) -> str:
     """How the grains move: in space for a 3D bed (``domain.width``), else in the x–z plane."""
     return "space" if case.domain.width else "plane"
-
-
-def buoyant_gravity(case: Case) -> float:
-    """g (1 − ρ_f/ρ_s) [m/s²]: the weight of a grain in still water per unit mass."""
-    return case.fluid.gravity * (1.0 - case.fluid.density / case.grains.density)
 
 
 def check_device(device: str) -> None:

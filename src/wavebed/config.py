@@ -625,7 +625,7 @@ class Case(Section):
                 raise ValueError(f"column.uniform_height = {c.uniform_height:g} m is not below column.top = {c.top:g} m; allowed: a height inside the column")
             if c.top is not None and c.cell_size is not None and c.cell_size > 0.5 * c.top:
                 raise ValueError(f"column.cell_size = {c.cell_size:g} m is coarser than half the column (column.top = {c.top:g} m); allowed: at most {0.5 * c.top:.4g} m")
-            if self.forcing.kind != "waves" and self.coupling.fluid != "in_bed":
+            if self.forcing.kind != "waves":
                 self.waves._refuse_unread("waves", ["theory", "depth", "period", "steepness"], f"forcing.kind = {f.kind!r}", ["none: the forcing is the tunnel's or the current's"])
         if self.coupling.fluid == "grid":
             for key, extent, name in (("cell_size_x", self.domain.length, "domain.length"), ("cell_size_y", self.domain.width, "domain.width")):
@@ -648,7 +648,7 @@ class Case(Section):
             raise ValueError(f"forcing.bed_slope = {f.bed_slope:g} and forcing.pressure_gradient = {f.pressure_gradient:g} Pa/m drive opposite currents "
                              "(a slope down +x drives +x, a positive gradient drives -x); allowed: one of them, or both driving the same way")
         if self.contact.normal == "hertz":
-            settling = math.sqrt(2.0 * reduced_gravity(self) * largest)
+            settling = math.sqrt(2.0 * buoyant_gravity(self) * largest)
             if self.contact.impact_speed < settling:
                 raise ValueError(f"contact.impact_speed = {self.contact.impact_speed:g} m/s is below a grain's speed after falling one diameter "
                                  f"(sqrt(2 g' d) = {settling:.3g} m/s, in water), the slowest impact a bed sees; allowed: at least {settling:.3g} m/s")
@@ -673,8 +673,8 @@ class Case(Section):
         return self.resolve(self.bed.file)
 
 
-def reduced_gravity(case: "Case") -> float:
-    """The reduced gravity g (1 − ρ_f/ρ_s) of the case's grains [m/s²]."""
+def buoyant_gravity(case: "Case") -> float:
+    """g (1 − ρ_f/ρ_s) [m/s²]: the weight of a grain in still water per unit mass."""
     return case.fluid.gravity * (1.0 - case.fluid.density / case.grains.density)
 
 

@@ -23,8 +23,8 @@ grain model's arrays over its grains; a test checks it against a built model).""
 GRAIN_PEAK_FACTOR = 3.4
 """Peak memory per grain over making the bed and running it, in units of the state: making a tiled
 3D bed of 992,000 grains (tunnel-3d, 22 × 22 tiles) peaked at 2.27 GB resident, of which ~0.25 GB
-is Python, NumPy and Warp themselves: 2,030 B a grain, 3.3 × the state (the tile's copies, the bed
-file's arrays and its analysis)."""
+is Python, NumPy and Warp themselves: 2,030 B a grain, 3.34 × the state of 608 B (the tile's copies,
+the bed file's arrays and its analysis), rounded up."""
 
 FLUID_CELL_BYTES = 400
 """Bytes per cell of the water column or the extended grid: about fifty float64 fields (velocities,
@@ -79,8 +79,7 @@ def grain_count(case) -> int:
     g, domain = case.grains, case.domain
     mobile = g.number(domain.length, domain.width)
     area = domain.length * (domain.width or g.diameter)
-    per_floor_grain = g.diameter**2 if domain.width else g.diameter * g.diameter
-    fixed = 0 if case.bed.roughness == "flat" else int(area / per_floor_grain)
+    fixed = 0 if case.bed.roughness == "flat" else int(area / g.diameter**2)  # one floor grain per d²
     return mobile + fixed
 
 

@@ -20,7 +20,7 @@ from wavebed.build import buoyant_gravity, coupled_model
 from wavebed.config import Case, changed_since
 from wavebed.errors import CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
-from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint
+from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint, read_header
 from wavebed.output.lock import FolderLock
 from wavebed.output.tracks import TrackWriter, tracked_grains
 from wavebed.presets import render_case
@@ -47,9 +47,24 @@ def run_fingerprint(case: Case) -> tuple[str, dict]:
 
 
 def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> list[str]:
-    """Make the output folder and check it, refusing one that cannot be written or (for a fresh
-    run) that holds another run, unless ``overwrite``. Nothing is deleted here: returns what an
+    """Make the output folder and check it (:func:`make_output_folder`), refusing one that (for a
+    fresh run) holds another run, unless ``overwrite``. Nothing is deleted here: returns what an
     overwrite will replace (:func:`remove_run`), once the new run is built and ready to write."""
+    make_output_folder(output)
+    if restart:
+        return []
+    found = run_contents(output)
+    if found and not overwrite:
+        raise FolderHoldsRun(
+            f"output folder {output} holds another run ({', '.join(found)}): continue it with --restart, "
+            "replace it with --overwrite, or choose another folder"
+        )
+    return found
+
+
+def make_output_folder(output: Path) -> None:
+    """Make an output folder, refusing one that cannot be written, that another live process
+    writes, or whose NetCDF files' names are taken by folders."""
     try:
         output.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
@@ -68,15 +83,6 @@ def prepare_output(output: Path, *, restart: bool, overwrite: bool) -> list[str]
     for name in ("particles.nc", "fluid.nc"):
         if (output / name).is_dir():
             raise OutputError(f"{output / name}: is a folder, where the run writes a NetCDF file; move it away")
-    if restart:
-        return []
-    found = run_contents(output)
-    if found and not overwrite:
-        raise FolderHoldsRun(
-            f"output folder {output} holds another run ({', '.join(found)}): continue it with --restart, "
-            "replace it with --overwrite, or choose another folder"
-        )
-    return found
 
 
 def run_contents(output: Path) -> list[str]:
@@ -222,7 +228,7 @@ def run_state(case: Case, output: Path) -> RunState:
         return "unfinished"
     for path in found:
         try:
-            header, _ = read_checkpoint(path)
+            header = read_header(path)
         except CheckpointError:
             continue
         return "stopped" if header.get("run_fingerprint") == fingerprint else "other"

@@ -21,7 +21,7 @@ from pathlib import Path
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
+from wavebed.errors import CaseFileError, CheckpointError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
 from wavebed.output.table import Column, write_table
 
 
@@ -84,7 +84,7 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
     A study owns its runs' folders, so a task that Dask retries after losing a worker finds its
     own half-run: a finished run is read back, a stopped one continues from its newest checkpoint
     (to the bit), and one that had none yet is replaced. Between chunks the run polls the Dask
-    event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: time}``."""
+    event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: its checkpoint}``."""
     import tomllib
 
     from wavebed.config import case_from_dict
@@ -189,9 +189,9 @@ def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler
 def study_folder(output: Path):
     """Make a study's folder and lock it for as long as the study writes it (beds, tables, report)."""
     from wavebed.output.lock import FolderLock
-    from wavebed.run import prepare_output
+    from wavebed.run import make_output_folder
 
-    prepare_output(Path(output), restart=True, overwrite=False)  # made and writable; a study is no run
+    make_output_folder(Path(output))
     return FolderLock(Path(output))
 
 
@@ -211,13 +211,13 @@ def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool, r
     """Before anything runs, the state of each job's folder (:func:`wavebed.run.run_state`). Runs
     already there are refused unless ``resume`` (which keeps this study's own runs and refuses
     another case's) or ``overwrite`` (which deletes them all, here, before any job starts)."""
-    from wavebed.run import prepare_output, remove_run, run_state
+    from wavebed.run import make_output_folder, remove_run, run_state
 
     if overwrite and resume:
         raise CaseFileError("--overwrite and --resume: give one (--overwrite redoes every run, --resume keeps the finished ones)")
     states = []
     for case, _, folder in jobs:
-        prepare_output(Path(folder), restart=True, overwrite=False)
+        make_output_folder(Path(folder))
         states.append(run_state(case, Path(folder)))
     held = [folder for (_, _, folder), state in zip(jobs, states) if state != "empty"]
     if overwrite:
@@ -259,8 +259,13 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
     except StudyInterrupted:
         raise
     except (KeyboardInterrupt, RunInterrupted) as interrupt:  # before the runs were submitted
-        number = interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
+        number = _signal_of(interrupt)
         raise StudyInterrupted(describe_stop(number, jobs), signal_number=number) from None
+
+
+def _signal_of(interrupt: BaseException) -> int:
+    """The signal behind a KeyboardInterrupt (SIGINT) or a RunInterrupted (its own)."""
+    return interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
 
 
 def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress) -> list[dict]:
@@ -297,7 +302,7 @@ def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, pro
                     _show_progress(futures, as_completed)
                 gathered = client.gather(futures)
             except (KeyboardInterrupt, RunInterrupted) as interrupt:
-                number = interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
+                number = _signal_of(interrupt)
                 stop.set()
                 wait(futures, timeout=STOP_GRACE)
                 raise StudyInterrupted(describe_stop(number, jobs), signal_number=number) from None
@@ -341,7 +346,7 @@ def _local_cluster(count: int, jobs):
 def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
     """What a stopped study leaves: the runs done, those stopped (and at what time their newest
     checkpoint is), and those not started."""
-    from wavebed.output.checkpoint import checkpoints, read_checkpoint
+    from wavebed.output.checkpoint import checkpoints, read_header
     from wavebed.run import run_state
 
     done, stopped, lost, waiting = [], [], [], []
@@ -350,8 +355,14 @@ def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
         if state == "finished":
             done.append(folder)
         elif state == "stopped":
-            header, _ = read_checkpoint(checkpoints(Path(folder))[0])
-            stopped.append(f"{Path(folder).name} at t = {header['time']:.6g} s")
+            times = []
+            for path in checkpoints(Path(folder)):  # the newest that reads, as run_state found it
+                try:
+                    times.append(read_header(path)["time"])
+                    break
+                except (CheckpointError, KeyError):
+                    continue
+            stopped.append(f"{Path(folder).name} at t = {times[0]:.6g} s" if times else Path(folder).name)
         elif state == "unfinished":
             lost.append(Path(folder).name)
         else:

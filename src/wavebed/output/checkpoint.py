@@ -70,6 +70,20 @@ def latest_checkpoint(directory: Path) -> Path | None:
 HEADER_KEYS = ("iteration", "dt", "time", "version")
 
 
+def read_header(path: Path) -> dict:
+    """The header of a checkpoint alone (its clock and fingerprint), without loading its state;
+    a file whose header cannot be read is a :class:`~wavebed.errors.CheckpointError`."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+    except (OSError, EOFError, zipfile.BadZipFile, ValueError, KeyError) as error:
+        raise CheckpointError(f"checkpoint {path}: its header cannot be read ({type(error).__name__})") from None
+    if not isinstance(header, dict):
+        raise CheckpointError(f"checkpoint {path}: its header is not a table")
+    return header
+
+
 def read_checkpoint(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
     """(header, model state) of a checkpoint file; a file that is not a complete wavebed
     checkpoint is a :class:`~wavebed.errors.CheckpointError` naming it and what is wrong."""

@@ -20,6 +20,7 @@ from wavebed.errors import FolderInUse
 
 LOCK_NAME = ".wavebed.lock"
 
+
 class LockWarning(UserWarning):
     """A run folder on a file system that takes no locks."""
 
@@ -81,7 +82,10 @@ class FolderLock:
             entry[1] -= 1
             if entry[1] == 0:
                 del _held[self._key]
-                fcntl.flock(entry[0], fcntl.LOCK_UN)
+                try:
+                    fcntl.flock(entry[0], fcntl.LOCK_UN)
+                except OSError:  # a file system that took no lock (LockWarning) has none to drop
+                    pass
                 entry[0].close()
 
     def __enter__(self) -> "FolderLock":

@@ -165,10 +165,14 @@ def read_series(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise ForcingFileError(f"{where}: is a folder; allowed: a CSV file ({allowed})")
     try:
         with path.open(newline="", encoding="utf-8") as handle:
-            rows = [row for row in csv.reader(handle) if any(cell.strip() for cell in row)]
+            reader = csv.reader(handle)
+            # (line in the file, row): blank lines are skipped, but a message names the file's line
+            numbered = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
         raise ForcingFileError(f"{where}: cannot read the free-stream series ({reason})") from None
+    lines = [line for line, _ in numbered]
+    rows = [row for _, row in numbered]
     if not rows:
         raise ForcingFileError(f"{where}: is empty; allowed: {allowed}")
     header = tuple(cell.strip().lower() for cell in rows[0])
@@ -178,7 +182,7 @@ def read_series(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise ForcingFileError(f"{where}: header {','.join(rows[0])!r}; allowed: {allowed} (seconds and m/s, in that order)")
     if len(rows) < 4:
         raise ForcingFileError(f"{where}: holds {len(rows) - 1} row{'' if len(rows) == 2 else 's'} of data; allowed: {allowed}")
-    for number, row in enumerate(rows[1:], start=2):
+    for number, row in zip(lines[1:], rows[1:]):
         if len(row) != 2:
             raise ForcingFileError(f"{where}: line {number} has {len(row)} columns ({','.join(row)!r}); allowed: {allowed}")
         for cell in row:
@@ -194,11 +198,11 @@ def read_series(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise ForcingFileError(f"{where}: its times start at {time[0]:g} s; allowed: times from 0, rising strictly")
     falling = np.flatnonzero(np.diff(time) <= 0.0)
     if falling.size:
-        line = int(falling[0]) + 3
+        line = lines[int(falling[0]) + 2]
         raise ForcingFileError(f"{where}: line {line}: time {time[falling[0] + 1]:g} s does not rise from {time[falling[0]]:g} s; allowed: times rising strictly")
     fastest = int(np.argmax(np.abs(velocity)))
     if abs(velocity[fastest]) > MAX_SERIES_SPEED:
-        raise ForcingFileError(f"{where}: line {fastest + 2}: velocity {velocity[fastest]:g} m/s; allowed: |U| <= {MAX_SERIES_SPEED:g} m/s, as forcing.velocity_amplitude")
+        raise ForcingFileError(f"{where}: line {lines[fastest + 1]}: velocity {velocity[fastest]:g} m/s; allowed: |U| <= {MAX_SERIES_SPEED:g} m/s, as forcing.velocity_amplitude")
     points = time[-1] / float(np.min(np.diff(time)))
     if points > MAX_TABLE_POINTS:
         raise ForcingFileError(f"{where}: its shortest time step {np.min(np.diff(time)):.3g} s over {time[-1]:g} s makes a table of {points:.3g} points "
