@@ -79,7 +79,6 @@ def test_a_sweep_stopped_at_a_random_moment_resumes_to_the_unbroken_table(study,
 def test_a_retried_run_continues_its_own_half_run_or_replaces_one_without_a_checkpoint(study):
     case, _, tmp = study
     unbroken = read_summary(tmp / "unbroken" / "steepness=1-100")
-    variant = case.model_copy(deep=True)
     from wavebed.config import set_value
 
     variant = set_value(case, "waves.steepness", "1/100")
@@ -142,16 +141,18 @@ def test_a_second_process_in_a_run_folder_is_refused_naming_the_first(study):
     assert first.poll() is None, "the first run ended before the others were refused"
     _, err = first.communicate(timeout=120)
     assert first.returncode == 0, err
-    # the lock died with its process: the folder continues, even after a kill -9
-    killed = wavebed("run", path, "-o", output, "-q", "--overwrite", "--end-time", "1 s")
+    # the lock dies with its process: a folder whose writer got kill -9 continues (in a folder of
+    # its own, so that the checkpoint waited for is the killed run's)
+    output = tmp / "killed"
+    killed = wavebed("run", path, "-o", output, "-q", "--end-time", "1 s")
     while not list((output / "checkpoints").glob("*.npz")):
         assert killed.poll() is None, killed.stderr.read()
         time.sleep(0.02)
     killed.kill()
     killed.wait()
-    again = wavebed("run", path, "-o", output, "-q", "--restart", "--end-time", "0.2 s")
-    _, err = again.communicate(timeout=120)
-    assert again.returncode == 0, err
+    again = wavebed("run", path, "-o", output, "-q", "--restart", "--end-time", "1 s", stdout=subprocess.PIPE)  # the killed run, to its end
+    out, err = again.communicate(timeout=120)
+    assert again.returncode == 0 and "done: t = 1 s" in out, err
 
 
 def test_overwrite_with_an_option_that_fails_leaves_the_old_run_as_it_was(study):
