@@ -28,7 +28,7 @@ from test_grid import assembled_operator  # noqa: E402  (the test's own assembly
 from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall  # noqa: E402
 from wavebed.fluid.column import stretched_faces  # noqa: E402
 from wavebed.fluid.grid import GridModel, GridSettings  # noqa: E402
-from wavebed.fluid.model import CoupledModel  # noqa: E402
+from wavebed.fluid.coupled import CoupledModel  # noqa: E402
 from wavebed.physics.forcing import oscillation  # noqa: E402
 
 D = 2.0e-3

@@ -11,7 +11,7 @@ import pytest
 from conftest import DIAMETER, PAPER_LAW, small_case
 from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
-from wavebed.fluid.model import CoupledModel
+from wavebed.fluid.coupled import CoupledModel
 from wavebed.physics.forcing import oscillation, steady
 
 RHO, NU, RHO_S, G = 1000.0, 1.0e-6, 2650.0, 9.81

@@ -12,6 +12,8 @@ from wavebed.physics.contact import contact_laws, rolling_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
 from wavebed.physics.walls import side_wall_laws
+from wavebed.fluid import column_kernels, grid_kernels, in_bed_kernels  # noqa: F401 (they register their samplings)
+from wavebed.fluid.exchange import exchange_kernel, samplings
 
 ARCH = 80  # A100/H100 class; PTX from it runs on newer GPUs too
 
@@ -47,29 +49,20 @@ def test_force_kernel_of_every_rolling_model_compiles_for_cuda(tmp_path, motion,
 
 
 def test_fluid_kernels_compile_for_cuda(tmp_path):
-    from wavebed.fluid import kernels as fluid_kernels
+    from wavebed.fluid import in_bed_kernels as fluid_kernels
 
     compile_for_cuda(fluid_kernels.predict.module, tmp_path)
 
 
-@pytest.mark.parametrize("name", drag_laws.names())
-def test_exchange_kernel_of_every_drag_law_compiles_for_cuda(tmp_path, name):
-    from wavebed.fluid.model import exchange_kernel
-
-    compile_for_cuda(exchange_kernel(name).module, tmp_path)
-
-
 @pytest.mark.parametrize("name", porosity_schemes.names())
 def test_porosity_kernel_of_every_scheme_compiles_for_cuda(tmp_path, name):
-    from wavebed.fluid.model import _porosity_kernel
+    from wavebed.fluid.in_bed import _porosity_kernel
 
     compile_for_cuda(_porosity_kernel(name).module, tmp_path)
 
 
 def test_column_kernels_compile_for_cuda(tmp_path):
-    from wavebed.fluid import column_kernels
-
-    compile_for_cuda(column_kernels.deposit_solid.module, tmp_path)
+    compile_for_cuda(column_kernels.finish_porosity.module, tmp_path)
 
 
 @pytest.mark.parametrize("closure", closures.names())
@@ -86,17 +79,10 @@ def test_column_step_of_every_side_wall_law_compiles_for_cuda(tmp_path, law):
     compile_for_cuda(step_kernel("mixing_length", law).module, tmp_path)
 
 
-@pytest.mark.parametrize("name", drag_laws.names())
-def test_column_exchange_of_every_drag_law_compiles_for_cuda(tmp_path, name):
-    from wavebed.fluid.column import exchange_kernel as column_exchange_kernel
-
-    compile_for_cuda(column_exchange_kernel(name).module, tmp_path)
-
-
 def test_grid_kernels_and_pressure_solver_compile_for_cuda(tmp_path):
-    from wavebed.fluid import grid_kernels, grid_pressure
+    from wavebed.fluid import grid_pressure
 
-    compile_for_cuda(grid_kernels.deposit_solid.module, tmp_path)
+    compile_for_cuda(grid_kernels.finish_porosity.module, tmp_path)
     compile_for_cuda(grid_pressure.update_and_precondition.module, tmp_path)
 
 
@@ -107,8 +93,13 @@ def test_grid_predictor_of_every_closure_compiles_for_cuda(tmp_path, closure):
     compile_for_cuda(predict_kernel(closure).module, tmp_path)
 
 
-@pytest.mark.parametrize("name", drag_laws.names())
-def test_grid_exchange_of_every_drag_law_compiles_for_cuda(tmp_path, name):
-    from wavebed.fluid.grid import exchange_kernel as grid_exchange_kernel
+def test_the_shared_porosity_deposit_compiles_for_cuda(tmp_path):
+    from wavebed.fluid import slabs
 
-    compile_for_cuda(grid_exchange_kernel(name).module, tmp_path)
+    compile_for_cuda(slabs.deposit_solid.module, tmp_path)
+
+
+@pytest.mark.parametrize("sampling", samplings.names())
+@pytest.mark.parametrize("name", drag_laws.names())
+def test_the_exchange_of_every_drag_law_on_every_discretisation_compiles_for_cuda(tmp_path, name, sampling):
+    compile_for_cuda(exchange_kernel(name, samplings[sampling]).module, tmp_path)

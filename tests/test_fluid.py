@@ -8,7 +8,8 @@ from scipy.integrate import solve_ivp
 
 from conftest import DIAMETER, PAPER_LAW
 from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
-from wavebed.fluid.model import CoupledModel, FluidModel, FluidSettings, LinearWave
+from wavebed.fluid.coupled import CoupledModel
+from wavebed.fluid.in_bed import FluidModel, FluidSettings, LinearWave
 from wavebed.physics import waves
 from wavebed.physics.drag import terminal_velocity
 from wavebed.physics.porosity import porosity_schemes

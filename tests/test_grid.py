@@ -18,7 +18,7 @@ from test_column_coupling import ergun_force_per_grain, hex_bed
 from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
 from wavebed.fluid.grid import GridModel, GridSettings
-from wavebed.fluid.model import CoupledModel
+from wavebed.fluid.coupled import CoupledModel
 from wavebed.physics import waves
 from wavebed.physics.closures import closures
 from wavebed.physics.forcing import oscillation, steady, stokes_waves

@@ -253,7 +253,8 @@ def test_more_walls_than_the_flags_hold_is_an_error():
 
 @pytest.mark.parametrize("fluid_every", [1, 3])
 def test_the_recorded_fluid_step_gives_the_launched_fluid_steps_numbers_to_the_bit(fluid_every):
-    from wavebed.fluid.model import CoupledModel, FluidModel, FluidSettings, LinearWave
+    from wavebed.fluid.coupled import CoupledModel
+    from wavebed.fluid.in_bed import FluidModel, FluidSettings, LinearWave
 
     states = []
     for capture in (True, False):

@@ -7,7 +7,7 @@ import pytest
 import warp as wp
 
 from wavebed.fluid.kernels import Wave, wave_pressure, wave_velocity
-from wavebed.fluid.model import LinearWave
+from wavebed.fluid.in_bed import LinearWave
 from wavebed.physics import waves
 
 

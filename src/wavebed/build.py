@@ -97,7 +97,7 @@ def granular_model(
 
 def linear_wave(case: Case, bed_level: float):
     """The case's wave, its bed (z′ = −h) at the bed surface; warns past McCowan's breaking limit."""
-    from wavebed.fluid.model import LinearWave
+    from wavebed.fluid.in_bed import LinearWave
 
     w = case.waves
     height = waves.wave_height(w.steepness, w.depth, w.period, case.fluid.gravity)
@@ -110,7 +110,7 @@ def linear_wave(case: Case, bed_level: float):
 def fluid_model(case: Case, bed_surface: float):
     """The fluid of the in-bed region (MODEL.md §1): by default the whole cells below the initial
     bed surface, so that the surface layer of grains feels the imposed wave, as in the paper."""
-    from wavebed.fluid.model import FluidModel, FluidSettings
+    from wavebed.fluid.in_bed import FluidModel, FluidSettings
 
     c = case.coupling
     height = c.computed_height
@@ -147,7 +147,7 @@ def coupled_model(case: Case, granular: GranularModel, bed_surface: float):
     if case.coupling.mode == "none":
         return granular
     from wavebed.fluid.discretisations import fluid_discretisations
-    from wavebed.fluid.model import CoupledModel
+    from wavebed.fluid.coupled import CoupledModel
 
     fluid = fluid_discretisations[case.coupling.fluid].build(case, granular, bed_surface)
     return CoupledModel(granular, fluid, fluid_every=case.coupling.fluid_every)

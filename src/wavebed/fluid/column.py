@@ -2,7 +2,7 @@
 above the wave boundary layer, driven by a forcing and closed by a turbulence closure.
 
 ``ColumnModel`` holds the column's state and advances it (``step``/``advance``); coupled to grains
-it has the interface :class:`wavebed.fluid.model.CoupledModel` uses (``attach``,
+it has the interface :class:`wavebed.fluid.in_bed.CoupledModel` uses (``attach``,
 ``update_porosity``, ``advance``, ``exchange``). Alone (no grains) it is a boundary-layer model
 over a smooth or rough floor, verified against Stokes' second problem, Couette and Poiseuille
 flow, the log law and a rough turbulent oscillatory boundary layer (``tests/test_column.py``).
@@ -25,10 +25,11 @@ import warp as wp
 from wavebed.dem.model import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import column_kernels as kernels
+from wavebed.fluid import slabs
+from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
 from wavebed.physics import walls
-from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import Forcing
 
 vec3 = wp.vec3d
@@ -187,9 +188,12 @@ class ColumnModel(RecordedFluid):
         constants.seed = int(settings.seed)
         self.constants = constants
         self.table = forcing_table(forcing, gravity, d)
-        self.solid = wp.zeros(n, dtype=wp.float64, device=d)  # the mobile grains' volume per cell, being deposited
-        self.solid_rise = wp.zeros(n, dtype=wp.float64, device=d)  # and their volume × vertical velocity
-        self.fixed_solid = wp.zeros(n, dtype=wp.float64, device=d)  # the fixed grains' volume, deposited once
+        # the deposit's sums, on the one column of the grid's deposit (slabs.deposit_solid)
+        self.solid = wp.zeros((1, n), dtype=wp.float64, device=d)  # the mobile grains' volume per cell, being deposited
+        self.solid_momentum = wp.zeros((1, n), dtype=vec3, device=d)  # and their volume × velocity
+        self.fixed_solid = wp.zeros((1, n), dtype=wp.float64, device=d)  # the fixed grains' volume, deposited once
+        self.shape = slabs.GridShape()
+        self.shape.nx, self.shape.ny, self.shape.nz = 1, 1, n
         self.rise_velocity = wp.zeros(n, dtype=wp.float64, device=d)  # the solid's mean vertical velocity w̄_p
         self.source = wp.zeros(n, dtype=wp.float64, device=d)  # S_x of the implicit drag
         self.vertical_force_last = wp.zeros(n, dtype=wp.float64, device=d)  # f_z of the last exchange
@@ -209,7 +213,7 @@ class ColumnModel(RecordedFluid):
         self.stencils = tabulate_stencils(self.column.z_face, self.column.z_centre, constants)
         self._make_clock(d)
         self._step = step_kernel(settings.closure, settings.side_wall_friction)
-        self._exchange = exchange_kernel(settings.drag)
+        self._exchange = exchange_kernel(settings.drag, kernels.column_sampling)
         self._grains = None
 
     # --- the state the output and the tests read ------------------------------------------------
@@ -262,19 +266,19 @@ class ColumnModel(RecordedFluid):
         # the fixed grains never move: their volume is deposited once
         self.fixed_solid.zero_()
         wp.launch(
-            kernels.deposit_solid, dim=threads,
-            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.nz, kernels.DEPOSIT_FIXED, g.per_thread],
-            outputs=[self.fixed_solid, self.solid_rise], device=d,
+            slabs.deposit_solid, dim=threads,
+            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread],
+            outputs=[self.fixed_solid, self.solid_momentum], device=d,
         )
-        self.solid_rise.zero_()
+        self.solid_momentum.zero_()
         self._launches["deposit"] = wp.launch(
-            kernels.deposit_solid, dim=threads,
-            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.nz, kernels.DEPOSIT_MOBILE, g.per_thread],
-            outputs=[self.solid, self.solid_rise], device=d, record_cmd=True,
+            slabs.deposit_solid, dim=threads,
+            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
+            outputs=[self.solid, self.solid_momentum], device=d, record_cmd=True,
         )
         self._launches["finish"] = wp.launch(
             kernels.finish_porosity, dim=self.nz,
-            inputs=[self.solid, self.solid_rise, self.fixed_solid, self.column.z_face, self.constants],
+            inputs=[self.solid, self.solid_momentum, self.fixed_solid, self.column.z_face, self.constants],
             outputs=[self.column.eps, self.rise_velocity], device=d, record_cmd=True,
         )
         self._launches["top"] = wp.launch(
@@ -297,13 +301,18 @@ class ColumnModel(RecordedFluid):
                     self.vertical_force_last, self.column.nu_t, self.constants, self.stencils, self.bed_top],
             outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear], device=d, record_cmd=True,
         )
+        view = kernels.ColumnView()
+        view.z_face, view.z_centre, view.constants, view.forcing, view.clock = (
+            self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock)
+        view.seen_eps, view.seen_flux, view.seen_force, view.seen_u, view.seen_shear = (
+            self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear)
+        view.u, view.fluid_acceleration, view.exchange_count = self.column.u, self.fluid_acceleration, self.exchange_count
+        view.fluctuation, view.renewal, view.lift_force = self.fluctuation, self.renewal, self.lift
+        view.node_drag, view.node_source, view.node_vertical = self.node_drag, self.node_source, self.node_vertical
+        s = self.settings
         self._launches["exchange"] = wp.launch(
             self._exchange, dim=threads,
-            inputs=[g.x, g.v, g.radius, self.column.z_face, self.column.z_centre, self.constants, self.table, self.clock,
-                    self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear, self.column.u,
-                    self.fluid_acceleration, self.exchange_count, self.fluctuation, self.renewal, g.body_forces, g.per_thread],
-            outputs=[g.drag_coefficient, g.fluid_velocity, g.external_force, self.node_drag, self.node_source, self.node_vertical,
-                     self.lift],
+            inputs=[g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
             device=d, record_cmd=True,
         )
 
@@ -431,8 +440,3 @@ def tabulate_stencils(z_face, z_centre, constants) -> kernels.Stencils:
 @functools.cache
 def step_kernel(closure: str, side_wall_friction: str = walls.DEFAULT):
     return kernels.make_column_step(closure_laws.closures[closure].update, walls.side_wall_laws[side_wall_friction])
-
-
-@functools.cache
-def exchange_kernel(drag: str):
-    return kernels.make_column_exchange(drag_laws[drag])

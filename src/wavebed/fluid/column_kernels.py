@@ -35,12 +35,16 @@ import math
 
 import warp as wp
 
-from wavebed.dem.kernels import MODULE_OPTIONS, BodyForces, set_body_force
+from wavebed.dem.kernels import MODULE_OPTIONS
 from wavebed.physics import closures
+from wavebed.fluid.exchange import Sampling, samplings
+from wavebed.fluid.slabs import locate, volume_below
 from wavebed.physics.closures import Column, solve_tridiagonal
 
 f64 = wp.float64
 vec3 = wp.vec3d
+
+HALF_PI = 0.5 * math.pi  # a name, not f64(0.5 * math.pi), which Warp would evaluate in float32
 
 wp.set_module_options(MODULE_OPTIONS)
 
@@ -89,82 +93,26 @@ def table_value(values: wp.array(dtype=f64), forcing: ForcingTable, time: f64) -
     return (f64(1.0) - s) * values[i] + s * values[i + 1]
 
 
-@wp.func
-def locate(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64) -> wp.int32:
-    """The cell k with z_face[k] ≤ z < z_face[k+1], clamped to 0..nz−1 (bisection)."""
-    lo = int(0)
-    hi = nz
-    while hi - lo > 1:
-        mid = (lo + hi) / 2
-        if z_face[mid] <= z:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@wp.func
-def volume_below(h: f64, r: f64) -> f64:
-    """Volume [m³] of a sphere of radius r below the plane h above its centre (h clamped to ±r)."""
-    s = wp.clamp(h, -r, r)
-    return f64(math.pi) * (r * r * (s + r) - (s * s * s + r * r * r) / f64(3.0))
-
-
-DEPOSIT_MOBILE, DEPOSIT_FIXED = 1, 2
-
-
-@wp.kernel
-def deposit_solid(
-    x: wp.array(dtype=vec3),
-    v: wp.array(dtype=vec3),
-    radius: wp.array(dtype=f64),
-    fixed: wp.array(dtype=wp.int32),
-    z_face: wp.array(dtype=f64),
-    nz: wp.int32,
-    which: wp.int32,
-    per_thread: wp.int32,
-    solid: wp.array(dtype=f64),
-    solid_rise: wp.array(dtype=f64),
-):
-    """Each grain's volume (and volume × vertical velocity) in every slab it crosses: the mobile
-    grains (every fluid step) or the fixed ones (once: they never move)."""
-    first = wp.tid() * per_thread
-    for g in range(first, wp.min(first + per_thread, x.shape[0])):
-        if (which == DEPOSIT_MOBILE and fixed[g] != 0) or (which == DEPOSIT_FIXED and fixed[g] == 0):
-            continue
-        z = x[g][2]
-        r = radius[g]
-        k = locate(z_face, nz, z - r)
-        below = volume_below(z_face[k] - z, r)
-        while k < nz and z_face[k] < z + r:
-            above = volume_below(z_face[k + 1] - z, r)
-            m = above - below
-            if m > f64(0.0):
-                wp.atomic_add(solid, k, m)
-                wp.atomic_add(solid_rise, k, m * v[g][2])
-            below = above
-            k += 1
-
-
 @wp.kernel
 def finish_porosity(
-    solid: wp.array(dtype=f64),
-    solid_rise: wp.array(dtype=f64),
-    fixed_solid: wp.array(dtype=f64),
+    solid: wp.array2d(dtype=f64),
+    solid_momentum: wp.array2d(dtype=vec3),
+    fixed_solid: wp.array2d(dtype=f64),
     z_face: wp.array(dtype=f64),
     constants: ColumnConstants,
     eps: wp.array(dtype=f64),
     rise_velocity: wp.array(dtype=f64),
 ):
     """ε = 1 − Σ V / (A Δz) (not below min_porosity), the fixed grains' volume included, and the
-    solid's mean vertical velocity w̄_p = Σ V w_p / Σ V; clears the sums."""
+    solid's mean vertical velocity w̄_p = Σ V w_p / Σ V, from the deposit of the one column
+    (``slabs.deposit_solid``); clears the sums."""
     k = wp.tid()
     volume = constants.area * (z_face[k + 1] - z_face[k])
-    total = solid[k] + fixed_solid[k]
+    total = solid[0, k] + fixed_solid[0, k]
     eps[k] = wp.max(f64(1.0) - total / volume, constants.min_porosity)
-    rise_velocity[k] = wp.where(total > f64(0.0), solid_rise[k] / wp.max(total, f64(1.0e-300)), f64(0.0))
-    solid[k] = f64(0.0)
-    solid_rise[k] = f64(0.0)
+    rise_velocity[k] = wp.where(total > f64(0.0), solid_momentum[0, k][2] / wp.max(total, f64(1.0e-300)), f64(0.0))
+    solid[0, k] = f64(0.0)
+    solid_momentum[0, k] = vec3(f64(0.0), f64(0.0), f64(0.0))
 
 
 @wp.kernel
@@ -524,106 +472,122 @@ def node_below(z_centre: wp.array(dtype=f64), k: wp.int32, z: f64) -> wp.vec2d:
     return wp.vec2d(f64(float(lo)), (z - z_centre[lo]) / (z_centre[lo + 1] - z_centre[lo]))
 
 
-def make_column_exchange(drag_law):
-    """The grain–column exchange of one drag law, run after each fluid step."""
+@wp.struct
+class ColumnView:
+    """What the water column lends the exchange (``fluid/exchange.py``)."""
 
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def column_exchange(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        z_face: wp.array(dtype=f64),
-        z_centre: wp.array(dtype=f64),
-        constants: ColumnConstants,
-        forcing: ForcingTable,
-        clock: wp.array(dtype=f64),
-        seen_eps: wp.array(dtype=f64),
-        seen_flux: wp.array(dtype=f64),
-        seen_force: wp.array(dtype=f64),
-        seen_u: wp.array(dtype=f64),
-        seen_shear: wp.array(dtype=wp.vec2d),
-        u: wp.array(dtype=f64),
-        fluid_acceleration: wp.array(dtype=f64),
-        exchange_count: wp.array(dtype=wp.int32),
-        fluctuation: wp.array(dtype=vec3),
-        renewal: wp.array(dtype=f64),
-        bodies: BodyForces,
-        per_thread: wp.int32,
-        drag_coefficient: wp.array(dtype=f64),
-        fluid_velocity: wp.array(dtype=vec3),
-        pressure_force: wp.array(dtype=vec3),
-        node_drag: wp.array(dtype=f64),
-        node_source: wp.array(dtype=f64),
-        node_vertical: wp.array(dtype=f64),
-        lift_force: wp.array(dtype=f64),
-    ):
-        """For every grain: what it sees (smooth_bed) at its height, linear between the two cell
-        centres around it: u_f, ε, the solid flux and f_z; w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε;
-        c_i = β V_p/(1 − ε) from its own slip; the pressure-gradient force; from them the grain's
-        body forces (``set_body_force``). c_i, c_i u_p,x and the
-        vertical drag go back onto the same two nodes with the same weights, and spread_drag hands
-        them to the cells with the transpose of the operator that made u_f: the exchange conserves
-        momentum exactly and costs O(1) per grain, whatever the cell size."""
-        acceleration = table_value(forcing.acceleration, forcing, clock[0]) + forcing.pressure_acceleration
-        nz = z_centre.shape[0]
-        mu = constants.density * constants.viscosity
-        first = wp.tid() * per_thread
-        for g in range(first, wp.min(first + per_thread, x.shape[0])):
-            z = x[g][2]
-            r = radius[g]
-            volume = f64(4.0 * math.pi / 3.0) * r * r * r
-            node = node_below(z_centre, locate(z_face, nz, z), z)
-            lo = int(node[0])
-            t = node[1]
-            hi = wp.min(lo + 1, nz - 1)
-            u_f = (f64(1.0) - t) * seen_u[lo] + t * seen_u[hi]
-            eps = wp.min((f64(1.0) - t) * seen_eps[lo] + t * seen_eps[hi], f64(1.0) - f64(1.0e-9))
-            solid_flux = (f64(1.0) - t) * seen_flux[lo] + t * seen_flux[hi]
-            force = (f64(1.0) - t) * seen_force[lo] + t * seen_force[hi]
-            fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
-            if constants.fluctuations != 0:
-                # a discrete random walk (Maurin et al. 2015, after Gosman & Ioannides 1983): each
-                # grain sees a Gaussian fluctuation of the Reynolds stress's scale √(ν_t |∂u/∂z|),
-                # renewed after the eddy time 0.33/|∂u/∂z| (0.33 κz/u* in the log layer), at most
-                # 1 s, so that a fluctuation drawn while the flow spins up does not outlast it
-                if clock[0] >= renewal[g]:
-                    seen = (f64(1.0) - t) * seen_shear[lo] + t * seen_shear[hi]
-                    shear = seen[0]
-                    scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
-                    state = wp.rand_init(constants.seed + exchange_count[0], g)
-                    fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
-                    # without turbulence there is nothing to draw: look again at the next exchange
-                    renewal[g] = wp.where(scale > f64(0.0), clock[0] + wp.min(f64(0.33) / wp.max(shear, f64(1.0e-6)), f64(1.0)), clock[0])
-                fluid = fluid + fluctuation[g]
-            vg = v[g]
-            beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
-            c = beta * volume / (f64(1.0) - eps)
-            drag_coefficient[g] = c
-            fluid_velocity[g] = fluid
-            along = volume * constants.density * acceleration
-            lift = f64(0.0)
-            if constants.lift_coefficient > f64(0.0):
-                # Wiberg & Smith (1985): F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²), u_r the slip
-                # at the grain's top and bottom
-                top = at_height(u, z_centre, locate(z_face, nz, z + r), z + r) - vg[0]
-                bottom = at_height(u, z_centre, locate(z_face, nz, z - r), z - r) - vg[0]
-                lift = f64(0.5 * math.pi) * constants.density * constants.lift_coefficient * r * r * (top * top - bottom * bottom)
-            if constants.added_mass_coefficient > f64(0.0):
-                # the added mass's fluid part, C_A ρ V ∂u_f/∂t (its grain part, C_A ρ V du_p/dt, is
-                # in the grain's inertia: GranularModel.set_added_mass)
-                local = (f64(1.0) - t) * fluid_acceleration[lo] + t * fluid_acceleration[hi]
-                along += constants.added_mass_coefficient * constants.density * volume * local
-            pressure = vec3(along, f64(0.0), lift - volume * force / eps)
-            pressure_force[g] = pressure
-            set_body_force(bodies, g, pressure, c, fluid)
-            lift_force[g] = lift
-            vertical = -c * (fluid[2] - vg[2]) - lift
-            wp.atomic_add(node_drag, lo, (f64(1.0) - t) * c)
-            # the fluid gives up c (u_f + u' − u_p); c u_f is implicit in the column's step
-            wp.atomic_add(node_source, lo, (f64(1.0) - t) * c * (vg[0] - (fluid[0] - u_f)))
-            wp.atomic_add(node_vertical, lo, (f64(1.0) - t) * vertical)
-            wp.atomic_add(node_drag, hi, t * c)
-            wp.atomic_add(node_source, hi, t * c * (vg[0] - (fluid[0] - u_f)))
-            wp.atomic_add(node_vertical, hi, t * vertical)
+    z_face: wp.array(dtype=f64)
+    z_centre: wp.array(dtype=f64)
+    constants: ColumnConstants
+    forcing: ForcingTable
+    clock: wp.array(dtype=f64)
+    seen_eps: wp.array(dtype=f64)
+    seen_flux: wp.array(dtype=f64)
+    seen_force: wp.array(dtype=f64)
+    seen_u: wp.array(dtype=f64)
+    seen_shear: wp.array(dtype=wp.vec2d)
+    u: wp.array(dtype=f64)
+    fluid_acceleration: wp.array(dtype=f64)
+    exchange_count: wp.array(dtype=wp.int32)
+    fluctuation: wp.array(dtype=vec3)
+    renewal: wp.array(dtype=f64)
+    node_drag: wp.array(dtype=f64)
+    node_source: wp.array(dtype=f64)
+    node_vertical: wp.array(dtype=f64)
+    lift_force: wp.array(dtype=f64)
 
-    return column_exchange
+
+@wp.struct
+class ColumnNodes:
+    """Where a grain read the column: the nodes below and above it and the upper one's weight;
+    the mean u_f there (without the fluctuation) and the lift it felt."""
+
+    lo: wp.int32
+    hi: wp.int32
+    t: f64
+    u_mean: f64
+    lift: f64
+
+
+@wp.func
+def column_instant(view: ColumnView) -> f64:
+    """dU∞/dt + G_p [m/s²] now: the free stream's drive, the same for every grain."""
+    return table_value(view.forcing.acceleration, view.forcing, view.clock[0]) + view.forcing.pressure_acceleration
+
+
+@wp.func
+def column_sees(view: ColumnView, acceleration: f64, g: wp.int32, pos: vec3, vg: vec3, r: f64, volume: f64):
+    """What a grain sees (smooth_bed) at its height, linear between the two cell centres around
+    it: u_f, ε, the solid flux and f_z; w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε; the pressure
+    force V_p ρ (dU∞/dt + G_p) x̂ − V_p ∂p'/∂z ẑ, with the shear lift, the added mass's fluid part
+    and the velocity fluctuations when they are on."""
+    constants = view.constants
+    z_centre = view.z_centre
+    nz = z_centre.shape[0]
+    z = pos[2]
+    node = node_below(z_centre, locate(view.z_face, nz, z), z)
+    where = ColumnNodes()
+    lo = int(node[0])
+    t = node[1]
+    hi = wp.min(lo + 1, nz - 1)
+    where.lo = lo
+    where.hi = hi
+    where.t = t
+    u_f = (f64(1.0) - t) * view.seen_u[lo] + t * view.seen_u[hi]
+    where.u_mean = u_f
+    eps = wp.min((f64(1.0) - t) * view.seen_eps[lo] + t * view.seen_eps[hi], f64(1.0) - f64(1.0e-9))
+    solid_flux = (f64(1.0) - t) * view.seen_flux[lo] + t * view.seen_flux[hi]
+    force = (f64(1.0) - t) * view.seen_force[lo] + t * view.seen_force[hi]
+    fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
+    clock = view.clock[0]
+    if constants.fluctuations != 0:
+        # a discrete random walk (Maurin et al. 2015, after Gosman & Ioannides 1983): each
+        # grain sees a Gaussian fluctuation of the Reynolds stress's scale √(ν_t |∂u/∂z|),
+        # renewed after the eddy time 0.33/|∂u/∂z| (0.33 κz/u* in the log layer), at most
+        # 1 s, so that a fluctuation drawn while the flow spins up does not outlast it
+        if clock >= view.renewal[g]:
+            seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
+            shear = seen[0]
+            scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
+            state = wp.rand_init(constants.seed + view.exchange_count[0], g)
+            view.fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
+            # without turbulence there is nothing to draw: look again at the next exchange
+            view.renewal[g] = wp.where(scale > f64(0.0), clock + wp.min(f64(0.33) / wp.max(shear, f64(1.0e-6)), f64(1.0)), clock)
+        fluid = fluid + view.fluctuation[g]
+    along = volume * constants.density * acceleration
+    lift = f64(0.0)
+    if constants.lift_coefficient > f64(0.0):
+        # Wiberg & Smith (1985): F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²), u_r the slip
+        # at the grain's top and bottom
+        top = at_height(view.u, z_centre, locate(view.z_face, nz, z + r), z + r) - vg[0]
+        bottom = at_height(view.u, z_centre, locate(view.z_face, nz, z - r), z - r) - vg[0]
+        lift = f64(HALF_PI) * constants.density * constants.lift_coefficient * r * r * (top * top - bottom * bottom)
+    if constants.added_mass_coefficient > f64(0.0):
+        # the added mass's fluid part, C_A ρ V ∂u_f/∂t (its grain part, C_A ρ V du_p/dt, is
+        # in the grain's inertia: GranularModel.set_added_mass)
+        local = (f64(1.0) - t) * view.fluid_acceleration[lo] + t * view.fluid_acceleration[hi]
+        along += constants.added_mass_coefficient * constants.density * volume * local
+    where.lift = lift
+    view.lift_force[g] = lift
+    return eps, fluid, vec3(along, f64(0.0), lift - volume * force / eps), where
+
+
+@wp.func
+def column_gives(view: ColumnView, where: ColumnNodes, g: wp.int32, c: f64, vg: vec3, fluid: vec3):
+    """c_i, c_i u_p,x and the vertical drag onto the same two nodes with the same weights;
+    spread_drag hands them to the cells with the transpose of the operator that made u_f, so
+    the exchange conserves momentum exactly and costs O(1) per grain, whatever the cell size."""
+    lo = where.lo
+    hi = where.hi
+    t = where.t
+    vertical = -c * (fluid[2] - vg[2]) - where.lift
+    wp.atomic_add(view.node_drag, lo, (f64(1.0) - t) * c)
+    # the fluid gives up c (u_f + u' − u_p); c u_f is implicit in the column's step
+    wp.atomic_add(view.node_source, lo, (f64(1.0) - t) * c * (vg[0] - (fluid[0] - where.u_mean)))
+    wp.atomic_add(view.node_vertical, lo, (f64(1.0) - t) * vertical)
+    wp.atomic_add(view.node_drag, hi, t * c)
+    wp.atomic_add(view.node_source, hi, t * c * (vg[0] - (fluid[0] - where.u_mean)))
+    wp.atomic_add(view.node_vertical, hi, t * vertical)
+
+
+column_sampling = samplings.register("column")(Sampling("column", ColumnView, column_instant, column_sees, column_gives))

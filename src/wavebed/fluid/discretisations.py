@@ -1,7 +1,7 @@
 """The fluid's discretisations, registered by name (``coupling.fluid`` in a case file).
 
 * ``in_bed``: the paper's staggered x–z grid inside the bed, with linear wave theory imposed on
-  the grains above it (:mod:`wavebed.fluid.model`).
+  the grains above it (:mod:`wavebed.fluid.in_bed`).
 * ``column``: the water column, horizontally averaged from the floor through the bed to a top
   above the wave boundary layer, driven by a forcing, with a turbulence closure
   (:mod:`wavebed.fluid.column`). It serves plane and 3D grains alike.

@@ -3,7 +3,7 @@ bed, to a top above the wave boundary layer, for flows that vary along the bed: 
 wave's phase, ripples, a 3D bed's patches.
 
 ``GridModel`` holds the grid's state and advances it (``step``/``advance``); coupled to grains it
-has the interface :class:`wavebed.fluid.model.CoupledModel` uses, like the water column
+has the interface :class:`wavebed.fluid.in_bed.CoupledModel` uses, like the water column
 (:mod:`wavebed.fluid.column`), whose vertical discretisation, closures, forcings and view of the
 bed it shares: each column of the grid is a water column, and a horizontally uniform state steps
 exactly as the column does (tested). The equations are in :mod:`wavebed.fluid.grid_kernels`, the
@@ -28,10 +28,11 @@ from wavebed.dem.model import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import grid_kernels as kernels
 from wavebed.fluid import grid_pressure as pressure
+from wavebed.fluid import slabs
+from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.column import ColumnLaws, closure_parameters, column_constants, forcing_table, initial_turbulence, tabulate_stencils
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
-from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import Forcing
 
 vec3 = wp.vec3d
@@ -77,7 +78,7 @@ class GridModel(RecordedFluid):
         self.faces = faces
         self.centres = 0.5 * (faces[1:] + faces[:-1])
         self.height = float(faces[-1])
-        shape = kernels.GridShape()
+        shape = slabs.GridShape()
         shape.nx, shape.ny, shape.nz = nx, ny, nz
         shape.dx, shape.dy = settings.length_x / nx, settings.length_y / ny
         shape.delay = forcing.period / forcing.wavelength if math.isfinite(forcing.wavelength) else 0.0
@@ -169,7 +170,7 @@ class GridModel(RecordedFluid):
         if clash:
             raise RuntimeError(f"grid launch names used twice: {sorted(clash)}")
         self._predict = predict_kernel(settings.closure)
-        self._exchange = exchange_kernel(settings.drag)
+        self._exchange = exchange_kernel(settings.drag, kernels.grid_sampling)
         self._grains = None
 
     # --- stepping -------------------------------------------------------------------------------
@@ -234,15 +235,15 @@ class GridModel(RecordedFluid):
         threads = -(-g.count // g.per_thread)
         self.fixed_solid.zero_()
         scratch = wp.zeros_like(self.solid_momentum)
-        wp.launch(kernels.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, kernels.DEPOSIT_FIXED, g.per_thread, self.fixed_solid, scratch], device=d)
+        wp.launch(slabs.deposit_solid, dim=threads, inputs=[
+            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, self.fixed_solid, scratch], device=d)
         if g.count and not self.settings.spread_radius:
             self.constants.spread_radius = float(np.mean(g.radius.numpy()))
             self.stencils = tabulate_stencils(self.z_face, self.z_centre, self.constants)
             self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
         launches = self._launches
-        launches["deposit"] = wp.launch(kernels.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, kernels.DEPOSIT_MOBILE, g.per_thread, self.solid,
+        launches["deposit"] = wp.launch(slabs.deposit_solid, dim=threads, inputs=[
+            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self.solid,
             self.solid_momentum], device=d, record_cmd=True)
         launches["finish"] = wp.launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
             self.solid, self.solid_momentum, self.fixed_solid, self.z_face, self.shape, self.settings.min_porosity, self.eps,
@@ -253,10 +254,15 @@ class GridModel(RecordedFluid):
         launches["flow"] = wp.launch(kernels.view_flow, dim=(self.columns, self.nz), inputs=[
             self.stencils, self.u_centre, self.v_centre, self.w_centre, self.eps, self.vertical_gradient,
             self.zero_profile, self.constants, self.seen_velocity, self.seen_gradient], device=d, record_cmd=True)
+        view = kernels.GridView()
+        view.z_face, view.z_centre, view.shape, view.forcing, view.clock = self.z_face, self.z_centre, self.shape, self.table, self.clock
+        view.density = self.settings.density
+        view.seen_eps, view.seen_velocity, view.pressure_gradient, view.seen_gradient = (
+            self.seen_eps, self.seen_velocity, self.pressure_gradient, self.seen_gradient)
+        view.node_drag, view.node_source = self.node_drag, self.node_source
+        s = self.settings
         launches["exchange"] = wp.launch(self._exchange, dim=threads, inputs=[
-            g.x, g.v, g.radius, self.z_face, self.z_centre, self.shape, self.constants, self.table, self.clock, self.seen_eps,
-            self.seen_velocity, self.pressure_gradient, self.seen_gradient, g.body_forces, g.per_thread, g.drag_coefficient, g.fluid_velocity, g.external_force,
-            self.node_drag, self.node_source], device=d, record_cmd=True)
+            g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread], device=d, record_cmd=True)
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and the solid flux from the attached grains (the grid needs no previous ε)."""
@@ -400,8 +406,3 @@ def pressure_iterations(count: int):
 @functools.cache
 def predict_kernel(closure: str):
     return kernels.make_predict_horizontal(closure_laws.closures[closure].update)
-
-
-@functools.cache
-def exchange_kernel(drag: str):
-    return kernels.make_exchange(drag_laws[drag])

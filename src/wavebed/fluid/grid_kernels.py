@@ -37,25 +37,22 @@ sees what it sees in the column.
 
 from __future__ import annotations
 
-import math
 
 import warp as wp
 
-from wavebed.dem.kernels import MODULE_OPTIONS, BodyForces, set_body_force
+from wavebed.dem.kernels import MODULE_OPTIONS
 from wavebed.fluid.column_kernels import (
-    DEPOSIT_FIXED,
-    DEPOSIT_MOBILE,
     ColumnConstants,
     ForcingTable,
     Stencils,
     bed_average,
-    locate,
     make_advance_velocity,
     node_below,
     sphere_average,
     table_value,
-    volume_below,
 )
+from wavebed.fluid.exchange import Sampling, samplings
+from wavebed.fluid.slabs import GridShape, horizontal_weights, locate, wrap
 from wavebed.physics import closures, walls
 from wavebed.physics.closures import Column
 
@@ -66,16 +63,6 @@ wp.set_module_options(MODULE_OPTIONS)
 
 # the grid's columns have no side walls (column.channel_width is refused there): the law is never evaluated
 advance_velocity = make_advance_velocity(walls.side_wall_laws[walls.DEFAULT])
-
-
-@wp.struct
-class GridShape:
-    nx: wp.int32
-    ny: wp.int32
-    nz: wp.int32
-    dx: f64
-    dy: f64
-    delay: f64  # T/L [s/m]: a progressive wave reaches x this much later per metre (0 in a tunnel)
 
 
 @wp.struct
@@ -99,11 +86,6 @@ class Work:
     diagonal: wp.array2d(dtype=f64)
     upper: wp.array2d(dtype=f64)
     right: wp.array2d(dtype=f64)
-
-
-@wp.func
-def wrap(i: wp.int32, n: wp.int32) -> wp.int32:
-    return (i % n + n) % n
 
 
 @wp.func
@@ -137,62 +119,7 @@ def cell_volume(shape: GridShape, z_face: wp.array(dtype=f64), k: wp.int32) -> f
     return shape.dx * shape.dy * (z_face[k + 1] - z_face[k])
 
 
-@wp.func
-def horizontal_weights(position: f64, spacing: f64, n: wp.int32) -> wp.vec3d:
-    """(lower node, upper node, weight of the upper) of linear weights between the cell centres
-    around a coordinate, periodic; a single cell takes it whole."""
-    if n == 1:
-        return wp.vec3d(f64(0.0), f64(0.0), f64(0.0))
-    s = position / spacing - f64(0.5)
-    lo = wp.floor(s)
-    return wp.vec3d(f64(float(wrap(int(lo), n))), f64(float(wrap(int(lo) + 1, n))), s - lo)
-
-
 # --- the grains' volume and flux on the cells ------------------------------------------------------
-
-@wp.kernel
-def deposit_solid(
-    x: wp.array(dtype=vec3),
-    v: wp.array(dtype=vec3),
-    radius: wp.array(dtype=f64),
-    fixed: wp.array(dtype=wp.int32),
-    z_face: wp.array(dtype=f64),
-    shape: GridShape,
-    which: wp.int32,
-    per_thread: wp.int32,
-    solid: wp.array2d(dtype=f64),
-    solid_momentum: wp.array2d(dtype=vec3),
-):
-    """Each grain's volume V and V u_p: the exact sphere–slab volume of each cell it crosses in z,
-    shared among the four columns around it linearly in x and y."""
-    nz = shape.nz
-    first = wp.tid() * per_thread
-    for g in range(first, wp.min(first + per_thread, x.shape[0])):
-        if (which == DEPOSIT_MOBILE and fixed[g] != 0) or (which == DEPOSIT_FIXED and fixed[g] == 0):
-            continue
-        p = x[g]
-        r = radius[g]
-        hx = horizontal_weights(p[0], shape.dx, shape.nx)
-        hy = horizontal_weights(p[1], shape.dy, shape.ny)
-        k = locate(z_face, nz, p[2] - r)
-        below = volume_below(z_face[k] - p[2], r)
-        while k < nz and z_face[k] < p[2] + r:
-            above = volume_below(z_face[k + 1] - p[2], r)
-            m = above - below
-            if m > f64(0.0):
-                for corner in range(4):
-                    a = corner % 2
-                    b = corner / 2
-                    i = int(hx[a])
-                    j = int(hy[b])
-                    weight = wp.where(a == 1, hx[2], f64(1.0) - hx[2]) * wp.where(b == 1, hy[2], f64(1.0) - hy[2])
-                    if weight > f64(0.0):
-                        col = i + shape.nx * j
-                        wp.atomic_add(solid, col, k, weight * m)
-                        wp.atomic_add(solid_momentum, col, k, weight * m * v[g])
-            below = above
-            k += 1
-
 
 @wp.kernel
 def finish_porosity(
@@ -715,82 +642,89 @@ def view_flow(
     )
 
 
-def make_exchange(drag_law):
-    """The grain–grid exchange of one drag law, run after each fluid step."""
+@wp.struct
+class GridView:
+    """What the extended grid lends the exchange (``fluid/exchange.py``)."""
 
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def grid_exchange(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        z_face: wp.array(dtype=f64),
-        z_centre: wp.array(dtype=f64),
-        shape: GridShape,
-        constants: ColumnConstants,
-        forcing: ForcingTable,
-        clock: wp.array(dtype=f64),
-        seen_eps: wp.array2d(dtype=f64),
-        seen_velocity: wp.array2d(dtype=vec3),
-        pressure_gradient: wp.array2d(dtype=vec3),
-        seen_gradient: wp.array2d(dtype=f64),
-        bodies: BodyForces,
-        per_thread: wp.int32,
-        drag_coefficient: wp.array(dtype=f64),
-        fluid_velocity: wp.array(dtype=vec3),
-        pressure_force: wp.array(dtype=vec3),
-        node_drag: wp.array2d(dtype=f64),
-        node_source: wp.array2d(dtype=vec3),
-    ):
-        """For every grain: ε, u_f and ∇p' linear between the eight nodes around it, ∂p'/∂z as the
-        nodes' bed view sees it (``view_flow``: through a packed bed ∂p'/∂z peaks in each layer's
-        narrowest slab, where a grain's centre sits, and a grain at the bed's top would see the
-        clear water's); c = β V_p/(1 − ε) from its own slip; the pressure force
-        V_p (ρ (dU∞/dt + G_p) x̂ − ∇p'), the drive taken at its x; from them its body forces
-        (``set_body_force``). c and c u_p go back onto the same nodes with the same weights."""
-        nz = shape.nz
-        mu = constants.density * constants.viscosity
-        first = wp.tid() * per_thread
-        for g in range(first, wp.min(first + per_thread, x.shape[0])):
-            p = x[g]
-            r = radius[g]
-            volume = f64(4.0) / f64(3.0) * f64(math.pi) * r * r * r
-            hx = horizontal_weights(p[0], shape.dx, shape.nx)
-            hy = horizontal_weights(p[1], shape.dy, shape.ny)
-            node = node_below(z_centre, locate(z_face, nz, p[2]), p[2])
-            lo = int(node[0])
-            hi = wp.min(lo + 1, nz - 1)
-            eps = f64(0.0)
-            fluid = vec3(f64(0.0), f64(0.0), f64(0.0))
-            gradient = vec3(f64(0.0), f64(0.0), f64(0.0))
-            for corner in range(8):
-                a = corner % 2
-                b = (corner / 2) % 2
-                up = corner / 4
-                col = int(hx[a]) + shape.nx * int(hy[b])
-                level = wp.where(up == 1, hi, lo)
-                weight = wp.where(a == 1, hx[2], f64(1.0) - hx[2]) * wp.where(b == 1, hy[2], f64(1.0) - hy[2]) * wp.where(up == 1, node[1], f64(1.0) - node[1])
-                eps += weight * seen_eps[col, level]
-                fluid += weight * seen_velocity[col, level]
-                gradient += weight * vec3(pressure_gradient[col, level][0], pressure_gradient[col, level][1], seen_gradient[col, level])
-            eps = wp.min(eps, f64(1.0) - f64(1.0e-9))
-            vg = v[g]
-            beta = wp.static(drag_law)(eps, wp.length(fluid - vg), f64(2.0) * r, constants.density, mu)
-            c = beta * volume / (f64(1.0) - eps)
-            drag_coefficient[g] = c
-            fluid_velocity[g] = fluid
-            drive = table_value(forcing.acceleration, forcing, clock[0] - p[0] * shape.delay) + forcing.pressure_acceleration
-            pressure = volume * (vec3(constants.density * drive, f64(0.0), f64(0.0)) - gradient)
-            pressure_force[g] = pressure
-            set_body_force(bodies, g, pressure, c, fluid)
-            for corner in range(8):
-                a = corner % 2
-                b = (corner / 2) % 2
-                up = corner / 4
-                col = int(hx[a]) + shape.nx * int(hy[b])
-                level = wp.where(up == 1, hi, lo)
-                weight = wp.where(a == 1, hx[2], f64(1.0) - hx[2]) * wp.where(b == 1, hy[2], f64(1.0) - hy[2]) * wp.where(up == 1, node[1], f64(1.0) - node[1])
-                if weight > f64(0.0):
-                    wp.atomic_add(node_drag, col, level, weight * c)
-                    wp.atomic_add(node_source, col, level, weight * c * vg)
+    z_face: wp.array(dtype=f64)
+    z_centre: wp.array(dtype=f64)
+    shape: GridShape
+    forcing: ForcingTable
+    clock: wp.array(dtype=f64)
+    density: f64  # ρ_f [kg/m³]
+    seen_eps: wp.array2d(dtype=f64)
+    seen_velocity: wp.array2d(dtype=vec3)
+    pressure_gradient: wp.array2d(dtype=vec3)
+    seen_gradient: wp.array2d(dtype=f64)
+    node_drag: wp.array2d(dtype=f64)
+    node_source: wp.array2d(dtype=vec3)
 
-    return grid_exchange
+
+@wp.struct
+class GridNodes:
+    """Where a grain read the grid: its horizontal weights in x and y (``horizontal_weights``),
+    the levels below and above it and the upper one's weight."""
+
+    hx: wp.vec3d
+    hy: wp.vec3d
+    lo: wp.int32
+    hi: wp.int32
+    up: f64
+
+
+@wp.func
+def corner_node(where: GridNodes, corner: wp.int32, nx: wp.int32):
+    """(column, level, weight) of one of the eight nodes around a grain."""
+    a = corner % 2
+    b = (corner / 2) % 2
+    up = corner / 4
+    col = int(where.hx[a]) + nx * int(where.hy[b])
+    level = wp.where(up == 1, where.hi, where.lo)
+    weight = wp.where(a == 1, where.hx[2], f64(1.0) - where.hx[2]) * wp.where(b == 1, where.hy[2], f64(1.0) - where.hy[2]) * wp.where(up == 1, where.up, f64(1.0) - where.up)
+    return col, level, weight
+
+
+@wp.func
+def grid_instant(view: GridView) -> f64:
+    """The time [s]: the drive depends on each grain's x (a progressive wave's delay)."""
+    return view.clock[0]
+
+
+@wp.func
+def grid_sees(view: GridView, time: f64, g: wp.int32, p: vec3, vg: vec3, r: f64, volume: f64):
+    """ε, u_f and ∇p' linear between the eight nodes around the grain, ∂p'/∂z as the nodes' bed
+    view sees it (``view_flow``: through a packed bed ∂p'/∂z peaks in each layer's narrowest
+    slab, where a grain's centre sits, and a grain at the bed's top would see the clear
+    water's); the pressure force V_p (ρ (dU∞/dt + G_p) x̂ − ∇p'), the drive taken at its x."""
+    shape = view.shape
+    nz = shape.nz
+    where = GridNodes()
+    where.hx = horizontal_weights(p[0], shape.dx, shape.nx)
+    where.hy = horizontal_weights(p[1], shape.dy, shape.ny)
+    node = node_below(view.z_centre, locate(view.z_face, nz, p[2]), p[2])
+    where.lo = int(node[0])
+    where.hi = wp.min(where.lo + 1, nz - 1)
+    where.up = node[1]
+    eps = f64(0.0)
+    fluid = vec3(f64(0.0), f64(0.0), f64(0.0))
+    gradient = vec3(f64(0.0), f64(0.0), f64(0.0))
+    for corner in range(8):
+        col, level, weight = corner_node(where, corner, shape.nx)
+        eps += weight * view.seen_eps[col, level]
+        fluid += weight * view.seen_velocity[col, level]
+        gradient += weight * vec3(view.pressure_gradient[col, level][0], view.pressure_gradient[col, level][1], view.seen_gradient[col, level])
+    drive = table_value(view.forcing.acceleration, view.forcing, time - p[0] * shape.delay) + view.forcing.pressure_acceleration
+    return eps, fluid, volume * (vec3(view.density * drive, f64(0.0), f64(0.0)) - gradient), where
+
+
+@wp.func
+def grid_gives(view: GridView, where: GridNodes, g: wp.int32, c: f64, vg: vec3, fluid: vec3):
+    """c and c u_p back onto the same nodes with the same weights."""
+    for corner in range(8):
+        col, level, weight = corner_node(where, corner, view.shape.nx)
+        if weight > f64(0.0):
+            wp.atomic_add(view.node_drag, col, level, weight * c)
+            wp.atomic_add(view.node_source, col, level, weight * c * vg)
+
+
+grid_sampling = samplings.register("grid")(Sampling("grid", GridView, grid_instant, grid_sees, grid_gives))

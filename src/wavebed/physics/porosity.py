@@ -26,6 +26,11 @@ from wavebed.registry import Registry
 
 f64 = wp.float64
 
+# π/4 and 2π in double precision: inside a kernel, f64(0.25 * math.pi) would evaluate the product in
+# float32 (Warp types a literal expression as float32), a name keeps the Python double
+QUARTER_PI = 0.25 * math.pi
+TWO_PI = 2.0 * math.pi
+
 
 @dataclass(frozen=True)
 class PorosityScheme:
@@ -52,7 +57,7 @@ porosity_schemes: Registry[PorosityScheme] = Registry("porosity scheme")
 def _half_chord_integral(x: f64, r: f64) -> f64:
     """∫₀ˣ √(r² − s²) ds, x clamped to [−r, r]."""
     if wp.abs(x) >= r:
-        return wp.sign(x) * f64(0.25 * math.pi) * r * r
+        return wp.sign(x) * f64(QUARTER_PI) * r * r
     return f64(0.5) * (x * wp.sqrt(r * r - x * x) + r * r * wp.asin(x / r))
 
 
@@ -141,7 +146,7 @@ def _cosine_cdf(s: f64, h: f64) -> f64:
         return f64(0.0)
     if s >= h:
         return f64(1.0)
-    return f64(0.5) + s / (f64(2.0) * h) + wp.sin(f64(math.pi) * s / h) / (f64(2.0 * math.pi))
+    return f64(0.5) + s / (f64(2.0) * h) + wp.sin(f64(math.pi) * s / h) / (f64(TWO_PI))
 
 
 @wp.func

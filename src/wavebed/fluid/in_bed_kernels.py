@@ -16,12 +16,12 @@ the bottom is a no-slip wall (or a uniform inflow); the sides are periodic or "o
 
 from __future__ import annotations
 
-import math
 
 import warp as wp
 
-from wavebed.dem.kernels import MODULE_OPTIONS, BodyForces, set_body_force
-from wavebed.fluid.column_kernels import DEPOSIT_FIXED, DEPOSIT_MOBILE
+from wavebed.dem.kernels import MODULE_OPTIONS
+from wavebed.fluid.exchange import Sampling, samplings
+from wavebed.fluid.slabs import DEPOSIT_FIXED, DEPOSIT_MOBILE
 
 f64 = wp.float64
 vec3 = wp.vec3d
@@ -778,72 +778,78 @@ def faces_at(on_u: wp.array(dtype=f64), on_w: wp.array(dtype=f64), fu: wp.vec4i,
     )
 
 
-def make_exchange_kernel(drag_law):
-    """The grain–fluid exchange of one drag law, run after each fluid step."""
+@wp.struct
+class InBedView:
+    """What the in-bed grid lends the exchange (``fluid/exchange.py``)."""
 
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def exchange(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        u: wp.array(dtype=f64),
-        w: wp.array(dtype=f64),
-        gradient_u: wp.array(dtype=f64),
-        gradient_w: wp.array(dtype=f64),
-        eps: wp.array(dtype=f64),
-        grid: Grid,
-        wave_shape: Wave,
-        clock: wp.array(dtype=f64),
-        dynamic_viscosity: f64,
-        drag_coefficient: wp.array(dtype=f64),
-        fluid_velocity: wp.array(dtype=vec3),
-        pressure_force: wp.array(dtype=vec3),
-        drag_u: wp.array(dtype=f64),
-        source_u: wp.array(dtype=f64),
-        drag_w: wp.array(dtype=f64),
-        source_w: wp.array(dtype=f64),
-        bodies: BodyForces,
-        per_thread: wp.int32,
-    ):
-        """For every grain: the fluid velocity u_f and −V_p ∇p' at it, and its drag coefficient
-        c_i = β V_p /(1 − ε), β from the grain's own slip (MODEL.md §4), and from them its body
-        forces (``set_body_force``); the grains then feel
-        c_i (u_f − u_p) − V_p ∇p' until the next fluid step. Inside the computed region c_i and
-        c_i u_p are spread onto the faces for the fluid's implicit drag, with the same weights
-        that gave u_f. Above it the grain feels wave theory at ε = 1 (MODEL.md §1)."""
-        wave = wave_at(wave_shape, clock)
-        first = wp.tid() * per_thread
-        for g in range(first, wp.min(first + per_thread, x.shape[0])):
-            pos = x[g]
-            r = radius[g]
-            volume = f64(4.0 * math.pi / 3.0) * r * r * r
-            inside = pos[2] < grid.dz * f64(float(grid.nz))
-            fu, cu = u_stencil(pos, grid)
-            fw, cw = w_stencil(pos, grid)
-            if inside:
-                fluid = faces_at(u, w, fu, cu, fw, cw)
-                gradient = faces_at(gradient_u, gradient_w, fu, cu, fw, cw)
-                porosity = porosity_at(eps, pos, grid)
-            else:
-                fluid, gradient = wave_kinematics(wave, pos[0], pos[2])
-                if grid.top != TOP_WAVES:
-                    gradient = vec3(f64(0.0))
-                porosity = f64(1.0)
-            porosity = wp.min(porosity, f64(1.0) - f64(1.0e-9))
-            vg = v[g]
-            beta = wp.static(drag_law)(porosity, wp.length(fluid - vg), f64(2.0) * r, grid.density, dynamic_viscosity)
-            c = beta * volume / (f64(1.0) - porosity)
-            drag_coefficient[g] = c
-            fluid_velocity[g] = fluid
-            pressure = -volume * gradient
-            pressure_force[g] = pressure
-            set_body_force(bodies, g, pressure, c, fluid)
-            if inside:
-                share = c / (grid.dx * grid.dz * grid.slab)
-                for corner in range(4):
-                    wp.atomic_add(drag_u, fu[corner], share * cu[corner])
-                    wp.atomic_add(source_u, fu[corner], share * cu[corner] * vg[0])
-                    wp.atomic_add(drag_w, fw[corner], share * cw[corner])
-                    wp.atomic_add(source_w, fw[corner], share * cw[corner] * vg[2])
+    u: wp.array(dtype=f64)
+    w: wp.array(dtype=f64)
+    gradient_u: wp.array(dtype=f64)
+    gradient_w: wp.array(dtype=f64)
+    eps: wp.array(dtype=f64)
+    grid: Grid
+    wave_shape: Wave
+    clock: wp.array(dtype=f64)
+    drag_u: wp.array(dtype=f64)
+    source_u: wp.array(dtype=f64)
+    drag_w: wp.array(dtype=f64)
+    source_w: wp.array(dtype=f64)
 
-    return exchange
+
+@wp.struct
+class InBedStencil:
+    """Where a grain read the in-bed grid: its x- and z-face stencils, and whether it is inside."""
+
+    fu: wp.vec4i
+    cu: wp.vec4d
+    fw: wp.vec4i
+    cw: wp.vec4d
+    inside: wp.int32
+
+
+@wp.func
+def in_bed_instant(view: InBedView) -> Wave:
+    return wave_at(view.wave_shape, view.clock)
+
+
+@wp.func
+def in_bed_sees(view: InBedView, wave: Wave, g: wp.int32, pos: vec3, vg: vec3, r: f64, volume: f64):
+    """Inside the computed region: u_f and ∇p' bilinear on the face stencils, ε bilinear between
+    the centres, F_p = −V_p ∇p'. Above it the grain feels wave theory at ε = 1 (MODEL.md §1)."""
+    where = InBedStencil()
+    grid = view.grid
+    where.inside = wp.where(pos[2] < grid.dz * f64(float(grid.nz)), 1, 0)
+    fu, cu = u_stencil(pos, grid)
+    fw, cw = w_stencil(pos, grid)
+    where.fu = fu
+    where.cu = cu
+    where.fw = fw
+    where.cw = cw
+    fluid = vec3(f64(0.0))
+    gradient = vec3(f64(0.0))
+    porosity = f64(1.0)
+    if where.inside != 0:
+        fluid = faces_at(view.u, view.w, fu, cu, fw, cw)
+        gradient = faces_at(view.gradient_u, view.gradient_w, fu, cu, fw, cw)
+        porosity = porosity_at(view.eps, pos, grid)
+    else:
+        fluid, gradient = wave_kinematics(wave, pos[0], pos[2])
+        if grid.top != TOP_WAVES:
+            gradient = vec3(f64(0.0))
+    return porosity, fluid, -volume * gradient, where
+
+
+@wp.func
+def in_bed_gives(view: InBedView, where: InBedStencil, g: wp.int32, c: f64, vg: vec3, fluid: vec3):
+    """Inside the computed region, c_i and c_i u_p onto the faces with the weights that gave u_f."""
+    if where.inside != 0:
+        grid = view.grid
+        share = c / (grid.dx * grid.dz * grid.slab)
+        for corner in range(4):
+            wp.atomic_add(view.drag_u, where.fu[corner], share * where.cu[corner])
+            wp.atomic_add(view.source_u, where.fu[corner], share * where.cu[corner] * vg[0])
+            wp.atomic_add(view.drag_w, where.fw[corner], share * where.cw[corner])
+            wp.atomic_add(view.source_w, where.fw[corner], share * where.cw[corner] * vg[2])
+
+
+in_bed_sampling = samplings.register("in_bed")(Sampling("in_bed", InBedView, in_bed_instant, in_bed_sees, in_bed_gives))
