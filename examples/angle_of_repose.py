@@ -11,9 +11,8 @@ measured angle of repose (dry sand: about 30–35°).
 import argparse
 
 from wavebed.analysis.repose import GLASS_BEADS_STOP_ANGLE, inclined_layer, stopping_angle
-from wavebed.build import contact_law
 from wavebed.config import load_case
-from wavebed.dem.model import ContactLaw
+from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import rolling_models
 
 
@@ -35,7 +34,7 @@ def main(argv=None):
                      rolling_friction=args.rolling_friction, rolling=args.rolling)
     if args.case:
         case = load_case(args.case)
-        law, args.diameter, args.density = contact_law(case), case.grains.diameter, case.grains.density
+        law, args.diameter, args.density = ContactLaw.of(case.contact), case.grains.diameter, case.grains.density
         args.friction, args.rolling_friction, args.rolling = law.friction, law.rolling_friction, law.rolling
     size = {"depth": 8.0, "length": 6.0, "width": 4.0} if args.short else {}
     layer = inclined_layer(law, args.diameter, args.density, device=args.device, **size)

@@ -1,6 +1,7 @@
 """A 3D bed of real sand in an oscillating water tunnel: a lognormal grain-size distribution
-(d50 = 2 mm, σ_g = 1.2), rolling resistance for the grains' shape, periodic in x and y over a
-disordered floor, the water column. Prints the bed's packing and sizes, then what moved.
+(d50 = 2 mm, σ_g = 1.2), rolling resistance for the grains' shape (the elastic–plastic spring,
+which holds a resting bed still), periodic in x and y over a disordered floor, the water column.
+Prints the bed's packing and sizes, then what moved.
 
     python examples/sand_bed_3d.py [--device cuda] [--short]
 """
@@ -30,7 +31,7 @@ def main(argv=None):
         "device": args.device,
         "grains.distribution": "lognormal", "grains.geometric_std": 1.2, "domain.height": 0.15, "domain.width": 0.02,
         "grains.layers": 6, "forcing.velocity_amplitude": 1.5,
-        "contact.rolling_friction": 0.1,
+        "contact.rolling_friction": 0.1, "contact.rolling": "epsd",
         "time.end_time": 0.05 if args.short else 2.5,
         "output.formats": ["netcdf"],
         **({"grains.layers": 4} if args.short else {}),

@@ -124,7 +124,7 @@ def thick_layer():
     beads, settled under vertical gravity, for each rolling resistance asked (restitution 0.64,
     sliding friction 0.5, glass on glass)."""
     from wavebed.analysis.repose import inclined_layer
-    from wavebed.dem.model import ContactLaw
+    from wavebed.physics.contact import ContactLaw
 
     layers = {}
 

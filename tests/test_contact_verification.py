@@ -5,13 +5,13 @@ Expected values: e = exp(−πζ/√(1−ζ²)), t_c = π/√(k/m_eff − (η/2m
 "Computational Granular Dynamics", sec. 3.1). Tolerance 1 % (issue: foundation).
 """
 
-import dataclasses
 
 import numpy as np
 import pytest
 
 from conftest import DIAMETER, MASS, PAPER_LAW, collide, two_grains
-from wavebed.dem.model import ContactLaw, Wall
+from wavebed.dem.model import Wall
+from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import (
     contact_duration,
     contact_laws,
@@ -103,7 +103,7 @@ def rolling_push(push_ratio, *, on_fixed_grain, tangential, steps=200, dt=1e-5):
         fixed=[True] * len(below) + [False],
     )
     walls = [] if on_fixed_grain else [Wall((0, 0, 0), (0, 0, 1.0))]
-    law = dataclasses.replace(PAPER_LAW, tangential=tangential)
+    law = PAPER_LAW.replace(tangential=tangential)
     model = GranularModel(particles, law, Box(0.2, True, walls), gravity=(0, 0, -g), skin=0.2 * DIAMETER)
     push = np.zeros((particles.count, 3))
     push[-1, 0] = push_ratio * PAPER_LAW.friction * weight

@@ -5,7 +5,8 @@ import pytest
 import warp as wp
 
 from wavebed.dem import kernels
-from wavebed.dem.model import ContactLaw, force_kernel, kick_drift_kernel
+from wavebed.dem.model import force_kernel, kick_drift_kernel
+from wavebed.physics.contact import ContactLaw
 from wavebed.dem.motion import motions
 from wavebed.physics.closures import closures
 from wavebed.physics.contact import contact_laws, rolling_models

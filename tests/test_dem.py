@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import DIAMETER, MASS, PAPER_LAW, two_grains
-from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall, _close_pairs
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall, _close_pairs
+from wavebed.physics.contact import ContactLaw
 from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
 
 ELASTIC = ContactLaw(100.0, 25.0, 0.0, 0.0, 0.0, tangential="frictionless")

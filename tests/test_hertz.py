@@ -16,7 +16,8 @@ import pytest
 import warp as wp
 
 from conftest import DIAMETER, MASS, collide, two_grains
-from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import ContactParameters, effective_mass, hertz_damping_for_restitution, make_contact_law
 
 E, NU = 1.0e7, 0.25
@@ -108,12 +109,11 @@ def test_rolling_resistance_decelerates_a_rolling_sphere_at_five_sevenths_mu_r_g
     torque μ_r R N (R* = R on a wall): (m + I/R²) a = −μ_r N, so a = −(5/7) μ_r g with I = 2/5 m R²
     (rigid-body mechanics, e.g. Ai et al. 2011, eq. 3); with μ_r = 0 it rolls on unslowed. The
     elastic–plastic spring reaches that torque within ~10 steps and holds it (fully mobilised)."""
-    import dataclasses
 
     from conftest import PAPER_LAW
 
     g, v0 = 9.81, 0.05
-    law = dataclasses.replace(PAPER_LAW, rolling_friction=rolling_friction, rolling=rolling)
+    law = PAPER_LAW.replace(rolling_friction=rolling_friction, rolling=rolling)
     z = R - MASS * g / PAPER_LAW.normal_stiffness  # resting on the wall
     particles = ParticleSet(position=[[0.05, 0.0, z]], diameter=[DIAMETER], density=2650.0, fixed=[False],
                             velocity=[[v0, 0.0, 0.0]], angular_velocity=[[0.0, v0 / R, 0.0]])
@@ -138,12 +138,11 @@ def test_the_elastic_plastic_rolling_spring_holds_a_sphere_on_a_slope_at_its_clo
     their final torque; at 10° that passes μ_r R N, the spring slips plastically and the sphere
     ends 7 % further down. The constant-torque model, whose cap I ω/Δt turns it into a drag at
     rest, does not hold the sphere: it rolls on at ω = R F Δt/I (21 µm/s here)."""
-    import dataclasses
 
     from conftest import PAPER_LAW
 
     g, alpha, mu_r = 9.81, math.radians(5.0), 0.3
-    law = dataclasses.replace(PAPER_LAW, rolling_friction=mu_r, rolling="epsd")
+    law = PAPER_LAW.replace(rolling_friction=mu_r, rolling="epsd")
     z = R - MASS * g * math.cos(alpha) / law.normal_stiffness  # resting on the wall
     x0 = 0.05
     particles = ParticleSet(position=[[x0, 0.0, z]], diameter=[DIAMETER], density=2650.0, fixed=[False])

@@ -13,9 +13,10 @@ import warp as wp
 
 from conftest import DIAMETER, MASS, PAPER_LAW
 from wavebed.bed import initial_grains
-from wavebed.build import box, contact_law
+from wavebed.build import box
 from wavebed.config import case_from_dict
-from wavebed.dem.model import MAX_WALLS, Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.dem.model import MAX_WALLS, Box, GranularModel, ParticleSet, Wall
+from wavebed.physics.contact import ContactLaw
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError
 from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
@@ -28,11 +29,10 @@ def loose_bed(periodic=True, rolling=None, **kwargs):
     """60 grains placed loosely over hemispheres, falling under gravity with a fluid-like drag,
     a sideways push, and side walls when x is not periodic; ``rolling``: a rolling-resistance
     model at μ_r = 0.1."""
-    import dataclasses
 
     case = case_from_dict({"domain": {"length": 0.04, "height": 0.03, "periodic_x": periodic}, "grains": {"count": 60}})
     particles = initial_grains(case)
-    law = contact_law(case) if rolling is None else dataclasses.replace(contact_law(case), rolling_friction=0.1, rolling=rolling)
+    law = ContactLaw.of(case.contact) if rolling is None else ContactLaw.of(case.contact).replace(rolling_friction=0.1, rolling=rolling)
     model = GranularModel(
         particles, law, box(case), gravity=(0.0, 0.0, -9.81),
         skin=case.time.neighbor_skin * DIAMETER, **kwargs,
@@ -261,7 +261,7 @@ def test_the_recorded_fluid_step_gives_the_launched_fluid_steps_numbers_to_the_b
         case = case_from_dict({"domain": {"length": 0.04, "height": 0.03}, "grains": {"count": 60}})
         particles = initial_grains(case)
         grains = GranularModel(
-            particles, contact_law(case), box(case), gravity=(0.0, 0.0, -6.1), skin=0.2 * DIAMETER, capture=capture
+            particles, ContactLaw.of(case.contact), box(case), gravity=(0.0, 0.0, -6.1), skin=0.2 * DIAMETER, capture=capture
         )
         settings = FluidSettings(length_x=0.04, computed_height=0.008, cell_size=4e-3, top="waves")
         model = CoupledModel(grains, FluidModel(settings, LinearWave(0.02, 2.0, 0.05, 0.008)), fluid_every=fluid_every)

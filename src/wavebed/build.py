@@ -8,34 +8,13 @@ import warnings
 from wavebed.config import Case
 from wavebed.config import buoyant_gravity as buoyant_gravity  # its home is the schema's layer; re-exported for the builders' callers
 from wavebed.errors import WavebedError
-from wavebed.dem.model import Box, ContactLaw, GranularModel, ParticleSet, Wall
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.physics.contact import ContactLaw
 from wavebed.physics import waves
 
 
 class WaveBreakingWarning(UserWarning):
     """The imposed wave is higher than a real one could be at this depth."""
-
-
-def contact_law(case: Case) -> ContactLaw:
-    c = case.contact
-    return ContactLaw(
-        normal_stiffness=c.normal_stiffness,
-        tangential_stiffness=c.tangential_stiffness,
-        normal_damping=c.normal_damping,
-        tangential_damping=c.tangential_damping,
-        friction=c.friction,
-        normal=c.normal,
-        damping=c.damping,
-        tangential=c.tangential,
-        youngs_modulus=c.youngs_modulus,
-        poisson_ratio=c.poisson_ratio,
-        restitution=c.restitution,
-        impact_speed=c.impact_speed,
-        rolling_friction=c.rolling_friction,
-        rolling=c.rolling,
-        rolling_damping=c.rolling_damping,
-        rolling_stiffness_factor=c.rolling_stiffness_factor,
-    )
 
 
 def box(case: Case) -> Box:
@@ -81,7 +60,7 @@ def granular_model(
     extra = {"initial_overlap_tolerance": case.time.max_overlap} if settled else {}
     model = GranularModel(
         particles,
-        contact_law(case),
+        ContactLaw.of(case.contact),
         box(case),
         gravity=(0.0, 0.0, -gravity),
         background_damping=background_damping,

@@ -68,18 +68,18 @@ def cmd_init(args) -> int:
 
 def cmd_check(args) -> int:
     from wavebed.bed import initial_grains, patch_case, tile_case
-    from wavebed.build import buoyant_gravity, contact_law, granular_model
-    from wavebed.physics.contact import effective_mass, restitution_coefficient
+    from wavebed.build import buoyant_gravity, granular_model
+    from wavebed.physics.contact import ContactLaw, effective_mass
     from wavebed.presets import describe_case
     from wavebed.resources import estimate
 
     case = _load(args)
-    c, m, r = case.contact, case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
-    law = contact_law(case)
+    m, r = case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
+    law = ContactLaw.of(case.contact)
     for label, mass, radius in (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
         t_c = law.duration(mass, radius)
-        e = c.restitution if c.damping == "hertz" else restitution_coefficient(c.normal_stiffness, c.normal_damping, mass)
-        at = f" at {c.impact_speed:g} m/s" if c.normal == "hertz" else ""
+        e = law.normal_restitution(mass)
+        at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
         print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
     # what `wavebed bed` places: the case's grains, or one tile of them; of a big one, a patch
     tile = tile_case(case)

@@ -15,51 +15,38 @@ import numpy as np
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError, create_model, model_validator
 
 from wavebed import units
+from wavebed.quantities import (
+    Acceleration,
+    Density,
+    Friction,
+    KinematicViscosity,
+    Length,
+    PressureGradient,
+    Rate,
+    SIUnit,
+    Time,
+    Velocity,
+    quantity,
+    registered,
+)
 from wavebed.errors import CaseFileError
 from wavebed.output import output_writers
 from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics.closures import closures
-from wavebed.physics.contact import damping_models, incompatibility, normal_models, rolling_models, tangential_models
+from wavebed.physics.contact import LAW_KEYS, SLOTS, ContactLaw, damping_models, incompatibility, normal_models, parameters_of_every_model, rolling_models, tangential_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.forcing import free_stream_laws, forcing_kinds
 from wavebed.physics.porosity import porosity_schemes
 from wavebed.physics.sizes import size_distributions
-from wavebed.physics import walls
+from wavebed.physics import walls, waves
 from wavebed.physics.walls import side_wall_laws
 
 
-class SIUnit(str):
-    """Marks a field's SI unit (used by the annotated case writer and the reference docs)."""
-
-
-def _quantity(dimension: units.Dimension):
-    def convert(value: Any) -> Any:
-        try:
-            return units.to_si(value, dimension)
-        except units.UnitError as error:
-            raise ValueError(str(error)) from None
-
-    return BeforeValidator(convert)
-
-
-# Each quantity has a physically sane range; a key narrows it where its meaning does.
-Length = Annotated[float, _quantity(units.LENGTH), Field(gt=0, le=1000), SIUnit("m")]
-Time = Annotated[float, _quantity(units.TIME), Field(gt=0, le=1.0e6), SIUnit("s")]
-Density = Annotated[float, _quantity(units.DENSITY), Field(ge=0.1, le=25000), SIUnit("kg/m^3")]
-Stiffness = Annotated[float, _quantity(units.STIFFNESS), Field(gt=0, le=1.0e12), SIUnit("N/m")]
-Damping = Annotated[float, _quantity(units.DAMPING), Field(ge=0, le=1.0e6), SIUnit("kg/s")]
-Rate = Annotated[float, _quantity(units.RATE), Field(ge=0, le=1.0e6), SIUnit("1/s")]
-Acceleration = Annotated[float, _quantity(units.ACCELERATION), Field(ge=0.01, le=1000), SIUnit("m/s^2")]
-KinematicViscosity = Annotated[float, _quantity(units.KINEMATIC_VISCOSITY), Field(ge=1.0e-8, le=1.0), SIUnit("m^2/s")]
-Friction = Annotated[float, Field(ge=0, le=10)]
 MAX_GRAINS = 10_000_000
 """The most grains a case may ask for (about 5 GB of state on the host)."""
-Ratio = Annotated[float, _quantity(units.DIMENSIONLESS), SIUnit("1")]
-Velocity = Annotated[float, _quantity(units.VELOCITY), SIUnit("m/s")]
-PressureGradient = Annotated[float, _quantity(units.PRESSURE_GRADIENT), SIUnit("Pa/m")]
 
 
 DEEP_WATER_KH = 20.0
@@ -70,15 +57,6 @@ def _device(value: Any) -> Any:
     if isinstance(value, str) and (value in ("cpu", "cuda") or (value.startswith("cuda:") and value[5:].isdigit())):
         return value
     raise ValueError(f"unknown device {value!r}; allowed: 'cpu', 'cuda', 'cuda:N'")
-
-
-def _registered(registry):
-    def check(value: Any) -> Any:
-        if not isinstance(value, str) or value not in registry:
-            raise ValueError(f"unknown {registry.kind} {value!r}; known: {', '.join(registry.names())}")
-        return value
-
-    return BeforeValidator(check)
 
 
 class Section(BaseModel):
@@ -119,7 +97,7 @@ class GrainsConfig(Section):
     """Number of mobile grains; give this or `layers`."""
     layers: float | None = Field(default=None, gt=0, le=10000)
     """Number of grain layers instead of `count`: count = layers × length / diameter (a 3D bed: layers × length × width / diameter²)."""
-    distribution: Annotated[str, _registered(size_distributions), size_distributions] = "uniform"
+    distribution: Annotated[str, registered(size_distributions), size_distributions] = "uniform"
     """How the diameters are drawn: "uniform" d (1 ± polydispersity) by number; "lognormal" by mass, d50 = diameter and geometric_std; "sieve" a sieve curve by mass (sieve_curve). Cells and the neighbour list are sized from the largest grain."""
     polydispersity: Annotated[float, Field(ge=0, lt=0.5)] = 0.0
     """For "uniform": diameters drawn uniformly from d (1 ± polydispersity); 0 for one size."""
@@ -207,65 +185,56 @@ class BedConfig(Section):
     """Simulated time between evaluations of the kinetic-energy criterion (at most max_settling_time)."""
 
 
-class ContactConfig(Section):
-    """The contact law (grain–grain, grain–hemisphere and grain–wall alike): sub-models and constants."""
+class ContactLawKeys(Section):
+    """The contact law (grain–grain, grain–hemisphere and grain–wall alike): sub-models and the
+    law's own constants. :data:`ContactConfig` adds the constants each sub-model declares
+    (``physics/contact.py``)."""
 
-    normal: Annotated[str, _registered(normal_models), normal_models] = "hooke"
+    normal: Annotated[str, registered(normal_models), normal_models] = "hooke"
     """Elastic normal sub-model."""
-    damping: Annotated[str, _registered(damping_models), damping_models] = "viscous"
+    damping: Annotated[str, registered(damping_models), damping_models] = "viscous"
     """Normal damping sub-model."""
-    tangential: Annotated[str, _registered(tangential_models), tangential_models] = "history"
+    tangential: Annotated[str, registered(tangential_models), tangential_models] = "history"
     """Tangential sub-model."""
-    normal_stiffness: Stiffness = 100.0
-    """Normal spring constant k_n (the paper's 1.0e5 dyn/cm)."""
-    tangential_stiffness: Stiffness = 25.0
-    """Tangential spring constant k_t (the paper's 2.5e4 dyn/cm)."""
-    normal_damping: Damping = 5.0e-3
-    """Normal dashpot η_n (the paper's 5.0 g/s)."""
-    tangential_damping: Damping = 2.5e-3
-    """Tangential dashpot η_t (the paper's 2.5 g/s)."""
-    friction: Friction = math.tan(math.radians(30.0))
+    friction: Friction = LAW_KEYS["friction"]
     """Coulomb friction coefficient μ (the paper's tan 30°)."""
-    youngs_modulus: Annotated[float, _quantity(units.PRESSURE), Field(ge=1.0e3, le=1.0e12), SIUnit("Pa")] = 1.0e7
-    """Young's modulus E of the grains (and walls) for normal = "hertz" and tangential = "mindlin"; quartz is 7e10, DEM usually softens it to 1e7–1e8 (the time step scales as E^-2/5)."""
-    poisson_ratio: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.25
-    """Poisson's ratio ν, for "hertz" and "mindlin"."""
-    restitution: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
-    """Normal restitution coefficient e the "hertz" damping gives (speed-independent)."""
-    impact_speed: Annotated[Velocity, Field(gt=0, le=100)] = 1.0
-    """For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5)."""
-
-    rolling_friction: Annotated[float, Field(ge=0, le=1)] = 0.0
+    rolling_friction: Annotated[float, Field(ge=0, le=1)] = LAW_KEYS["rolling_friction"]
     """Rolling resistance μ_r: a torque of at most μ_r R* |F_n| against the contact's relative rotation, grain–grain and grain–wall alike; real sand is not spherical (0.05–0.3 are usual); 0: none, the paper's."""
-    rolling: Annotated[str, _registered(rolling_models), rolling_models] = "constant"
+    rolling: Annotated[str, registered(rolling_models), rolling_models] = "constant"
     """Rolling-resistance sub-model (Ai et al. 2011): "constant" torque (model A) or the elastic–plastic spring–dashpot "epsd" (model C), whose spring holds a resting grain still."""
-    rolling_damping: Annotated[float, Field(ge=0, le=1)] = 0.3
-    """For rolling = "epsd": the rolling dashpot's fraction η_r of critical damping (Ai et al. 2011 use 0.3)."""
-    rolling_stiffness_factor: Annotated[float, Field(gt=0, le=100)] = 2.25
-    """For rolling = "epsd": the spring k_r = factor × k_n μ_r² R*² (2.25, Ai et al. 2011; LIGGGHTS epsd)."""
 
     @model_validator(mode="after")
-    def _keys_of_the_models(self) -> "ContactConfig":
+    def _keys_of_the_models(self) -> "ContactLawKeys":
         problem = incompatibility(self.normal, self.damping, self.tangential)
         if problem:
             raise ValueError(f"contact.{problem}")
-        hertzian = {"normal": self.normal == "hertz", "tangential": self.tangential == "mindlin", "damping": self.damping == "hertz"}
-        reads = {
-            "normal_stiffness": not hertzian["normal"],
-            "normal_damping": not hertzian["damping"],
-            "tangential_stiffness": self.tangential in ("history", "history_rescaled"),
-            "tangential_damping": self.tangential in ("history", "history_rescaled"),
-            "youngs_modulus": hertzian["normal"] or hertzian["tangential"],
-            "poisson_ratio": hertzian["normal"] or hertzian["tangential"],
-            "restitution": hertzian["damping"],
-            "impact_speed": hertzian["normal"],
-            "rolling": self.rolling_friction > 0.0,
-            "rolling_damping": self.rolling_friction > 0.0 and self.rolling == "epsd",
-            "rolling_stiffness_factor": self.rolling_friction > 0.0 and self.rolling == "epsd",
-        }
-        self._refuse_unread("contact", [k for k, used in reads.items() if not used], f"the contact law {self.normal}/{self.damping}/{self.tangential} with rolling {self.rolling!r} at μ_r = {self.rolling_friction:g}",
-                            [k for k, used in reads.items() if used] + ["friction", "rolling_friction"])
+        reads = ContactLaw.of(self).reads() + (["rolling"] if self.rolling_friction > 0.0 else [])
+        unread = [key for key in [*parameters_of_every_model(), "rolling"] if key not in reads]
+        by = f"the contact law {self.normal}/{self.damping}/{self.tangential} with rolling {self.rolling!r} at μ_r = {self.rolling_friction:g}"
+        self._refuse_unread("contact", unread, by, reads)
         return self
+
+
+def _default_models_first(key: str) -> tuple[int, int]:
+    """Where a constant goes in the section: the default sub-models' first (the paper's law reads
+    at the top), in the order of the slots."""
+    for rank, (slot, registry) in enumerate(SLOTS.items()):
+        default = ContactLawKeys.model_fields[slot].default
+        if key in registry[default].parameters:
+            return 0, rank
+    return 1, next(rank for rank, registry in enumerate(SLOTS.values()) if any(key in registry[n].parameters for n in registry.names()))
+
+
+ContactConfig = create_model(
+    "ContactConfig",
+    __base__=ContactLawKeys,
+    __module__=__name__,
+    __doc__="The contact law (grain–grain, grain–hemisphere and grain–wall alike): sub-models, the law's own constants and those its sub-models read.",
+    **{key: (parameter.annotation, Field(default=parameter.default, description=parameter.description))
+       for key, parameter in sorted(parameters_of_every_model().items(), key=lambda item: _default_models_first(item[0]))},
+)
+"""The ``[contact]`` section: :class:`ContactLawKeys` and every constant a registered sub-model
+declares, with its unit, range and default (a new sub-model's keys appear here by its registration)."""
 
 
 class FluidConfig(Section):
@@ -288,7 +257,7 @@ class WavesConfig(Section):
     """Still-water depth h above the bed surface."""
     period: Annotated[Time, Field(ge=0.1, le=1000)] = 2.0
     """Wave period T."""
-    steepness: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=0, lt=0.2), SIUnit("1")] = 0.05
+    steepness: Annotated[float, quantity(units.DIMENSIONLESS), Field(gt=0, lt=0.2), SIUnit("1")] = 0.05
     """Wave steepness H/L; the height H follows from the dispersion relation. "1/20" is accepted."""
 
 
@@ -297,11 +266,11 @@ class CouplingConfig(Section):
 
     mode: Literal["none", "two_way"] = "two_way"
     """"two_way": the volume-averaged fluid and the grains exchange drag and pressure forces; "none": grains alone under their buoyant weight."""
-    fluid: Annotated[str, _registered(fluid_discretisations), fluid_discretisations] = "in_bed"
+    fluid: Annotated[str, registered(fluid_discretisations), fluid_discretisations] = "in_bed"
     """The fluid's discretisation: "in_bed", the paper's x–z grid in the bed with linear wave theory imposed above it; "column", the water column from the floor through the bed to above the boundary layer, horizontally averaged, driven by [forcing] with the closure of [column]; "grid", the same column on x–y columns of [grid], periodic, for flows that vary along the bed."""
-    drag: Annotated[str, _registered(drag_laws), drag_laws] = "oda1995"
+    drag: Annotated[str, registered(drag_laws), drag_laws] = "oda1995"
     """Drag law β(ε, |u_f − u_p|)."""
-    porosity: Annotated[str, _registered(porosity_schemes), porosity_schemes] = "area"
+    porosity: Annotated[str, registered(porosity_schemes), porosity_schemes] = "area"
     """How grains make the porosity ε of a cell ("area" is the paper's)."""
     smoothing_width: Annotated[Length, Field(le=1)] | None = None
     """Half-width of the "smoothed" porosity kernel (default: one cell)."""
@@ -315,7 +284,7 @@ class CouplingConfig(Section):
     """Top of the computed region: wave-theory pressure and velocity, or p' = 0 with zero-gradient velocity."""
     bottom: Literal["wall", "inflow"] = "wall"
     """Bottom: impermeable no-slip wall, or a uniform upward inflow."""
-    inflow_velocity: Annotated[float, _quantity(units.VELOCITY), Field(ge=-10, le=10), SIUnit("m/s")] = 0.0
+    inflow_velocity: Annotated[float, quantity(units.VELOCITY), Field(ge=-10, le=10), SIUnit("m/s")] = 0.0
     """Superficial velocity through the bottom when bottom = "inflow"."""
     sides: Literal["open", "periodic"] = "open"
     """Fluid side boundaries: zero normal gradient of u, w, p' ("open", the paper's plain reading) or periodic."""
@@ -323,7 +292,7 @@ class CouplingConfig(Section):
     """Floor on a cell's porosity (overlapping grains can fill a cell)."""
     pressure_solver: Literal["direct", "sor"] = "direct"
     """How the in-bed grid solves its pressure equation: "direct", a banded Cholesky factorisation, exact to round-off, its cost N b²/2 for N cells and a band b of the shorter side's cell count (2× when periodic); "sor", successive over-relaxation to pressure_tolerance, cheaper when both sides hold many cells."""
-    pressure_tolerance: Annotated[float, _quantity(units.PRESSURE), Field(gt=0, le=1.0e4), SIUnit("Pa")] = 1.0e-4
+    pressure_tolerance: Annotated[float, quantity(units.PRESSURE), Field(gt=0, le=1.0e4), SIUnit("Pa")] = 1.0e-4
     """SOR stops when no cell changes by more than this; the direct solve stops the run if one more sweep would still change a cell by more."""
     max_pressure_iterations: int = Field(default=20000, gt=0, le=10_000_000)
     """More SOR sweeps than this stops the run as a diverging pressure solve."""
@@ -340,7 +309,7 @@ class CouplingConfig(Section):
 class ForcingConfig(Section):
     """What drives the water column (coupling.fluid = "column"): an oscillating tunnel, the waves of [waves], or a steady current; a current can be added to the first two. A key the kind does not read must keep its default."""
 
-    kind: Annotated[str, _registered(forcing_kinds), forcing_kinds] = "waves"
+    kind: Annotated[str, registered(forcing_kinds), forcing_kinds] = "waves"
     """"tunnel": an oscillating water tunnel's free stream (the keys below); "waves": the near-bed orbital velocity of [waves]; "current": a steady current alone (pressure_gradient or bed_slope)."""
     free_stream: str = "sine"
     """Tunnel free stream U∞(t): "sine" U1 sin ωt, "stokes2" U1 sin ωt − U2 cos 2ωt (velocity-skewed), "skewed" Abreu et al. (2010) with skewness and skewness_phase (acceleration-skewed at phase 0), "csv" a time series from `file`."""
@@ -350,9 +319,9 @@ class ForcingConfig(Section):
     """Tunnel oscillation period T."""
     second_harmonic: Annotated[Velocity, Field(ge=0, le=10)] = 0.0
     """U2 of the "stokes2" free stream."""
-    skewness: Annotated[float, _quantity(units.DIMENSIONLESS), Field(ge=0, le=0.9), SIUnit("1")] = 0.0
+    skewness: Annotated[float, quantity(units.DIMENSIONLESS), Field(ge=0, le=0.9), SIUnit("1")] = 0.0
     """Abreu et al.'s r of the "skewed" free stream (0: a sine)."""
-    skewness_phase: Annotated[float, _quantity(units.DIMENSIONLESS), Field(ge=-math.pi, le=math.pi), SIUnit("rad")] = 0.0
+    skewness_phase: Annotated[float, quantity(units.DIMENSIONLESS), Field(ge=-math.pi, le=math.pi), SIUnit("rad")] = 0.0
     """Abreu et al.'s φ: 0 acceleration-skewed, "-90 deg" velocity-skewed."""
     file: str | None = None
     """CSV of the "csv" free stream, relative to the case file: the header line `time_s,velocity_m_s`, then rows of two numbers separated by commas, times from 0 rising strictly, |U| <= 10 m/s; read and checked when the case is loaded."""
@@ -360,7 +329,7 @@ class ForcingConfig(Section):
     """Repeat the CSV series with its length as period (else it holds its last value)."""
     pressure_gradient: Annotated[PressureGradient, Field(ge=-1.0e5, le=1.0e5)] = 0.0
     """A steady pressure gradient dp/dx that drives a current (negative for a current in +x); grains feel it too."""
-    bed_slope: Annotated[float, _quantity(units.DIMENSIONLESS), Field(gt=-0.2, lt=0.2), SIUnit("1")] = 0.0
+    bed_slope: Annotated[float, quantity(units.DIMENSIONLESS), Field(gt=-0.2, lt=0.2), SIUnit("1")] = 0.0
     """Sine of the bed's slope, positive downhill along +x: gravity drives a current and pulls the grains along x."""
 
     @model_validator(mode="after")
@@ -384,7 +353,7 @@ class ForcingConfig(Section):
 class ColumnConfig(Section):
     """The water column (coupling.fluid = "column"): its cells, its top and its turbulence closure."""
 
-    closure: Annotated[str, _registered(closures), closures] = "mixing_length"
+    closure: Annotated[str, registered(closures), closures] = "mixing_length"
     """Turbulence closure of the column."""
     top: Annotated[Length, Field(le=100)] | None = None
     """Top of the column above the floor (free slip); default: bed surface + max(10 δ_w, 20 d), δ_w the wave boundary layer's thickness, at most the water depth for waves; needed for a current alone."""
@@ -394,7 +363,7 @@ class ColumnConfig(Section):
     """Cells are cell_size up to this height above the floor, then grow by `stretching` (default: bed surface + 5 d)."""
     stretching: Annotated[float, Field(ge=1.0, le=1.5)] = 1.1
     """Ratio of each cell's height to the one below it above uniform_height."""
-    floor_roughness: Annotated[float, _quantity(units.LENGTH), Field(ge=0, le=1), SIUnit("m")] | None = None
+    floor_roughness: Annotated[float, quantity(units.LENGTH), Field(ge=0, le=1), SIUnit("m")] | None = None
     """Nikuradse k_s of the floor under the bed (0: smooth, van Driest damping); default the grain diameter."""
     max_solid_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
     """φ_max of the mixing length's damping in the bed (Li & Sawamoto 1995); 0: the column's largest solid fraction."""
@@ -404,7 +373,7 @@ class ColumnConfig(Section):
     """φ_c: within the kernel a cell counts as bed in proportion to its solid fraction up to this value, so the clear water over a bed does not dilute the porosity its top grains see."""
     channel_width: Annotated[Length, Field(le=1)] | None = None
     """Width of a narrow flume (a quasi-2D channel of plane grains, as Frey 2014's): the grains fill it, and its two smooth side walls drag on the water; default: no side walls, the grains fill a slab one grain thick."""
-    side_wall_friction: Annotated[str, _registered(side_wall_laws), side_wall_laws] = walls.DEFAULT
+    side_wall_friction: Annotated[str, registered(side_wall_laws), side_wall_laws] = walls.DEFAULT
     """Friction law of the flume's side walls on the water (column.channel_width, or a 3D bed between side walls): "smooth", smooth plane walls (plane Poiseuille flow when laminar, Prandtl's smooth-wall law when turbulent); "hydroforceengine", Graf & Altinakar's law as Yade's HydroForceEngine evaluates it (natural logarithm), to run like for like against that peer: it gives less friction than laminar flow would."""
     lift_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
     """Shear lift on the grains, F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²) (Wiberg & Smith 1985 use 0.2); 0: none."""
@@ -475,7 +444,7 @@ class OutputConfig(Section):
 
     interval: Time = 0.05
     """Simulated time between particle snapshots."""
-    formats: list[Annotated[str, _registered(output_writers), output_writers]] = ["netcdf", "vtk"]
+    formats: list[Annotated[str, registered(output_writers), output_writers]] = ["netcdf", "vtk"]
     """Particle output formats: "netcdf" (particles.nc, for analysis), "vtk" (.vtp + .pvd, for ParaView)."""
     checkpoint: CheckpointConfig = CheckpointConfig()
     """Restart files."""
@@ -510,9 +479,6 @@ class Case(Section):
     @model_validator(mode="after")
     def _consistent(self) -> "Case":
         """Checks across sections; each message starts with the key to change."""
-        from wavebed.physics import waves
-        from wavebed.physics.contact import damping_ratio
-
         g, f, t = self.grains, self.fluid, self.time
         if f.density >= g.density:
             raise ValueError(f"fluid.density = {f.density:g} kg/m^3 is not below grains.density = {g.density:g} kg/m^3: the grains would float; allowed: a fluid lighter than the grains")
@@ -553,18 +519,12 @@ class Case(Section):
         curve = g.curve()
         d_min = curve.smallest if curve is not None else g.diameter * (1.0 - g.polydispersity)
         lightest = g.density * math.pi * d_min**3 / 6.0
-        c = self.contact
+        law = ContactLaw.of(self.contact)
         # the lightest pair of grains has the smallest effective mass, m/2, so the most damping
-        zeta = damping_ratio(c.normal_stiffness, c.normal_damping, 0.5 * lightest)
-        if c.damping != "hertz" and zeta >= 1.0:
-            critical = 2.0 * math.sqrt(c.normal_stiffness * 0.5 * lightest)
-            raise ValueError(
-                f"contact.normal_damping = {c.normal_damping:g} kg/s with contact.normal_stiffness = {c.normal_stiffness:g} N/m overdamps the contact of the lightest grains (damping ratio {zeta:.3g}): "
-                f"they would never rebound, and no contact time would bound dt; allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s"
-            )
-        from wavebed.build import contact_law
-
-        t_c = contact_law(self).duration(0.5 * lightest, 0.25 * d_min)
+        problem = law.problem(0.5 * lightest)
+        if problem:
+            raise ValueError(problem)
+        t_c = law.duration(0.5 * lightest, 0.25 * d_min)
         if t.dt * t.steps_per_contact > t_c:
             raise ValueError(
                 f"time.dt = {t.dt:g} s resolves the shortest contact (t_c = {t_c:.4g} s, the lightest grain pair) in "
@@ -647,7 +607,7 @@ class Case(Section):
         if f.bed_slope * f.pressure_gradient > 0.0:
             raise ValueError(f"forcing.bed_slope = {f.bed_slope:g} and forcing.pressure_gradient = {f.pressure_gradient:g} Pa/m drive opposite currents "
                              "(a slope down +x drives +x, a positive gradient drives -x); allowed: one of them, or both driving the same way")
-        if self.contact.normal == "hertz":
+        if ContactLaw.of(self.contact).models()["normal"].speed_dependent:
             settling = math.sqrt(2.0 * buoyant_gravity(self) * largest)
             if self.contact.impact_speed < settling:
                 raise ValueError(f"contact.impact_speed = {self.contact.impact_speed:g} m/s is below a grain's speed after falling one diameter "

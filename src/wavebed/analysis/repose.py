@@ -17,7 +17,8 @@ import numpy as np
 
 from wavebed.bed import initial_grains
 from wavebed.config import case_from_dict
-from wavebed.dem.model import Box, ContactLaw, GranularModel, Wall
+from wavebed.dem.model import Box, GranularModel, Wall
+from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import effective_mass
 
 GLASS_BEADS_STOP_ANGLE = 20.9

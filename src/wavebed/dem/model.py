@@ -32,13 +32,8 @@ from wavebed.dem import kernels
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
 from wavebed.physics.contact import (
-    ContactParameters,
-    contact_duration,
+    ContactLaw,
     effective_mass,
-    effective_moduli,
-    hertz_contact_duration,
-    hertz_damping_for_restitution,
-    incompatibility,
     make_contact_law,
     normal_models,
     rolling_models,
@@ -84,61 +79,6 @@ class ParticleSet:
     @property
     def mass(self) -> np.ndarray:
         return self.density * math.pi * self.diameter**3 / 6.0
-
-
-@dataclass(frozen=True)
-class ContactLaw:
-    """A contact law by sub-model names plus its constants (SI)."""
-
-    normal_stiffness: float
-    tangential_stiffness: float
-    normal_damping: float
-    tangential_damping: float
-    friction: float
-    normal: str = "hooke"
-    damping: str = "viscous"
-    tangential: str = "history"
-    youngs_modulus: float = 0.0  # E [Pa], for hertz and mindlin
-    poisson_ratio: float = 0.25  # ν, for hertz and mindlin
-    restitution: float = 1.0  # requested normal restitution e, for damping = "hertz"
-    impact_speed: float = 1.0  # the fastest closing speed dt must resolve [m/s], for hertz (t_c ∝ v^-1/5)
-    rolling_friction: float = 0.0  # μ_r: the rolling torque is at most μ_r R* |F_n| (0: none)
-    rolling: str = "constant"  # the rolling-resistance model (physics.contact.rolling_models)
-    rolling_damping: float = 0.3  # η_r of the "epsd" rolling dashpot, a fraction of critical
-    rolling_stiffness_factor: float = 2.25  # of the "epsd" spring k_r = factor k_n μ_r² R*² (Ai et al. 2011)
-
-    def __post_init__(self) -> None:
-        problem = incompatibility(self.normal, self.damping, self.tangential)
-        if problem:
-            raise ValueError(problem)
-        rolling_models[self.rolling]  # an unknown name fails here, listing the known ones
-
-    @property
-    def rolling_spring(self) -> bool:
-        """Whether contacts keep a rolling spring (the elastic–plastic rolling model)."""
-        return rolling_models[self.rolling].history
-
-    def parameters(self) -> ContactParameters:
-        p = ContactParameters()
-        p.normal_stiffness = self.normal_stiffness
-        p.tangential_stiffness = self.tangential_stiffness
-        p.normal_damping = self.normal_damping
-        p.tangential_damping = self.tangential_damping
-        p.friction = self.friction
-        p.effective_youngs_modulus, p.effective_shear_modulus = effective_moduli(self.youngs_modulus, self.poisson_ratio)
-        p.hertz_damping = hertz_damping_for_restitution(self.restitution) if self.damping == "hertz" else 0.0
-        p.rolling_friction = self.rolling_friction
-        p.rolling_stiffness_factor = self.rolling_stiffness_factor
-        p.rolling_damping = self.rolling_damping
-        return p
-
-    def duration(self, effective_mass: float, effective_radius: float) -> float:
-        """The contact time of a head-on impact [s]: the linear spring–dashpot's closed form, or
-        for Hertz the elastic one at ``impact_speed`` (shorter than the damped one)."""
-        if self.normal == "hertz":
-            e_star, _ = effective_moduli(self.youngs_modulus, self.poisson_ratio)
-            return hertz_contact_duration(effective_mass, effective_radius, e_star, self.impact_speed)
-        return contact_duration(self.normal_stiffness, self.normal_damping, effective_mass)
 
 
 @dataclass(frozen=True)

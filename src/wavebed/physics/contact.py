@@ -19,6 +19,13 @@ Sign conventions used by every sub-model:
 ``v`` the velocity of *i*'s contact point relative to the other body's contact point,
 ``v_n = v·n`` the closing speed (positive while approaching). The law returns the force on *i*.
 
+Each sub-model owns its constants, as LAMMPS ``granular`` sub-models do (``num_coeffs``,
+``coeffs_to_local`` in ``gran_sub_mod.h``): it declares the ``[contact]`` keys it reads with their
+units, ranges and defaults (:class:`Parameter`), how it fills the kernel struct
+:class:`ContactParameters` from them, and what it needs or keeps (another sub-model, a
+per-contact history). The case file's ``[contact]`` section is made from these declarations, so a
+new sub-model is one function, its declaration and one registration.
+
 The module also holds the analytic answers for a single linear spring–dashpot collision, used to
 check the time step and by the verification tests.
 """
@@ -27,11 +34,14 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Annotated, Any, Callable
 
 import warp as wp
+from pydantic import Field
 
+from wavebed import units
+from wavebed.quantities import Damping, SIUnit, Stiffness, Velocity, quantity
 from wavebed.registry import Registry
 
 f64 = wp.float64
@@ -55,13 +65,61 @@ class ContactParameters:
 
 
 @dataclass(frozen=True)
+class Parameter:
+    """A ``[contact]`` key a sub-model reads: its type (with unit and range), default and meaning."""
+
+    annotation: Any
+    default: float
+    description: str
+
+
+@dataclass(frozen=True)
 class SubModel:
-    """A registered contact sub-model: its Warp function and a one-line description; ``history``:
-    whether it keeps a per-contact state (a rolling model's spring)."""
+    """A registered contact sub-model.
+
+    ``function``: its Warp function; ``parameters``: the ``[contact]`` keys it reads;
+    ``fill(p, law)``: how it sets its fields of :class:`ContactParameters` from a
+    :class:`ContactLaw`; ``requires``: another slot's sub-model it only works with
+    (``{"normal": "hertz"}``); ``history``: whether it keeps a per-contact state (a rolling
+    spring). A normal model gives the ``duration(law, m*, R*)`` of an impact, for the time step,
+    and says whether that depends on the impact speed; a damping model its ``restitution(law, m*)``
+    and a ``check(law, m*)`` of its constants for the lightest pair."""
 
     function: object
     description: str
+    parameters: dict[str, Parameter] = field(default_factory=dict)
+    fill: Callable[[ContactParameters, "ContactLaw"], None] | None = None
+    requires: dict[str, str] = field(default_factory=dict)
     history: bool = False
+    duration: Callable[["ContactLaw", float, float], float] | None = None
+    speed_dependent: bool = False
+    restitution: Callable[["ContactLaw", float], float] | None = None
+    check: Callable[["ContactLaw", float], str | None] | None = None
+
+
+# the constants the sub-models below read, each declared once
+NORMAL_STIFFNESS = Parameter(Stiffness, 100.0, "Normal spring constant k_n (the paper's 1.0e5 dyn/cm).")
+TANGENTIAL_STIFFNESS = Parameter(Stiffness, 25.0, "Tangential spring constant k_t (the paper's 2.5e4 dyn/cm).")
+NORMAL_DAMPING = Parameter(Damping, 5.0e-3, "Normal dashpot η_n (the paper's 5.0 g/s).")
+TANGENTIAL_DAMPING = Parameter(Damping, 2.5e-3, "Tangential dashpot η_t (the paper's 2.5 g/s).")
+YOUNGS_MODULUS = Parameter(
+    Annotated[float, quantity(units.PRESSURE), Field(ge=1.0e3, le=1.0e12), SIUnit("Pa")], 1.0e7,
+    'Young\'s modulus E of the grains (and walls) for normal = "hertz" and tangential = "mindlin"; quartz is 7e10, DEM usually softens it to 1e7–1e8 (the time step scales as E^-2/5).',
+)
+POISSON_RATIO = Parameter(Annotated[float, Field(ge=0.0, lt=0.5)], 0.25, 'Poisson\'s ratio ν, for "hertz" and "mindlin".')
+RESTITUTION = Parameter(Annotated[float, Field(gt=0.0, le=1.0)], 0.5, 'Normal restitution coefficient e the "hertz" damping gives (speed-independent).')
+IMPACT_SPEED = Parameter(
+    Annotated[Velocity, Field(gt=0, le=100)], 1.0,
+    'For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5).',
+)
+ROLLING_DAMPING = Parameter(
+    Annotated[float, Field(ge=0, le=1)], 0.3,
+    'For rolling = "epsd": the rolling dashpot\'s fraction η_r of critical damping (Ai et al. 2011 use 0.3).',
+)
+ROLLING_STIFFNESS_FACTOR = Parameter(
+    Annotated[float, Field(gt=0, le=100)], 2.25,
+    'For rolling = "epsd": the spring k_r = factor × k_n μ_r² R*² (2.25, Ai et al. 2011; LIGGGHTS epsd).',
+)
 
 
 normal_models: Registry[SubModel] = Registry("normal contact model")
@@ -85,8 +143,32 @@ def normal_hertz(delta: f64, p: ContactParameters, r_eff: f64) -> f64:
     return (f64(4.0) / f64(3.0)) * p.effective_youngs_modulus * wp.sqrt(r_eff) * delta * wp.sqrt(delta)
 
 
-normal_models.register("hooke")(SubModel(normal_hooke, "linear spring F = k_n δ"))
-normal_models.register("hertz")(SubModel(normal_hertz, "Hertz F = (4/3) E* √R* δ^3/2 (contact.youngs_modulus, poisson_ratio)"))
+def _fill_normal_stiffness(p: ContactParameters, law: "ContactLaw") -> None:
+    p.normal_stiffness = law.normal_stiffness
+
+
+def _fill_moduli(p: ContactParameters, law: "ContactLaw") -> None:
+    p.effective_youngs_modulus, p.effective_shear_modulus = effective_moduli(law.youngs_modulus, law.poisson_ratio)
+
+
+def _hooke_duration(law: "ContactLaw", effective_mass: float, effective_radius: float) -> float:
+    return contact_duration(law.normal_stiffness, law.normal_damping, effective_mass)
+
+
+def _hertz_duration(law: "ContactLaw", effective_mass: float, effective_radius: float) -> float:
+    """The elastic impact's at ``impact_speed`` (shorter than the damped one)."""
+    e_star, _ = effective_moduli(law.youngs_modulus, law.poisson_ratio)
+    return hertz_contact_duration(effective_mass, effective_radius, e_star, law.impact_speed)
+
+
+normal_models.register("hooke")(SubModel(
+    normal_hooke, "linear spring F = k_n δ", {"normal_stiffness": NORMAL_STIFFNESS}, _fill_normal_stiffness, duration=_hooke_duration,
+))
+normal_models.register("hertz")(SubModel(
+    normal_hertz, "Hertz F = (4/3) E* √R* δ^3/2 (contact.youngs_modulus, poisson_ratio)",
+    {"youngs_modulus": YOUNGS_MODULUS, "poisson_ratio": POISSON_RATIO, "impact_speed": IMPACT_SPEED}, _fill_moduli,
+    duration=_hertz_duration, speed_dependent=True,
+))
 
 
 # --- damping ---------------------------------------------------------------------------------
@@ -116,11 +198,41 @@ def damping_hertz(elastic: f64, delta: f64, closing_speed: f64, p: ContactParame
     return elastic + p.hertz_damping * wp.sqrt(m_eff * k_h) * wp.sqrt(wp.sqrt(delta)) * closing_speed
 
 
-damping_models.register("viscous")(SubModel(damping_viscous, "F = k_n δ + η_n v_n"))
-damping_models.register("hertz")(SubModel(damping_hertz, "Tsuji's η = α √(m* k_h) δ^1/4, α from contact.restitution (with normal = hertz)"))
-damping_models.register("viscous_repulsive")(
-    SubModel(damping_viscous_repulsive, "F = max(k_n δ + η_n v_n, 0), never attractive")
-)
+def _fill_normal_damping(p: ContactParameters, law: "ContactLaw") -> None:
+    p.normal_damping = law.normal_damping
+
+
+def _fill_hertz_damping(p: ContactParameters, law: "ContactLaw") -> None:
+    p.hertz_damping = hertz_damping_for_restitution(law.restitution)
+
+
+def _dashpot_restitution(law: "ContactLaw", effective_mass: float) -> float:
+    return restitution_coefficient(law.normal_stiffness, law.normal_damping, effective_mass)
+
+
+def _requested_restitution(law: "ContactLaw", effective_mass: float) -> float:
+    return law.restitution
+
+
+def _underdamped(law: "ContactLaw", effective_mass: float) -> str | None:
+    """A linear dashpot at or above critical damping for the pair never rebounds, and no contact
+    time bounds the time step."""
+    zeta = damping_ratio(law.normal_stiffness, law.normal_damping, effective_mass)
+    if zeta < 1.0:
+        return None
+    critical = 2.0 * math.sqrt(law.normal_stiffness * effective_mass)
+    return (f"contact.normal_damping = {law.normal_damping:g} kg/s with contact.normal_stiffness = {law.normal_stiffness:g} N/m overdamps "
+            f"the contact of the lightest grains (damping ratio {zeta:.3g}): they would never rebound, and no contact time would bound dt; "
+            f"allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s")
+
+
+_DASHPOT = dict(parameters={"normal_damping": NORMAL_DAMPING}, fill=_fill_normal_damping, restitution=_dashpot_restitution, check=_underdamped)
+damping_models.register("viscous")(SubModel(damping_viscous, "F = k_n δ + η_n v_n", **_DASHPOT))
+damping_models.register("hertz")(SubModel(
+    damping_hertz, "Tsuji's η = α √(m* k_h) δ^1/4, α from contact.restitution (with normal = hertz)",
+    {"restitution": RESTITUTION}, _fill_hertz_damping, requires={"normal": "hertz"}, restitution=_requested_restitution,
+))
+damping_models.register("viscous_repulsive")(SubModel(damping_viscous_repulsive, "F = max(k_n δ + η_n v_n, 0), never attractive", **_DASHPOT))
 
 
 # --- tangential ------------------------------------------------------------------------------
@@ -181,15 +293,22 @@ def tangential_frictionless(xi: Any, v_t: Any, n: Any, normal_force: f64, delta:
     return type(v_t)(f64(0.0)), type(xi)(f64(0.0))
 
 
+def _fill_tangential_spring(p: ContactParameters, law: "ContactLaw") -> None:
+    p.tangential_stiffness = law.tangential_stiffness
+    p.tangential_damping = law.tangential_damping
+
+
+_SPRING = dict(parameters={"tangential_stiffness": TANGENTIAL_STIFFNESS, "tangential_damping": TANGENTIAL_DAMPING}, fill=_fill_tangential_spring)
 tangential_models.register("history")(
-    SubModel(tangential_history, "Cundall–Strack spring–dashpot with Coulomb limit μ|F_n|, spring projected")
+    SubModel(tangential_history, "Cundall–Strack spring–dashpot with Coulomb limit μ|F_n|, spring projected", **_SPRING)
 )
 tangential_models.register("history_rescaled")(
-    SubModel(tangential_history_rescaled, "as history, spring rescaled to keep its length")
+    SubModel(tangential_history_rescaled, "as history, spring rescaled to keep its length", **_SPRING)
 )
-tangential_models.register("mindlin")(
-    SubModel(tangential_mindlin, "Mindlin k_t = 8 G* √(R* δ) with history and Coulomb limit (contact.poisson_ratio)")
-)
+tangential_models.register("mindlin")(SubModel(
+    tangential_mindlin, "Mindlin k_t = 8 G* √(R* δ) with history and Coulomb limit (contact.poisson_ratio)",
+    {"youngs_modulus": YOUNGS_MODULUS, "poisson_ratio": POISSON_RATIO}, _fill_moduli,
+))
 tangential_models.register("frictionless")(SubModel(tangential_frictionless, "F_t = 0"))
 
 
@@ -242,19 +361,42 @@ def rolling_elastic_plastic(spin_length):
     return rolling
 
 
+def _fill_rolling_spring(p: ContactParameters, law: "ContactLaw") -> None:
+    p.rolling_stiffness_factor = law.rolling_stiffness_factor
+    p.rolling_damping = law.rolling_damping
+
+
 rolling_models: Registry[SubModel] = Registry("rolling resistance model")
 rolling_models.register("constant")(SubModel(rolling_constant, "constant torque μ_r R* |F_n| against the relative rotation (Ai et al. 2011, model A)"))
-rolling_models.register("epsd")(
-    SubModel(rolling_elastic_plastic, "elastic–plastic spring–dashpot k_r = 2.25 k_n μ_r² R*², cut to μ_r R* |F_n| (Ai et al. 2011, model C)", history=True)
-)
+rolling_models.register("epsd")(SubModel(
+    rolling_elastic_plastic, "elastic–plastic spring–dashpot k_r = 2.25 k_n μ_r² R*², cut to μ_r R* |F_n| (Ai et al. 2011, model C)",
+    {"rolling_damping": ROLLING_DAMPING, "rolling_stiffness_factor": ROLLING_STIFFNESS_FACTOR}, _fill_rolling_spring, history=True,
+))
+
+SLOTS = {"normal": normal_models, "damping": damping_models, "tangential": tangential_models, "rolling": rolling_models}
+"""The four sub-models of a contact law, by the ``[contact]`` key that names each."""
 
 
 def incompatibility(normal: str, damping: str, tangential: str) -> str | None:
-    """Why three sub-models do not make a law, or None: the Hertzian dashpot's restitution holds
-    for Hertz's spring only."""
-    if damping == "hertz" and normal != "hertz":
-        return f"damping 'hertz' needs normal 'hertz' (not {normal!r}): its restitution holds for Hertz's δ^3/2 spring only"
+    """Why three sub-models do not make a law, or None: what one of them ``requires`` of another
+    (the Hertzian dashpot's restitution holds for Hertz's spring only)."""
+    chosen = {"normal": normal, "damping": damping, "tangential": tangential}
+    for slot, name in chosen.items():
+        for other, needed in SLOTS[slot][name].requires.items():
+            if chosen[other] != needed:
+                return f"{slot} {name!r} needs {other} {needed!r} (not {chosen[other]!r})"
     return None
+
+
+def parameters_of_every_model() -> dict[str, Parameter]:
+    """Every constant some registered sub-model reads, by key (a key two models share is declared once)."""
+    declared: dict[str, Parameter] = {}
+    for registry in SLOTS.values():
+        for name in registry.names():
+            for key, parameter in registry[name].parameters.items():
+                if declared.setdefault(key, parameter) is not parameter:
+                    raise RuntimeError(f"contact key {key!r} is declared twice, differently ({registry.kind} {name!r})")
+    return declared
 
 
 def contact_laws() -> list[tuple[str, str, str]]:
@@ -285,6 +427,122 @@ def make_contact_law(normal: str, damping: str, tangential: str):
         return -normal_force * n + tangential_force, xi_new
 
     return contact
+
+
+LAW_KEYS = {"friction": math.tan(math.radians(30.0)), "rolling_friction": 0.0}
+"""The constants of the law itself, read whatever its sub-models: Coulomb's μ (the paper's
+tan 30°) and the rolling resistance μ_r (0: none)."""
+
+
+class ContactLaw:
+    """A contact law: its four sub-models by name (:data:`SLOTS`) and the constants they read (SI).
+
+    ``ContactLaw(k_n, k_t, η_n, η_t, μ)`` is the paper's linear spring–dashpot; any other constant
+    is given by its ``[contact]`` key (``youngs_modulus=1e7``). A constant not given takes its
+    declared default; a name no sub-model declares is an error."""
+
+    LINEAR = ("normal_stiffness", "tangential_stiffness", "normal_damping", "tangential_damping", "friction")
+
+    def __init__(self, *linear: float, normal: str = "hooke", damping: str = "viscous", tangential: str = "history",
+                 rolling: str = "constant", **constants: float):
+        if len(linear) > len(self.LINEAR):
+            raise TypeError(f"ContactLaw takes at most {len(self.LINEAR)} positional constants ({', '.join(self.LINEAR)})")
+        given = dict(zip(self.LINEAR, linear))
+        twice = set(given) & set(constants)
+        if twice:
+            raise TypeError(f"ContactLaw got {', '.join(sorted(twice))} twice")
+        given.update(constants)
+        declared = parameters_of_every_model()
+        unknown = set(given) - set(declared) - set(LAW_KEYS)
+        if unknown:
+            raise TypeError(f"unknown contact constant {', '.join(sorted(unknown))}; known: {', '.join(sorted(set(declared) | set(LAW_KEYS)))}")
+        clash = [key for key in declared if hasattr(ContactLaw, key)]
+        if clash:
+            raise RuntimeError(f"contact constants {clash} are named like ContactLaw's methods")
+        names = {"normal": normal, "damping": damping, "tangential": tangential, "rolling": rolling}
+        for slot, name in names.items():
+            SLOTS[slot][name]  # an unknown name fails here, listing the known ones
+        problem = incompatibility(normal, damping, tangential)
+        if problem:
+            raise ValueError(problem)
+        values = {**LAW_KEYS, **{key: p.default for key, p in declared.items()}, **given}
+        object.__setattr__(self, "_names", names)
+        object.__setattr__(self, "_values", {key: float(value) for key, value in values.items()})
+
+    @classmethod
+    def of(cls, section) -> "ContactLaw":
+        """The law of a ``[contact]`` section (anything with the sub-model names and constants as attributes)."""
+        declared = set(parameters_of_every_model()) | set(LAW_KEYS)
+        return cls(**{slot: getattr(section, slot) for slot in SLOTS}, **{key: getattr(section, key) for key in declared})
+
+    def __getattr__(self, name: str):
+        names, values = self.__dict__.get("_names", {}), self.__dict__.get("_values", {})
+        if name in names:
+            return names[name]
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+    def __setattr__(self, name: str, value) -> None:
+        raise AttributeError("a ContactLaw is immutable; use replace()")
+
+    def replace(self, **changes) -> "ContactLaw":
+        """The same law with some sub-models or constants changed."""
+        names = {slot: changes.pop(slot, name) for slot, name in self._names.items()}
+        return ContactLaw(**names, **{**self._values, **changes})
+
+    def _key(self) -> tuple:
+        return tuple(self._names.values()), tuple(sorted(self._values.items()))
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, ContactLaw) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        reads = ", ".join(f"{key}={self._values[key]:g}" for key in self.reads())
+        return f"ContactLaw({', '.join(f'{slot}={name!r}' for slot, name in self._names.items())}, {reads})"
+
+    def models(self) -> dict[str, SubModel]:
+        return {slot: SLOTS[slot][name] for slot, name in self._names.items()}
+
+    def reads(self) -> list[str]:
+        """The constants this law reads: the law's own and its sub-models' (the rolling model's only
+        with rolling resistance)."""
+        keys = list(LAW_KEYS)
+        for slot, model in self.models().items():
+            if slot != "rolling" or self.rolling_friction > 0.0:
+                keys += [key for key in model.parameters if key not in keys]
+        return keys
+
+    @property
+    def rolling_spring(self) -> bool:
+        """Whether contacts keep a rolling spring (the elastic–plastic rolling model)."""
+        return self.models()["rolling"].history
+
+    def parameters(self) -> ContactParameters:
+        """The kernel's constants, each sub-model filling its own."""
+        p = ContactParameters()
+        p.friction = self.friction
+        p.rolling_friction = self.rolling_friction
+        for model in self.models().values():
+            if model.fill is not None:
+                model.fill(p, self)
+        return p
+
+    def duration(self, effective_mass: float, effective_radius: float) -> float:
+        """The contact time of a head-on impact [s], as the normal sub-model gives it."""
+        return self.models()["normal"].duration(self, effective_mass, effective_radius)
+
+    def normal_restitution(self, effective_mass: float) -> float:
+        """The normal restitution coefficient of a pair of effective mass m* [kg], as the damping sub-model gives it."""
+        return self.models()["damping"].restitution(self, effective_mass)
+
+    def problem(self, lightest_pair_mass: float) -> str | None:
+        """What is wrong with the constants for the lightest pair of grains, or None."""
+        check = self.models()["damping"].check
+        return check(self, lightest_pair_mass) if check is not None else None
 
 
 # --- analytic answers for one linear spring–dashpot collision ----------------------------------
