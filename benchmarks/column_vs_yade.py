@@ -31,12 +31,13 @@ import numpy as np
 
 from wavebed.analysis.runs import grain_profiles
 from wavebed.bed import load_bed, make_bed, model_from_bed
-from wavebed.build import buoyant_gravity, coupled_model
+from wavebed.build import coupled_model
+from wavebed.config import buoyant_gravity
 from wavebed.config import set_value
 from wavebed.output.netcdf import open_particles
 from wavebed.presets import preset_case
 from wavebed.run import run_case
-from wavebed.validate import flume_data
+from wavebed.studies.validate.flume import flume_data
 
 YADE_SCRIPT = Path(__file__).parent / "peers" / "yade_frey2014.py"  # run by Yade, not by this Python
 

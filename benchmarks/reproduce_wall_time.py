@@ -12,7 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wavebed.reproduce import Settings, reproduce
+from wavebed.studies.reproduce import Settings, reproduce
 
 
 def main() -> None:

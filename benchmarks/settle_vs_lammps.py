@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from wavebed.bed import initial_grains
-from wavebed.build import buoyant_gravity, granular_model
+from wavebed.build import granular_model
+from wavebed.config import buoyant_gravity
 from wavebed.config import case_from_dict
 
 sys.path.insert(0, str(Path(__file__).parent / "peers"))

@@ -16,7 +16,8 @@ import warnings
 from pathlib import Path
 
 from wavebed.bed import load_bed, make_bed, model_from_bed
-from wavebed.build import buoyant_gravity, coupled_model
+from wavebed.build import coupled_model
+from wavebed.config import buoyant_gravity
 from wavebed.config import set_value
 from wavebed.presets import preset_case
 

@@ -18,7 +18,7 @@ from wavebed.config import set_value
 from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.presets import preset_case
 from wavebed.run import run_case
-from wavebed.validate import swart_shields
+from wavebed.studies.validate.cases import swart_shields
 
 
 def main(argv=None):

@@ -98,7 +98,7 @@ def test_a_split_3d_run_equals_an_unsplit_one_bit_for_bit(tunnel, tmp_path):
 def test_a_3d_flume_keeps_its_grains_between_side_walls_that_drag_on_the_water(tmp_path):
     from wavebed.build import coupled_model
     from wavebed.bed import load_bed, model_from_bed
-    from wavebed.build import buoyant_gravity
+    from wavebed.config import buoyant_gravity
 
     width = 0.006  # three grains wide
     case = small_case(tmp_path, domain={"length": 0.02, "width": width, "periodic_y": False, "height": 0.05},

@@ -115,7 +115,8 @@ def test_the_estimated_grain_state_is_what_a_built_model_holds():
     import warp as wp
 
     from wavebed.bed import initial_grains
-    from wavebed.build import buoyant_gravity, granular_model
+    from wavebed.build import granular_model
+    from wavebed.config import buoyant_gravity
 
     for preset in ("tunnel", "tunnel-3d"):
         case = preset_case(preset, None, None)

@@ -7,7 +7,7 @@ import pytest
 
 from conftest import cf_failures, small_case
 from wavebed.bed import bed_surface_height, initial_grains, load_bed, make_bed, model_from_bed, roughness_hemispheres, solid_fraction
-from wavebed.build import buoyant_gravity
+from wavebed.config import buoyant_gravity
 from wavebed.config import set_value
 from wavebed.dem.model import _close_pairs
 from wavebed.errors import InitialStateError, WavebedError
@@ -34,7 +34,7 @@ def test_initial_placement_does_not_overlap_and_is_reproducible(tmp_path):
 def _box(case):
     from wavebed.build import box
 
-    return box(case)
+    return box(case.domain)
 
 
 def test_hemispheres_are_dense_and_periodic():

@@ -134,7 +134,8 @@ def fluidise(case, superficial: float, seconds: float, cell: float):
     on the mobile grains, drag and pressure gradient, over their buoyant weight, averaged over the
     second half; the rise of the bed surface [m])."""
     from wavebed.bed import bed_surface_height, load_bed, model_from_bed
-    from wavebed.build import buoyant_gravity, coupled_model
+    from wavebed.build import coupled_model
+    from wavebed.config import buoyant_gravity
     from wavebed.config import set_value
 
     case = set_value(case, "coupling.inflow_velocity", superficial)

@@ -269,12 +269,13 @@ def run_column(case, superficial, seconds):
     """Steady upward flow through the bed; returns (Δp over the bed / its buoyant weight per
     area, averaged over the second half, bed surface rise [m], porosity by row at the start)."""
     from wavebed.bed import bed_surface_height, load_bed, model_from_bed
-    from wavebed.build import buoyant_gravity, fluid_model
+    from wavebed.config import buoyant_gravity
+    from wavebed.build.fluid import in_bed_fluid
     from wavebed.config import set_value
 
     case = set_value(case, "coupling.inflow_velocity", superficial)
     bed = load_bed(case.bed_path())
-    model = CoupledModel(model_from_bed(case, bed, gravity=buoyant_gravity(case)), fluid_model(case, bed.surface_height))
+    model = CoupledModel(model_from_bed(case, bed, gravity=buoyant_gravity(case)), in_bed_fluid(case, None, bed.surface_height))
     model.compute_forces(case.time.dt)
     rows = model.fluid.fields()["porosity"].mean(axis=1)
     mobile = model.mobile

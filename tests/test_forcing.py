@@ -112,7 +112,7 @@ def test_forcing_keys_are_checked_against_their_kind():
 
 @pytest.mark.parametrize("kind", forcing_kinds.names())
 def test_every_forcing_kind_builds(kind):
-    from wavebed.fluid.discretisations import column_forcing
+    from wavebed.build.forcing import forcing_of as column_forcing
 
     keys = {"kind": kind}
     if kind == "current":
@@ -124,7 +124,8 @@ def test_every_forcing_kind_builds(kind):
 
 
 def test_the_column_top_must_be_above_the_bed():
-    from wavebed.fluid.discretisations import column_forcing, column_top
+    from wavebed.build.fluid import column_top
+    from wavebed.build.forcing import forcing_of as column_forcing
 
     case = case_from_dict({"coupling": {"fluid": "column"}, "forcing": {"kind": "tunnel"}, "column": {"top": "1 cm"}})
     with pytest.raises(CaseFileError, match=r"column.top = 0.01 m is not above the bed"):

@@ -17,7 +17,7 @@ from conftest import small_case
 from wavebed.bed import make_bed
 from wavebed.presets import render_case
 from wavebed.run import run_case, run_state
-from wavebed.sweep import read_summary, run_one
+from wavebed.studies.sweep import read_summary, run_one
 
 SETS = ["--set", "waves.steepness=1/100,1/60,1/40"]
 

@@ -5,7 +5,7 @@ import xarray as xr
 
 from conftest import cf_failures, small_case
 from wavebed.errors import CaseFileError
-from wavebed.sweep import parse_sets, run_sweep, variants
+from wavebed.studies.sweep import parse_sets, run_sweep, variants
 
 
 def test_sets_are_parsed_and_combined():

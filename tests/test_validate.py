@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from wavebed.validate import CRITICAL_SHIELDS_SCATTER, Settings, onset, validate
+from wavebed.studies.validate import CRITICAL_SHIELDS_SCATTER, Settings, onset, validate
 
 
 @pytest.mark.slow
@@ -62,7 +62,7 @@ def test_the_sand_like_grains_stop_flowing_near_natural_sands_angle_of_repose():
     flows at 30.6°; smooth spheres stop at 18.4°, flow at 19.4°."""
     from wavebed.analysis.repose import inclined_layer
     from wavebed.physics.contact import ContactLaw
-    from wavebed.validate import tunnel_preset
+    from wavebed.studies.validate import tunnel_preset
 
     def layer(grains):
         case = tunnel_preset(grains)
@@ -75,7 +75,7 @@ def test_the_sand_like_grains_stop_flowing_near_natural_sands_angle_of_repose():
 
 
 def test_each_grain_model_runs_every_tunnel_case_with_its_own_contact_law():
-    from wavebed.validate import GRAIN_MODELS, sheet_flow_cases, tunnel_cases
+    from wavebed.studies.validate import GRAIN_MODELS, sheet_flow_cases, tunnel_cases
 
     settings = Settings()
     for grains in settings.grains:

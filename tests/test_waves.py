@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from wavebed.fluid.kernels import Wave, wave_pressure, wave_velocity
+from wavebed.fluid.in_bed_kernels import Wave, wave_pressure, wave_velocity
 from wavebed.fluid.in_bed import LinearWave
 from wavebed.physics import waves
 

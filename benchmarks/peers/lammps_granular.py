@@ -12,7 +12,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from wavebed.build import buoyant_gravity
+from wavebed.config import buoyant_gravity
 from wavebed.physics.contact import effective_mass
 
 INPUT = """\

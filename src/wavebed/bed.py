@@ -13,11 +13,15 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from wavebed.build import buoyant_gravity, granular_model
-from wavebed.config import Case, changed_since
+from wavebed.build import granular_model
+from wavebed.config import Case, buoyant_gravity, changed_since
 from wavebed.dem.model import GranularModel, ParticleSet
 from wavebed.errors import InitialStateError, WavebedError
 from wavebed.output import cf
+from wavebed.resources import check_memory
+from wavebed.config import case_from_dict
+from wavebed.errors import CaseFileError
+from wavebed.physics.contact import rolling_models
 
 BED_SECTIONS = ("domain", "grains", "bed", "contact", "fluid")
 
@@ -205,8 +209,6 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
 
 def _creep_hint(case: Case) -> str:
     """Why a bed with a rolling resistance that keeps no spring may never settle, and what does."""
-    from wavebed.physics.contact import rolling_models
-
     contact = case.contact
     if contact.rolling_friction <= 0.0 or rolling_models[contact.rolling].history:
         return ""
@@ -419,7 +421,6 @@ def tile_case(case: Case) -> Case:
     if case.grains.count is not None:
         data["grains"]["count"] = case.grains.count // (nx * ny)
     data["bed"]["tiles"] = [1, 1]
-    from wavebed.config import case_from_dict
 
     return case_from_dict(data, f"a tile of {case.name}")
 
@@ -448,8 +449,6 @@ def patch_case(case: Case, most: int = CHECK_GRAINS) -> tuple[Case, float] | Non
     area = length * (width or 1.0) / (case.domain.length * (case.domain.width or 1.0))
     if case.grains.count is not None:
         data["grains"]["count"] = max(1, int(round(case.grains.count * area)))
-    from wavebed.config import case_from_dict
-    from wavebed.errors import CaseFileError
 
     try:
         return case_from_dict(data, f"a patch of {case.name}"), area
@@ -517,6 +516,7 @@ def make_bed(case: Case, path: Path | None = None, *, progress: bool = False) ->
     """Place, settle and save the bed of ``case`` (to ``bed.file`` unless ``path`` is given); with
     ``bed.tiles``, one tile settled and repeated."""
     path = Path(path) if path is not None else case.bed_path()
+    check_memory(case)
     tile = tile_case(case)
     result = settle(tile, initial_grains(tile), progress=progress)
     if tile is not case:

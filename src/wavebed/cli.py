@@ -38,10 +38,12 @@ def _steepness(text: str) -> float:
 
 def _load(args):
     from wavebed.config import load_case, set_value
+    from wavebed.resources import check_memory
 
     case = load_case(args.case)
     if getattr(args, "device", None):
         case = set_value(case, "device", args.device, origin="--device")
+    check_memory(case)
     return case
 
 
@@ -68,7 +70,8 @@ def cmd_init(args) -> int:
 
 def cmd_check(args) -> int:
     from wavebed.bed import initial_grains, patch_case, tile_case
-    from wavebed.build import buoyant_gravity, granular_model
+    from wavebed.build import granular_model
+    from wavebed.config import buoyant_gravity
     from wavebed.physics.contact import ContactLaw, effective_mass
     from wavebed.presets import describe_case
     from wavebed.resources import estimate
@@ -200,7 +203,7 @@ def _job_options(args) -> dict:
 
 
 def _add_job_options(p) -> None:
-    from wavebed.sweep import SCHEDULER_TIMEOUT
+    from wavebed.studies.sweep import SCHEDULER_TIMEOUT
 
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--scheduler-timeout", type=_positive, default=SCHEDULER_TIMEOUT, help=f"seconds to wait for --scheduler to answer (default {SCHEDULER_TIMEOUT:g})")
@@ -228,7 +231,7 @@ def _positive_int(text: str) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from wavebed.sweep import parse_sets, run_sweep
+    from wavebed.studies.sweep import parse_sets, run_sweep
 
     case = _load(args)
     rows = run_sweep(case, parse_sets(args.set), Path(args.output), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
@@ -239,7 +242,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from wavebed.reproduce import Settings, reproduce
+    from wavebed.studies.reproduce import Settings, reproduce
 
     if args.study != "oda1995":
         print(f"error: unknown study {args.study!r}; known: oda1995", file=sys.stderr)
@@ -255,7 +258,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from wavebed.validate import Settings, validate
+    from wavebed.studies.validate import Settings, validate
 
     report = validate(Path(args.output), settings=Settings.quick() if args.quick else Settings(), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
     print(f"report: {report}")

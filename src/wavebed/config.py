@@ -38,11 +38,12 @@ from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics.closures import closures
 from wavebed.physics.contact import LAW_KEYS, SLOTS, ContactLaw, damping_models, incompatibility, normal_models, parameters_of_every_model, rolling_models, tangential_models
 from wavebed.physics.drag import drag_laws
-from wavebed.physics.forcing import free_stream_laws, forcing_kinds
+from wavebed.physics.forcing import forcing_kinds, free_stream_laws, read_series
 from wavebed.physics.porosity import porosity_schemes
 from wavebed.physics.sizes import size_distributions
 from wavebed.physics import walls, waves
 from wavebed.physics.walls import side_wall_laws
+from wavebed.physics.sizes import MassCurve, lognormal_curve
 
 
 MAX_GRAINS = 10_000_000
@@ -123,8 +124,6 @@ class GrainsConfig(Section):
 
     def curve(self):
         """The mass curve of a "sieve" or "lognormal" distribution (None for "uniform")."""
-        from wavebed.physics.sizes import MassCurve, lognormal_curve
-
         if self.distribution == "lognormal":
             return lognormal_curve(self.diameter, self.geometric_std)
         if self.distribution != "sieve":
@@ -490,7 +489,7 @@ class Case(Section):
             if self.domain.width is not None and not self.domain.periodic_y:
                 raise ValueError("domain.periodic_y = false: the extended grid (coupling.fluid = 'grid') is periodic in y; "
                                  "a flume between side walls runs with coupling.fluid = 'column'")
-            if self.forcing.kind == "waves":
+            if forcing_kinds[self.forcing.kind].reads_waves:
                 length = 2.0 * math.pi / waves.wavenumber(self.waves.depth, self.waves.period, self.fluid.gravity)
                 whole = round(self.domain.length / length)
                 if whole < 1 or abs(self.domain.length / length - whole) > 0.01:
@@ -585,7 +584,7 @@ class Case(Section):
                 raise ValueError(f"column.uniform_height = {c.uniform_height:g} m is not below column.top = {c.top:g} m; allowed: a height inside the column")
             if c.top is not None and c.cell_size is not None and c.cell_size > 0.5 * c.top:
                 raise ValueError(f"column.cell_size = {c.cell_size:g} m is coarser than half the column (column.top = {c.top:g} m); allowed: at most {0.5 * c.top:.4g} m")
-            if self.forcing.kind != "waves":
+            if not forcing_kinds[self.forcing.kind].reads_waves:
                 self.waves._refuse_unread("waves", ["theory", "depth", "period", "steepness"], f"forcing.kind = {f.kind!r}", ["none: the forcing is the tunnel's or the current's"])
         if self.coupling.fluid == "grid":
             for key, extent, name in (("cell_size_x", self.domain.length, "domain.length"), ("cell_size_y", self.domain.width, "domain.width")):
@@ -599,11 +598,10 @@ class Case(Section):
                 raise ValueError(f"grid.cell_size_y = {self.grid.cell_size_y:g} m is not read by a 2D bed (no domain.width): plane grains take one cell across")
         else:
             self.grid._refuse_unread("grid", list(type(self.grid).model_fields), f"coupling.fluid = {self.coupling.fluid!r}", ["none: [grid] is for coupling.fluid = 'grid'"])
-        if f.kind == "tunnel" and f.free_stream != "csv" and f.period < 100.0 * t.dt:
-            raise ValueError(f"forcing.period = {f.period:g} s is under 100 time steps of time.dt = {t.dt:g} s; allowed: at least {100.0 * t.dt:g} s")
-        if f.kind == "tunnel" and f.free_stream == "stokes2" and f.second_harmonic > 0.25 * f.velocity_amplitude:
-            raise ValueError(f"forcing.second_harmonic = {f.second_harmonic:g} m/s is above a quarter of forcing.velocity_amplitude = {f.velocity_amplitude:g} m/s: "
-                             f"U1 sin wt - U2 cos 2wt then has a second crest each period, no longer a Stokes wave; allowed: at most {0.25 * f.velocity_amplitude:.4g} m/s")
+        check = forcing_kinds[f.kind].check
+        problem = check(f, t.dt) if check is not None else None
+        if problem:
+            raise ValueError(problem)
         if f.bed_slope * f.pressure_gradient > 0.0:
             raise ValueError(f"forcing.bed_slope = {f.bed_slope:g} and forcing.pressure_gradient = {f.pressure_gradient:g} Pa/m drive opposite currents "
                              "(a slope down +x drives +x, a positive gradient drives -x); allowed: one of them, or both driving the same way")
@@ -780,18 +778,13 @@ def load_case(path: str | Path) -> Case:
     case = case_from_dict(data, str(path))
     case.source = path.resolve()
     check_files(case)
-    from wavebed.resources import check_memory  # it builds the column's faces, which import the fluid
-
-    check_memory(case)
     return case
 
 
 def check_files(case: Case) -> None:
     """Read the files a case names besides its bed (a free-stream CSV) and refuse a bad one,
     naming the key, the file and what is allowed: at load, before any output is made."""
-    from wavebed.physics.forcing import read_series
-
-    if case.coupling.fluid != "in_bed" and case.forcing.kind == "tunnel" and case.forcing.free_stream == "csv":
+    if fluid_discretisations[case.coupling.fluid].forced and case.forcing.file is not None:
         read_series(case.resolve(case.forcing.file))
 
 

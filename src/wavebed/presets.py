@@ -235,16 +235,16 @@ def describe_forcing(case: Case) -> str:
     """The water column's forcing and its expected regime: the free stream, the orbital excursion,
     Swart's friction factor and the Shields number (½ f_w convention) beside Soulsby–Whitehouse's
     critical value."""
-    from wavebed.fluid.discretisations import column_forcing
+    from wavebed.build.forcing import forcing_of, free_stream_amplitude
     from wavebed.physics import thresholds
 
-    forcing = column_forcing(case)
+    forcing = forcing_of(case)
     text = f"forcing: {forcing.description}"
     if forcing.steady_acceleration(case.fluid.gravity):
         text += f"; steady current driven at G = {forcing.steady_acceleration(case.fluid.gravity):.4g} m/s^2"
-    if math.isfinite(forcing.period) and forcing.velocity_amplitude > 0:
+    u1, period = free_stream_amplitude(case), forcing.period
+    if math.isfinite(period) and u1 > 0:
         d, s = case.grains.diameter, case.grains.density / case.fluid.density
-        u1, period = forcing.velocity_amplitude, forcing.period
         shields = thresholds.shields_number(u1, period, d, s, case.fluid.kinematic_viscosity, law="swart", convention="half", gravity=case.fluid.gravity)
         critical = thresholds.soulsby_whitehouse_critical_shields(d, s, case.fluid.kinematic_viscosity, case.fluid.gravity)
         text += (

@@ -13,6 +13,9 @@ import math
 import os
 from dataclasses import dataclass
 
+from wavebed.build.fluid import column_faces
+from wavebed.build.forcing import forcing_of
+from wavebed.config import key_value
 from wavebed.errors import CaseFileError
 
 GRAIN_STATE_BYTES = 620
@@ -95,10 +98,8 @@ def bed_height(case) -> float:
 def column_cells(case) -> int:
     """Cells of the water column over the estimated bed; a cell size that makes more than the
     column's limit is refused naming column.cell_size."""
-    from wavebed.fluid.discretisations import column_faces, column_forcing
-
     try:
-        return len(column_faces(case, column_forcing(case), bed_height(case))) - 1
+        return len(column_faces(case, forcing_of(case), bed_height(case))) - 1
     except ValueError as error:
         if "more than" not in str(error):
             raise
@@ -141,8 +142,6 @@ def check_memory(case) -> Estimate:
     available = MEMORY_SHARE * machine_memory()
     if found.total > available:
         name, size, key, remedy = found.largest()
-        from wavebed.config import key_value
-
         raise CaseFileError(
             f"{key} = {key_value(case, key)!r}: the case needs about {gigabytes(found.total)} of memory ({name} {gigabytes(size)}), "
             f"more than {MEMORY_SHARE:.0%} of this machine's {gigabytes(machine_memory())}; allowed: {remedy}, or a machine with more memory"

@@ -16,14 +16,15 @@ from pathlib import Path
 from typing import Literal
 
 from wavebed.bed import load_bed, model_from_bed
-from wavebed.build import buoyant_gravity, coupled_model
-from wavebed.config import Case, changed_since
+from wavebed.build import coupled_model
+from wavebed.config import Case, buoyant_gravity, changed_since
 from wavebed.errors import CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint, read_header
 from wavebed.output.lock import FolderLock
 from wavebed.output.tracks import TrackWriter, tracked_grains
 from wavebed.presets import render_case
+from wavebed.resources import check_memory
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
 from wavebed.simulation import Simulation
 
@@ -152,6 +153,7 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
 
 
 def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool, replaced: list[str]) -> Simulation:
+    check_memory(case)
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
     model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from wavebed.physics.drag import equivalent_morison_coefficient
+from wavebed.analysis.runs import phase_snapshots, velocity_profile
+from wavebed.analysis.runs import trajectory
 
 
 def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.3, 0.5, 0.75),
@@ -95,8 +97,6 @@ def runs_snapshot_figure(path, runs: dict[str, object], phase: float, period: fl
 
 def trajectory_figure(path, runs: dict[str, object]):
     """Trajectory (η_x, η_z) of the surface grain nearest mid-domain, one curve per run (Fig. 6)."""
-    from wavebed.analysis.runs import trajectory
-
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
     for label, ds in runs.items():
@@ -115,8 +115,6 @@ def trajectory_figure(path, runs: dict[str, object]):
 def profile_figure(path, runs: dict[str, object], *, phase: float | None = None, period: float | None = None):
     """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7): a time
     average, or with ``phase`` and ``period`` a phase average over t/T = phase ± 1/16."""
-    from wavebed.analysis.runs import phase_snapshots, velocity_profile
-
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(4.8, 4.2), constrained_layout=True)
     for label, ds in runs.items():

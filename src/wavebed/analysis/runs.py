@@ -7,15 +7,19 @@ Lengths are returned in metres unless the name says ``_d`` (in grain diameters).
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
 
-from wavebed.fluid.discretisations import fluid_discretisations
+from wavebed.bed import bed_surface_height
+from wavebed.build.forcing import free_stream
+from wavebed.config import case_from_dict
 from wavebed.output.table import Column
 from wavebed.physics.sizes import mass_percentiles
+from wavebed.physics import thresholds
 from wavebed.physics.thresholds import BAGNOLD_SUSPENSION_RATIO
 
 MOVING_SPEED = 0.01
@@ -63,7 +67,6 @@ def unwrapped_x(ds: xr.Dataset) -> np.ndarray:
 
 def bed_surface(ds: xr.Dataset, time_index: int = 0) -> float:
     """Mean over grain-wide x-bins of the highest grain top [m] at a snapshot (as the bed file)."""
-    from wavebed.bed import bed_surface_height
 
     m = ds.fixed.values == 0
     position = np.stack([ds.x.values[time_index], ds.y.values[time_index], ds.z.values[time_index]], axis=1)
@@ -316,21 +319,13 @@ def lift_heights(ds: xr.Dataset) -> np.ndarray:
 
 def settling_ratio(ds: xr.Dataset) -> float:
     """w_s/u* of the run's case: Soulsby's settling velocity over the peak shear velocity of its
-    forcing (Swart's friction factor; waves, or a tunnel's free stream). NaN for a current alone."""
-    from wavebed.config import case_from_dict
-    from wavebed.physics import thresholds, waves
-
+    forcing (Swart's friction factor at the free stream's largest |U∞|). NaN for a current alone."""
     case = case_from_dict(tomllib.loads(ds.attrs.get("case", "")), "the run's case")
     g, s = case.fluid, case.grains.density / case.fluid.density
-    forced = fluid_discretisations[case.coupling.fluid].forced
-    if forced and case.forcing.kind == "tunnel":
-        velocity, period = case.forcing.velocity_amplitude + case.forcing.second_harmonic, case.forcing.period
-    elif forced and case.forcing.kind == "current":
+    stream = free_stream(case)
+    velocity, period = stream.peak_velocity, stream.period
+    if not math.isfinite(period):
         return float("nan")
-    else:
-        w = case.waves
-        height = waves.wave_height(w.steepness, w.depth, w.period, g.gravity)
-        velocity, period = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity), w.period
     u_star = thresholds.peak_shear_velocity(velocity, period, case.grains.diameter, g.kinematic_viscosity)
     return thresholds.settling_velocity(case.grains.diameter, s, g.kinematic_viscosity, g.gravity) / u_star
 

@@ -82,9 +82,16 @@ class ClosureParameters:
 
 @dataclass(frozen=True)
 class Closure:
+    """A registered closure: its ``update`` (a ``wp.func`` that sets ν_t on the faces, and the
+    floor's stress, from the column's state) and what it is.
+
+    ``turbulent``: it makes an eddy viscosity (a laminar column's wave boundary layer is Stokes');
+    ``needs_k_omega``: it evolves k and ω, which are then part of the flow's health."""
+
     update: object
-    needs_k_omega: bool
     description: str
+    turbulent: bool = True
+    needs_k_omega: bool = False
 
 
 closures: Registry[Closure] = Registry("turbulence closure")
@@ -252,8 +259,8 @@ def k_omega(column: Column, parameters: ClosureParameters, dt: f64):
     column.status[1] = viscous_floor(column, parameters)
 
 
-closures.register("laminar")(Closure(laminar, False, "no eddy viscosity"))
+closures.register("laminar")(Closure(laminar, "no eddy viscosity", turbulent=False))
 closures.register("mixing_length")(
-    Closure(mixing_length, False, "Prandtl mixing length κz, damped in the bed (Li & Sawamoto 1995), van Driest at a smooth floor")
+    Closure(mixing_length, "Prandtl mixing length κz, damped in the bed (Li & Sawamoto 1995), van Driest at a smooth floor")
 )
-closures.register("k_omega")(Closure(k_omega, True, "Wilcox (2006) k–ω with the rough-wall ω condition"))
+closures.register("k_omega")(Closure(k_omega, "Wilcox (2006) k–ω with the rough-wall ω condition", needs_k_omega=True))

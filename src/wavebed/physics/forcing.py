@@ -86,6 +86,11 @@ class Forcing:
     velocity_amplitude: float = 0.0  # U₁, for the orbital excursion and Shields numbers
     wavelength: float = math.inf  # L of a progressive wave [m]: the free stream at x is U∞(t − x T/L); inf in a tunnel
 
+    @property
+    def peak_velocity(self) -> float:
+        """The largest |U∞| of the table [m/s] (over a period, or over a series)."""
+        return float(np.max(np.abs(self.free_stream)))
+
     def steady_acceleration(self, gravity: float) -> float:
         """G = G_p + g S [m/s²]: the body acceleration of the fluid that drives the current."""
         return self.pressure_acceleration + gravity * self.bed_slope
@@ -249,11 +254,17 @@ def stokes_waves(height: float, period: float, depth: float, gravity: float, *, 
 
 @dataclass(frozen=True)
 class ForcingKind:
-    """How one kind of forcing is built from a case's [forcing] keys (and its [waves] for waves)."""
+    """How one kind of forcing is built from a case's [forcing] keys (and its [waves] for waves).
+
+    ``keys``: the [forcing] keys it reads (setting any other one is an error); ``reads_waves``:
+    it is the near-bed flow of the [waves] section (a progressive wave, below a free surface at
+    waves.depth); ``check(section)``: what is wrong with its keys together, or None."""
 
     build: object  # build(forcing_section, waves_section, gravity, density) -> Forcing
-    keys: tuple[str, ...]  # the [forcing] keys it reads; setting any other one is an error
+    keys: tuple[str, ...]
     description: str
+    reads_waves: bool = False
+    check: object = None  # check(forcing_section, dt) -> str | None
 
 
 forcing_kinds: Registry[ForcingKind] = Registry("forcing")
@@ -289,12 +300,23 @@ def _current(section, waves_section, gravity: float, density: float) -> Forcing:
     return _add_current(steady(), section, density)
 
 
+def _check_tunnel(section, dt: float) -> str | None:
+    """A period the time step resolves, and a second-order Stokes free stream with one crest."""
+    if section.free_stream != "csv" and section.period < 100.0 * dt:
+        return f"forcing.period = {section.period:g} s is under 100 time steps of time.dt = {dt:g} s; allowed: at least {100.0 * dt:g} s"
+    if section.free_stream == "stokes2" and section.second_harmonic > 0.25 * section.velocity_amplitude:
+        return (f"forcing.second_harmonic = {section.second_harmonic:g} m/s is above a quarter of forcing.velocity_amplitude = {section.velocity_amplitude:g} m/s: "
+                f"U1 sin wt - U2 cos 2wt then has a second crest each period, no longer a Stokes wave; allowed: at most {0.25 * section.velocity_amplitude:.4g} m/s")
+    return None
+
+
 forcing_kinds.register("tunnel")(ForcingKind(
     _tunnel,
     ("free_stream", "velocity_amplitude", "period", "second_harmonic", "skewness", "skewness_phase", "file", "repeat") + CURRENT_KEYS,
     "an oscillating water tunnel: the free stream of a registered law or a CSV series",
+    check=_check_tunnel,
 ))
 forcing_kinds.register("waves")(ForcingKind(
-    _waves, CURRENT_KEYS, "the near-bed orbital velocity of the [waves] section (linear or second-order Stokes)",
+    _waves, CURRENT_KEYS, "the near-bed orbital velocity of the [waves] section (linear or second-order Stokes)", reads_waves=True,
 ))
 forcing_kinds.register("current")(ForcingKind(_current, CURRENT_KEYS, "a steady current alone"))

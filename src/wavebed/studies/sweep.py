@@ -23,6 +23,18 @@ from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
 from wavebed.errors import CaseFileError, CheckpointError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
 from wavebed.output.table import Column, write_table
+from wavebed.analysis.runs import summary_dict
+from wavebed.config import case_from_dict
+from wavebed.output.checkpoint import checkpoints, read_header
+from wavebed.output.lock import FolderLock
+from wavebed.output.netcdf import open_particles
+from wavebed.presets import render_case
+from wavebed.run import make_output_folder
+from wavebed.run import remove_run, run_state
+from wavebed.run import run_case
+from wavebed.run import run_fingerprint
+from wavebed.studies import worker_signals
+from wavebed.studies.worker_signals import LocalWorkerSignals
 
 
 @dataclass(frozen=True)
@@ -87,8 +99,6 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
     event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: its checkpoint}``."""
     import tomllib
 
-    from wavebed.config import case_from_dict
-    from wavebed.run import run_case, run_state
 
     warnings.simplefilter("ignore")
     case = case_from_dict(tomllib.loads(case_text))
@@ -112,10 +122,6 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
 def write_summary(case: Case, folder: Path, wall_time: float) -> dict:
     """Summarise the finished run in ``folder`` into its summary.json (with the case's
     fingerprint, which marks the run finished for a resumed study) and return the summary."""
-    from wavebed.analysis.runs import summary_dict
-    from wavebed.output.netcdf import open_particles
-    from wavebed.run import run_fingerprint
-
     with open_particles(folder) as ds:
         summary = summary_dict(ds)
     summary["wall_time_s"] = wall_time
@@ -142,7 +148,6 @@ def _stop_poll(name: str | None):
         return None
     from dask.distributed import Event, get_worker
 
-    from wavebed import worker_signals
 
     try:
         get_worker()
@@ -188,9 +193,6 @@ def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler
 
 def study_folder(output: Path):
     """Make a study's folder and lock it for as long as the study writes it (beds, tables, report)."""
-    from wavebed.output.lock import FolderLock
-    from wavebed.run import make_output_folder
-
     make_output_folder(Path(output))
     return FolderLock(Path(output))
 
@@ -211,8 +213,6 @@ def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool, r
     """Before anything runs, the state of each job's folder (:func:`wavebed.run.run_state`). Runs
     already there are refused unless ``resume`` (which keeps this study's own runs and refuses
     another case's) or ``overwrite`` (which deletes them all, here, before any job starts)."""
-    from wavebed.run import make_output_folder, remove_run, run_state
-
     if overwrite and resume:
         raise CaseFileError("--overwrite and --resume: give one (--overwrite redoes every run, --resume keeps the finished ones)")
     states = []
@@ -275,7 +275,6 @@ def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, pro
 
     from dask.distributed import Client, Event, as_completed, wait
 
-    from wavebed.presets import render_case
 
     cluster = None
     try:
@@ -288,7 +287,6 @@ def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, pro
                                "check the address, or leave --scheduler out for a local cluster") from None
         with client:
             if cluster is not None:
-                from wavebed.worker_signals import LocalWorkerSignals
 
                 client.register_plugin(LocalWorkerSignals(), name="wavebed-signals")
             stop = Event(f"wavebed-stop-{uuid.uuid4().hex}", client=client)
@@ -346,9 +344,6 @@ def _local_cluster(count: int, jobs):
 def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
     """What a stopped study leaves: the runs done, those stopped (and at what time their newest
     checkpoint is), and those not started."""
-    from wavebed.output.checkpoint import checkpoints, read_header
-    from wavebed.run import run_state
-
     done, stopped, lost, waiting = [], [], [], []
     for case, _, folder in jobs:
         state = run_state(case, Path(folder))

@@ -24,11 +24,16 @@ import numpy as np
 
 from wavebed.bed import make_bed
 from wavebed.config import Case, set_value
+from wavebed.build.forcing import free_stream_amplitude
 from wavebed.physics import thresholds, waves
 from wavebed.presets import preset_case
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.output.table import Column, write_table
-from wavebed.sweep import run_jobs, study_folder
+from wavebed.studies.sweep import run_jobs, study_folder
+from wavebed.analysis import figures
+from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots
+from wavebed.analysis.runs import trajectory_roughness, velocity_profile
+from wavebed.output.netcdf import open_particles, open_tracks
 
 STEEPNESS = {"oda1995-a": ["1/100", "1/60", "1/40", "1/20", "3/50"], "oda1995-b": ["1/100", "2/100", "5/100"]}
 """The paper's runs: the figures and findings are made from these."""
@@ -85,7 +90,7 @@ def bed_name(preset: str, seed: int = 1) -> str:
 
 def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
     """Run the study into ``output`` and write ``output/report.md``; returns the report's path.
-    ``options`` go to :func:`wavebed.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
+    ``options`` go to :func:`wavebed.studies.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
     output = Path(output)
     with study_folder(output):
         warnings.simplefilter("ignore")
@@ -125,7 +130,7 @@ ROW_COLUMNS = {
 def run_row(preset: str, steepness: str, seed: int, case: Case, summary: dict) -> dict:
     w, g = case.waves, case.fluid
     height = waves.wave_height(w.steepness, w.depth, w.period, g.gravity)
-    u_b = waves.near_bed_velocity_amplitude(height, w.depth, w.period, g.gravity)
+    u_b = free_stream_amplitude(case)
     shields = thresholds.shields_number(u_b, w.period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity)
     return {
         "run": run_name(preset, steepness, seed),
@@ -178,9 +183,6 @@ def onset_text(below: float, onset: float) -> str:
 def write_report(output: Path, every_bed: list[dict], settings: Settings) -> Path:
     """The report from the rows of every run (every bed realisation); figures and the paper's
     findings come from the first bed's runs of the paper's steepnesses."""
-    from wavebed.analysis.runs import moving_layer_thickness, phase_snapshots
-    from wavebed.output.netcdf import open_particles, open_tracks
-
     study = Study(output, every_bed)
     study.data = {row["run"]: open_particles(output / row["run"]).load() for row in every_bed}
     study.tracks = {row["run"]: open_tracks(output / row["run"]).load() for row in every_bed if (output / row["run"] / "tracks.nc").exists()}
@@ -240,8 +242,6 @@ class Study:
 
 def draw_figures(study: Study, settings: Settings) -> None:
     """Figs. 3–7 into ``figures/``; Fig. 6 from the tracked grains."""
-    from wavebed.analysis import figures
-
     folder = study.output / "figures"
     folder.mkdir(exist_ok=True)
     a_runs = {f"H/L = {r['steepness']}": study.data[r["run"]] for r in study.by_case["oda1995-a"]}
@@ -260,8 +260,6 @@ def draw_figures(study: Study, settings: Settings) -> None:
 
 def paper_findings(study: Study) -> list[str]:
     """One line per finding of the paper: reproduced or not, with the numbers that decide it."""
-    from wavebed.analysis.runs import phase_snapshots, trajectory_roughness, velocity_profile
-
     findings = []
 
     def finding(claim: str, holds: bool, detail: str, why: str = ""):

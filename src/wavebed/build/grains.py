@@ -1,0 +1,69 @@
+"""The grains of a case: the box they live in, how they move, and the grain model with its contact law."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import warp as wp
+
+from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.errors import WavebedError
+from wavebed.physics.contact import ContactLaw
+
+if TYPE_CHECKING:  # the schema's types, for annotations only: the builders read sections, not the schema's code
+    from wavebed.config import Case, DomainConfig
+
+
+def box(domain: DomainConfig) -> Box:
+    """The periodic box, with a bottom wall at z = 0 (under the hemispheres too, so that no grain
+    can leave through gaps in the roughness), walls at x = 0 and L when x is not periodic, and at
+    y = 0 and W for a 3D flume."""
+    length = domain.length
+    walls = [Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
+    if not domain.periodic_x:
+        walls += [Wall((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), Wall((length, 0.0, 0.0), (-1.0, 0.0, 0.0))]
+    width = domain.width or 0.0
+    side_walls = bool(width) and not domain.periodic_y
+    if side_walls:
+        walls += [Wall((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), Wall((0.0, width, 0.0), (0.0, -1.0, 0.0))]
+    return Box(length_x=length, periodic_x=domain.periodic_x, walls=walls, height=domain.height,
+               length_y=width, walls_y=side_walls)
+
+
+def motion(domain: DomainConfig) -> str:
+    """How the grains move: in space for a 3D bed (``domain.width``), else in the x–z plane."""
+    return "space" if domain.width else "plane"
+
+
+def check_device(device: str) -> None:
+    """Refuse, in one line, a device this machine does not have."""
+    if device == "cpu":
+        return
+    if not wp.is_cuda_available():
+        raise WavebedError(f"device = {device!r}: no CUDA device here (Warp finds no NVIDIA driver); use device = 'cpu'")
+    names = [str(d) for d in wp.get_cuda_devices()]
+    if device != "cuda" and device not in names:
+        raise WavebedError(f"device = {device!r}: not on this machine; allowed: 'cpu', 'cuda', {', '.join(repr(n) for n in names)}")
+
+
+def granular_model(
+    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, spin_damping: float = 0.0, settled: bool = False
+) -> GranularModel:
+    """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
+    ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
+    check_device(case.device)
+    extra = {"initial_overlap_tolerance": case.time.max_overlap} if settled else {}
+    model = GranularModel(
+        particles,
+        ContactLaw.of(case.contact),
+        box(case.domain),
+        gravity=(0.0, 0.0, -gravity),
+        background_damping=background_damping,
+        spin_damping=spin_damping,
+        skin=case.time.neighbor_skin * float(particles.diameter.max()),
+        motion=motion(case.domain),
+        device=case.device,
+        **extra,
+    )
+    model.check_time_step(case.time.dt, case.time.steps_per_contact)
+    return model
