@@ -346,7 +346,10 @@ class ColumnModel(RecordedFluid):
 
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
         """Stop on a value that is not finite, naming the quantity and the cell."""
-        for name, values in (("u", self.column.u.numpy()), ("w", self.vertical_velocity()), ("eddy viscosity", self.column.nu_t.numpy()[:-1])):
+        fields = [("u", self.column.u.numpy()), ("w", self.vertical_velocity()), ("eddy viscosity", self.column.nu_t.numpy()[:-1])]
+        if closure_laws.closures[self.settings.closure].needs_k_omega:
+            fields += [("k", self.column.k.numpy()), ("omega", self.column.omega.numpy())]
+        for name, values in fields:
             bad = ~np.isfinite(values)
             if bad.any():
                 k = int(np.flatnonzero(bad)[0])

@@ -21,12 +21,17 @@ from wavebed.registry import Registry
 
 @dataclass(frozen=True)
 class Discretisation:
+    """What a discretisation is: ``forced``: driven by [forcing] (the paper's mode imposes [waves]
+    instead), with the water column's cells and closure ([column]); ``spatial``: it serves a 3D
+    bed (``domain.width``) as well as the x–z slice."""
+
     description: str
-    forced: bool = True  # driven by [forcing] (the paper's mode imposes [waves] instead)
+    forced: bool = True
+    spatial: bool = True
 
 
 fluid_discretisations: Registry[Discretisation] = Registry("fluid discretisation")
 
-fluid_discretisations.register("in_bed")(Discretisation("the paper's x–z grid in the bed, wave theory above", forced=False))
+fluid_discretisations.register("in_bed")(Discretisation("the paper's x–z grid in the bed, wave theory above", forced=False, spatial=False))
 fluid_discretisations.register("column")(Discretisation("the water column: floor to above the boundary layer, horizontally averaged"))
 fluid_discretisations.register("grid")(Discretisation("the extended grid: the water column's cells on x–y columns, periodic, for flows that vary along the bed"))

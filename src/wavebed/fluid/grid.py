@@ -320,7 +320,9 @@ class GridModel(RecordedFluid):
     def check_health(self, dt_fluid: float, time: float, iteration: int) -> None:
         """Stop on a value that is not finite, an unconverged pressure solve, or a broken limit of
         the explicit advection or horizontal diffusion, naming the quantity and the cell."""
-        fields = (("u", self.x_faces.u), ("v", self.y_faces.u), ("w", self.z_faces.u), ("p", self.p))
+        fields = [("u", self.x_faces.u), ("v", self.y_faces.u), ("w", self.z_faces.u), ("p", self.p)]
+        if closure_laws.closures[self.settings.closure].needs_k_omega:
+            fields += [("k", self.x_faces.k), ("omega", self.x_faces.omega)]
         for name, array in fields:
             values = array.numpy()
             bad = ~np.isfinite(values)

@@ -36,32 +36,58 @@ from wavebed.errors import CaseFileError
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
-free_stream_laws: Registry[object] = Registry("free-stream law")
+@dataclass(frozen=True)
+class FreeStreamLaw:
+    """A registered free-stream law: ``function(θ, U₁, **parameters)`` [m/s], the [forcing] keys it
+    reads, and ``check(section)``: what is wrong with them together, or None."""
+
+    function: object
+    keys: tuple[str, ...]
+    check: object = None
+
+    def __call__(self, theta: np.ndarray, amplitude: float, **parameters: float) -> np.ndarray:
+        return self.function(theta, amplitude, **parameters)
+
+
+free_stream_laws: Registry[FreeStreamLaw] = Registry("free-stream law")
+
+SERIES_KEYS = ("file", "repeat")
+"""The [forcing] keys of a measured series (free_stream = "csv")."""
 
 TABLE_POINTS_PER_PERIOD = 4096
 """Linear interpolation of a sine over 4096 points per period is exact to (2π/4096)²/8 ≈ 3e-7."""
 
 
-@free_stream_laws.register("sine")
 def sine(theta: np.ndarray, amplitude: float, **_: float) -> np.ndarray:
     """U∞ = U₁ sin θ [m/s]."""
     return amplitude * np.sin(theta)
 
 
-@free_stream_laws.register("stokes2")
 def stokes2(theta: np.ndarray, amplitude: float, second_harmonic: float = 0.0, **_: float) -> np.ndarray:
     """U∞ = U₁ sin θ − U₂ cos 2θ [m/s]: second-order Stokes near-bed velocity with its crest at
     θ = π/2 (Dean & Dalrymple 1991, *Water Wave Mechanics*, eq. 11.31 at z = −h)."""
     return amplitude * np.sin(theta) - second_harmonic * np.cos(2.0 * theta)
 
 
-@free_stream_laws.register("skewed")
+def _one_crest(section) -> str | None:
+    """Above U₂ = U₁/4 the second harmonic makes a second crest each period."""
+    if section.second_harmonic > 0.25 * section.velocity_amplitude:
+        return (f"forcing.second_harmonic = {section.second_harmonic:g} m/s is above a quarter of forcing.velocity_amplitude = {section.velocity_amplitude:g} m/s: "
+                f"U1 sin wt - U2 cos 2wt then has a second crest each period, no longer a Stokes wave; allowed: at most {0.25 * section.velocity_amplitude:.4g} m/s")
+    return None
+
+
 def skewed(theta: np.ndarray, amplitude: float, skewness: float = 0.0, skewness_phase: float = 0.0, **_: float) -> np.ndarray:
     """Abreu et al. (2010), eq. 7: U∞ = U₁ f [sin θ + r sin ψ/(1 + f)]/(1 − r cos(θ + ψ)),
     f = √(1 − r²), 0 ≤ r < 1 [m/s]."""
     r, psi = skewness, skewness_phase
     f = math.sqrt(1.0 - r * r)
     return amplitude * f * (np.sin(theta) + r * math.sin(psi) / (1.0 + f)) / (1.0 - r * np.cos(theta + psi))
+
+
+free_stream_laws.register("sine")(FreeStreamLaw(sine, ("velocity_amplitude", "period")))
+free_stream_laws.register("stokes2")(FreeStreamLaw(stokes2, ("velocity_amplitude", "period", "second_harmonic"), _one_crest))
+free_stream_laws.register("skewed")(FreeStreamLaw(skewed, ("velocity_amplitude", "period", "skewness", "skewness_phase")))
 
 
 def _derivative(function, t: np.ndarray, step: float) -> np.ndarray:
@@ -301,13 +327,13 @@ def _current(section, waves_section, gravity: float, density: float) -> Forcing:
 
 
 def _check_tunnel(section, dt: float) -> str | None:
-    """A period the time step resolves, and a second-order Stokes free stream with one crest."""
-    if section.free_stream != "csv" and section.period < 100.0 * dt:
+    """A period the time step resolves, and what the free-stream law asks of its keys."""
+    if section.free_stream == "csv":
+        return None
+    if section.period < 100.0 * dt:
         return f"forcing.period = {section.period:g} s is under 100 time steps of time.dt = {dt:g} s; allowed: at least {100.0 * dt:g} s"
-    if section.free_stream == "stokes2" and section.second_harmonic > 0.25 * section.velocity_amplitude:
-        return (f"forcing.second_harmonic = {section.second_harmonic:g} m/s is above a quarter of forcing.velocity_amplitude = {section.velocity_amplitude:g} m/s: "
-                f"U1 sin wt - U2 cos 2wt then has a second crest each period, no longer a Stokes wave; allowed: at most {0.25 * section.velocity_amplitude:.4g} m/s")
-    return None
+    check = free_stream_laws[section.free_stream].check
+    return check(section) if check is not None else None
 
 
 forcing_kinds.register("tunnel")(ForcingKind(
