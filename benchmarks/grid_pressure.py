@@ -25,7 +25,8 @@ import warp as wp
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 from test_grid import assembled_operator  # noqa: E402  (the test's own assembly of the equation)
 
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall  # noqa: E402
+from wavebed.dem.bodies import Box, ParticleSet, Wall  # noqa: E402
+from wavebed.dem.model import GranularModel  # noqa: E402
 from wavebed.physics.contact import ContactLaw  # noqa: E402
 from wavebed.fluid.column import stretched_faces  # noqa: E402
 from wavebed.fluid.grid import GridModel, GridSettings  # noqa: E402

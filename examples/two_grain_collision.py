@@ -7,7 +7,8 @@ analytic linear spring–dashpot answer (MODEL.md §5: e ≈ 0.72, t_c ≈ 0.74 
 import argparse
 import math
 
-from wavebed.dem.model import Box, GranularModel, ParticleSet
+from wavebed.dem.bodies import Box, ParticleSet
+from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from wavebed.config import case_from_dict
-from wavebed.dem.model import Box, GranularModel, ParticleSet
+from wavebed.dem.bodies import Box, ParticleSet
+from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
 
 DIAMETER = 2.0e-3

@@ -12,7 +12,7 @@ import wavebed
 SOURCE = Path(wavebed.__file__).parent
 
 LAYERS = [
-    ("base", ["wavebed", "wavebed.errors", "wavebed.units", "wavebed.registry", "wavebed.quantities", "wavebed.data"]),
+    ("base", ["wavebed", "wavebed.errors", "wavebed.units", "wavebed.registry", "wavebed.quantities", "wavebed.devices", "wavebed.data"]),
     ("physics", ["wavebed.physics"]),
     ("models", ["wavebed.dem", "wavebed.fluid", "wavebed.output", "wavebed.schedules"]),
     ("schema", ["wavebed.config"]),

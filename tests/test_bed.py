@@ -9,7 +9,7 @@ from conftest import cf_failures, small_case
 from wavebed.bed import bed_surface_height, initial_grains, load_bed, make_bed, model_from_bed, roughness_hemispheres, solid_fraction
 from wavebed.config import buoyant_gravity
 from wavebed.config import set_value
-from wavebed.dem.model import _close_pairs
+from wavebed.dem.bodies import close_pairs
 from wavebed.errors import InitialStateError, WavebedError
 
 
@@ -26,7 +26,7 @@ def test_initial_placement_does_not_overlap_and_is_reproducible(tmp_path):
     a, b = initial_grains(case), initial_grains(case)
     assert np.array_equal(a.position, b.position)
     mobile = ~a.fixed
-    pairs = _close_pairs(a.position, 0.5 * a.diameter, _box(case), 0.0)
+    pairs = close_pairs(a.position, 0.5 * a.diameter, _box(case), 0.0)
     assert not any(mobile[i] or mobile[j] for i, j in pairs)
     assert mobile.sum() == 60 and a.fixed.sum() == 20
 

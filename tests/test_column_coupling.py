@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from conftest import DIAMETER, PAPER_LAW, small_case
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import GranularModel
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
 from wavebed.fluid.coupled import CoupledModel
 from wavebed.physics.forcing import oscillation, steady

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import DIAMETER, MASS, PAPER_LAW, collide, two_grains
-from wavebed.dem.model import Wall
+from wavebed.dem.bodies import Wall
 from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import (
     contact_duration,
@@ -89,7 +89,8 @@ def rolling_push(push_ratio, *, on_fixed_grain, tangential, steps=200, dt=1e-5):
     """A grain pressed by its weight N onto a wall or a fixed grain below it and pushed sideways
     at its centre with F = push_ratio × μN. Returns (slip speed of the contact point, v_x,
     tangential force |F_t| / μN)."""
-    from wavebed.dem.model import Box, GranularModel, ParticleSet
+    from wavebed.dem.bodies import Box, ParticleSet
+    from wavebed.dem.model import GranularModel
 
     g = 9.81
     weight = MASS * g

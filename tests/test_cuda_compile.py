@@ -5,7 +5,7 @@ import pytest
 import warp as wp
 
 from wavebed.dem import kernels
-from wavebed.dem.model import force_kernel, kick_drift_kernel
+from wavebed.dem.stepping import force_kernel, kick_drift_kernel
 from wavebed.physics.contact import ContactLaw
 from wavebed.dem.motion import motions
 from wavebed.physics.closures import closures

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import DIAMETER, MASS, PAPER_LAW, two_grains
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall, _close_pairs
+from wavebed.dem.bodies import Box, ParticleSet, Wall, close_pairs
+from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
 
@@ -32,7 +33,7 @@ def total_energy(model, gravity):
     x = model.positions()
     r = 0.5 * model.diameter
     elastic = 0.0
-    pairs = _close_pairs(x, r, model.box, 0.0)
+    pairs = close_pairs(x, r, model.box, 0.0)
     if len(pairs):
         dx = x[pairs[:, 1]] - x[pairs[:, 0]]
         dx[:, 0] -= model.box.length_x * np.round(dx[:, 0] / model.box.length_x)
@@ -118,7 +119,7 @@ def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng):
     assert small.capacity > 1
     count = small.neighbor_count.numpy()
     listed = {(i, j) for i in range(small.count) for j in small.neighbors.numpy().reshape(small.count, small.capacity)[i, : count[i]]}
-    expected = {tuple(p) for p in _close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
+    expected = {tuple(p) for p in close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
     assert listed == expected
 
 
@@ -169,7 +170,7 @@ def test_a_grain_leaving_the_top_of_the_domain_stops_the_run():
 
 
 def test_an_unknown_or_missing_device_is_a_clear_error():
-    from wavebed.dem.model import resolve_device
+    from wavebed.devices import resolve_device
 
     with pytest.raises(InitialStateError, match=r"device 'tpu' is not available here .* available: cpu"):
         resolve_device("tpu")

@@ -62,7 +62,8 @@ def test_a_contact_sub_model_in_a_file_of_its_own_declares_its_key_and_runs(tmp_
         import math
         import numpy as np
         from wavebed.config import ContactConfig, case_from_dict
-        from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+        from wavebed.dem.bodies import Box, ParticleSet, Wall
+        from wavebed.dem.model import GranularModel
         from wavebed.errors import CaseFileError
         from wavebed.physics.contact import ContactLaw
 

@@ -7,7 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from conftest import DIAMETER, PAPER_LAW
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import GranularModel
 from wavebed.fluid.coupled import CoupledModel
 from wavebed.fluid.in_bed import FluidModel, FluidSettings, LinearWave
 from wavebed.physics import waves

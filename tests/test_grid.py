@@ -15,7 +15,8 @@ import scipy.sparse.linalg as sparse_linalg
 from conftest import DIAMETER, PAPER_LAW
 from test_column import harmonic
 from test_column_coupling import ergun_force_per_grain, hex_bed
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import GranularModel
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
 from wavebed.fluid.grid import GridModel, GridSettings
 from wavebed.fluid.coupled import CoupledModel

@@ -16,7 +16,8 @@ import pytest
 import warp as wp
 
 from conftest import DIAMETER, MASS, collide, two_grains
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import ContactParameters, effective_mass, hertz_damping_for_restitution, make_contact_law
 

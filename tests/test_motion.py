@@ -15,7 +15,8 @@ from conftest import DIAMETER, MASS, PAPER_LAW
 from wavebed.bed import initial_grains
 from wavebed.build import box
 from wavebed.config import case_from_dict
-from wavebed.dem.model import MAX_WALLS, Box, GranularModel, ParticleSet, Wall
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import MAX_WALLS, GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError

@@ -11,7 +11,7 @@ def _init_warp_quietly() -> None:
     """Start Warp with its own messages silenced unless ``WAVEBED_VERBOSE`` is set: its banner and
     module-load lines, and the CUDA-driver warning its C code writes to the stderr descriptor on a
     machine without a GPU (once per process, so once per Dask worker). A user who asks for a CUDA
-    device that is not there gets wavebed's own message (:func:`wavebed.build.check_device`)."""
+    device that is not there gets wavebed's own message (:func:`wavebed.devices.check_device`)."""
     if os.environ.get("WAVEBED_VERBOSE"):
         return
     _wp.config.log_level = _wp.LOG_WARNING

@@ -15,7 +15,8 @@ import xarray as xr
 
 from wavebed.build import granular_model
 from wavebed.config import Case, buoyant_gravity, changed_since
-from wavebed.dem.model import GranularModel, ParticleSet
+from wavebed.dem.bodies import ParticleSet
+from wavebed.dem.model import GranularModel
 from wavebed.errors import InitialStateError, WavebedError
 from wavebed.output import cf
 from wavebed.resources import check_memory

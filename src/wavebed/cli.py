@@ -121,7 +121,7 @@ def cmd_bed(args) -> int:
 
 def cmd_run(args) -> int:
     from wavebed.bed import make_bed
-    from wavebed.build import check_device
+    from wavebed.devices import check_device
     from wavebed.config import set_value
     from wavebed.output.lock import FolderLock
     from wavebed.run import prepare_output, run_case

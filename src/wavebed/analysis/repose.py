@@ -17,7 +17,8 @@ import numpy as np
 
 from wavebed.bed import initial_grains
 from wavebed.config import case_from_dict
-from wavebed.dem.model import Box, GranularModel, Wall
+from wavebed.dem.bodies import Box, Wall
+from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import effective_mass
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import warp as wp
-
-from wavebed.dem.model import Box, GranularModel, ParticleSet, Wall
-from wavebed.errors import WavebedError
+from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.model import GranularModel
+from wavebed.devices import check_device
 from wavebed.physics.contact import ContactLaw
 
 if TYPE_CHECKING:  # the schema's types, for annotations only: the builders read sections, not the schema's code
@@ -33,17 +32,6 @@ def box(domain: DomainConfig) -> Box:
 def motion(domain: DomainConfig) -> str:
     """How the grains move: in space for a 3D bed (``domain.width``), else in the x–z plane."""
     return "space" if domain.width else "plane"
-
-
-def check_device(device: str) -> None:
-    """Refuse, in one line, a device this machine does not have."""
-    if device == "cpu":
-        return
-    if not wp.is_cuda_available():
-        raise WavebedError(f"device = {device!r}: no CUDA device here (Warp finds no NVIDIA driver); use device = 'cpu'")
-    names = [str(d) for d in wp.get_cuda_devices()]
-    if device != "cuda" and device not in names:
-        raise WavebedError(f"device = {device!r}: not on this machine; allowed: 'cpu', 'cuda', {', '.join(repr(n) for n in names)}")
 
 
 def granular_model(

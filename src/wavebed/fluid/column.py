@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.dem.model import resolve_device
+from wavebed.devices import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import column_kernels as kernels
 from wavebed.fluid import slabs

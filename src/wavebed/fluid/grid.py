@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.dem.model import resolve_device
+from wavebed.devices import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import grid_kernels as kernels
 from wavebed.fluid import grid_pressure as pressure

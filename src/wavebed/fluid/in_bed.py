@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.dem.model import resolve_device
+from wavebed.devices import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import in_bed_kernels as kernels
 from wavebed.fluid.exchange import exchange_kernel, exchanged

@@ -1,0 +1,28 @@
+"""The devices the kernels run on: "cpu", "cuda", "cuda:N". A device this machine does not have is
+refused in one line, naming those it has."""
+
+from __future__ import annotations
+
+import warp as wp
+
+from wavebed.errors import InitialStateError, WavebedError
+
+
+def check_device(device: str) -> None:
+    """Refuse, in one line, a device this machine does not have."""
+    if device == "cpu":
+        return
+    if not wp.is_cuda_available():
+        raise WavebedError(f"device = {device!r}: no CUDA device here (Warp finds no NVIDIA driver); use device = 'cpu'")
+    names = [str(d) for d in wp.get_cuda_devices()]
+    if device != "cuda" and device not in names:
+        raise WavebedError(f"device = {device!r}: not on this machine; allowed: 'cpu', 'cuda', {', '.join(repr(n) for n in names)}")
+
+
+def resolve_device(name: str):
+    """The Warp device called ``name`` ("cpu", "cuda", "cuda:1"), or an error listing those there are."""
+    try:
+        return wp.get_device(name)
+    except (RuntimeError, ValueError) as error:
+        available = ", ".join(str(d) for d in wp.get_devices())
+        raise InitialStateError(f"device {name!r} is not available here ({error}); available: {available}") from None
