@@ -10,7 +10,7 @@ import math
 from wavebed.dem.bodies import Box, ParticleSet
 from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
-from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
+from wavebed.physics.collisions import contact_duration, effective_mass, restitution_coefficient
 
 
 def main(argv=None):

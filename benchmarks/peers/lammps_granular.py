@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from wavebed.config import buoyant_gravity
-from wavebed.physics.contact import effective_mass
+from wavebed.physics.collisions import effective_mass
 
 INPUT = """\
 units si

@@ -72,7 +72,8 @@ def cmd_check(args) -> int:
     from wavebed.bed import initial_grains, patch_case, tile_case
     from wavebed.build import granular_model
     from wavebed.config import buoyant_gravity
-    from wavebed.physics.contact import ContactLaw, effective_mass
+    from wavebed.physics.contact import ContactLaw
+    from wavebed.physics.collisions import effective_mass
     from wavebed.presets import describe_case
     from wavebed.resources import estimate
 

@@ -1,5 +1,9 @@
 """Errors a user can act on. Each message names the cause, and where and when it happened."""
 
+from __future__ import annotations
+
+from pathlib import Path
+
 
 class WavebedError(Exception):
     """Base class of the errors wavebed raises on bad input or a failed run."""
@@ -26,6 +30,7 @@ class InstabilityError(WavebedError):
         self.iteration = iteration
         self.quantity = quantity
         self.index = index
+        self.checkpoint: Path | None = None  # the run's last good checkpoint, set by the simulation that stops
 
 
 class CheckpointError(WavebedError):

@@ -15,6 +15,9 @@ import time as _time
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
 
 from wavebed.errors import CheckpointError, InstabilityError, OutputError, RunInterrupted
 from wavebed.schedules import Schedule
@@ -24,6 +27,34 @@ from wavebed.schedules import Schedule
 class Callback:
     function: Callable[["Simulation"], None]
     schedule: Schedule
+
+
+@runtime_checkable
+class SteppedModel(Protocol):
+    """What a simulation drives: the grains alone (:class:`wavebed.dem.model.GranularModel`) or
+    grains and a fluid (:class:`wavebed.fluid.coupled.CoupledModel`)."""
+
+    def compute_forces(self, dt: float) -> None: ...
+
+    def step(self, dt: float, steps: int = 1) -> None: ...
+
+    def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None: ...
+
+    def state_dict(self) -> dict[str, np.ndarray]: ...
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None: ...
+
+
+class OutputWriter(Protocol):
+    """What a simulation writes on its schedule: a registered output format, the tracks, a checkpointer."""
+
+    schedule: Schedule
+
+    def open(self, model: SteppedModel, restart_time: float | None) -> None: ...
+
+    def write(self, simulation: "Simulation", model: SteppedModel) -> object: ...
+
+    def close(self) -> None: ...
 
 
 @dataclass
@@ -36,14 +67,14 @@ class Simulation:
     checked before anything is written).
     """
 
-    model: object
+    model: SteppedModel
     dt: float
     stop_time: float
     check_interval: int = 100
     max_overlap: float = 0.25
     progress: bool = False
     iteration: int = 0
-    output_writers: dict[str, object] = field(default_factory=dict)
+    output_writers: dict[str, OutputWriter] = field(default_factory=dict)
     callbacks: dict[str, Callback] = field(default_factory=dict)
     restarted: bool = False
     wall_time: float = 0.0

@@ -20,7 +20,7 @@ from wavebed.config import case_from_dict
 from wavebed.dem.bodies import Box, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
-from wavebed.physics.contact import effective_mass
+from wavebed.physics.collisions import effective_mass
 
 GLASS_BEADS_STOP_ANGLE = 20.9
 """[°] Below it a thick flowing layer of glass beads stops: μ_s = tan 20.9° of their μ(I) law

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from wavebed.dem.bodies import Box, ParticleSet, Wall
+from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.devices import check_device
 from wavebed.physics.contact import ContactLaw
@@ -40,7 +40,6 @@ def granular_model(
     """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
     ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
     check_device(case.device)
-    extra = {"initial_overlap_tolerance": case.time.max_overlap} if settled else {}
     model = GranularModel(
         particles,
         ContactLaw.of(case.contact),
@@ -51,7 +50,7 @@ def granular_model(
         skin=case.time.neighbor_skin * float(particles.diameter.max()),
         motion=motion(case.domain),
         device=case.device,
-        **extra,
+        initial_overlap_tolerance=case.time.max_overlap if settled else INITIAL_OVERLAP_TOLERANCE,
     )
     model.check_time_step(case.time.dt, case.time.steps_per_contact)
     return model

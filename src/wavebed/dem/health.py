@@ -11,9 +11,7 @@ import warp as wp
 from wavebed.dem import kernels
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError, InstabilityError, TimeStepError
-from wavebed.physics.contact import (
-    effective_mass,
-)
+from wavebed.physics.collisions import effective_mass
 from wavebed.dem.bodies import ParticleSet, close_pairs, pair_distance
 
 vec3 = wp.vec3d

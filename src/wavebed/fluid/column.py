@@ -5,7 +5,7 @@ above the wave boundary layer, driven by a forcing and closed by a turbulence cl
 it has the interface :class:`wavebed.fluid.in_bed.CoupledModel` uses (``attach``,
 ``update_porosity``, ``advance``, ``exchange``). Alone (no grains) it is a boundary-layer model
 over a smooth or rough floor, verified against Stokes' second problem, Couette and Poiseuille
-flow, the log law and a rough turbulent oscillatory boundary layer (``tests/test_column.py``).
+flow, the log law and a rough turbulent oscillatory boundary layer (``tests/verification/test_column.py``).
 The equations are in :mod:`wavebed.fluid.column_kernels` and ``docs/model.md``.
 
 Because the average runs over the whole horizontal plane, the cells may be finer than a grain;

@@ -195,7 +195,7 @@ class GridModel(RecordedFluid):
         record("predict_v", self._predict, self.columns, [*horizontal, 1])
         record("predict_w", kernels.predict_vertical, self.columns, [
             *z, shape, rho, nu, s.inflow_velocity, dt, self.x_faces, self.z_faces, self.work])
-        record("system", kernels.pressure_system, cells, [
+        record("system", pressure.pressure_system, cells, [
             *z, shape, rho, s.grain_density, s.inflow_velocity, dt, self.x_faces, self.y_faces, self.z_faces,
             self.face_solid_flux, self.mobile_fraction, self.transmissibility, self.rhs])
         self.operator.grain_mobility = dt / s.grain_density
@@ -213,7 +213,7 @@ class GridModel(RecordedFluid):
             record(f"finish{suffix}", pressure.finish_preconditioning, self.columns, [op, n, self.correction, table, self.residual,
                                                                                     self.preconditioned])
             record(f"direction{suffix}", pressure.new_direction, cells, [n, tol, self.preconditioned, self.rhs_norm, table, self.direction])
-        record("project", kernels.project, cells, [*z, shape, self.p, self.x_faces, self.y_faces, self.z_faces])
+        record("project", pressure.project, cells, [*z, shape, self.p, self.x_faces, self.y_faces, self.z_faces])
         record("centres", kernels.centre_fields, cells, [
             *z, shape, self.p, self.x_faces, self.y_faces, self.z_faces, self.u_centre, self.v_centre, self.w_centre,
             self.pressure_gradient, self.vertical_gradient])

@@ -28,7 +28,7 @@ from __future__ import annotations
 import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
-from wavebed.fluid.grid_kernels import Faces, GridShape, column_at, top_coefficient
+from wavebed.fluid.grid_kernels import Faces, GridShape, column_at
 
 f64 = wp.float64
 vec3 = wp.vec3d
@@ -36,6 +36,123 @@ vec3 = wp.vec3d
 wp.set_module_options(MODULE_OPTIONS)
 
 RZ, DQ, RR, DONE = 0, 1, 2, 3
+
+
+# --- the pressure equation and the correction ----------------------------------------------------------
+
+
+@wp.kernel
+def pressure_system(
+    z_face: wp.array(dtype=f64),
+    z_centre: wp.array(dtype=f64),
+    shape: GridShape,
+    density: f64,
+    grain_density: f64,
+    inflow: f64,
+    dt: f64,
+    x_faces: Faces,
+    y_faces: Faces,
+    z_faces: Faces,
+    face_solid_flux: wp.array2d(dtype=vec3),
+    mobile_fraction: wp.array2d(dtype=f64),
+    transmissibility: wp.array2d(dtype=vec3),
+    rhs: wp.array2d(dtype=f64),
+):
+    """Per cell: the mobilities m = Δt ε/(ρ ε + Δt K) of its west, south and bottom faces (and of
+    the top face of a top cell); the coefficients T = ε m A_f/h of ∇·(ε m ∇p') on the first three,
+    transmissibility[col, k] = (T_west, T_south, T_bottom) (the top face's: ``top_coefficient``);
+    and the right side b = −∫∇·(ε u* + φ ū_p) dV, the cell's net outflow negated. The mobile
+    grains answer the same pressure over the fluid step, their flux changing by −φ_m Δt/ρ_s ∇p'
+    (as in the in-bed grid), so T = (ε m + φ_m Δt/ρ_s) A_f/h: without it, the pressure that the
+    grains' last flux calls for overshoots, and the grains and p' oscillate."""
+    col, k = wp.tid()
+    nx = shape.nx
+    nz = shape.nz
+    i = col % nx
+    j = col / nx
+    east = column_at(i + 1, j, shape)
+    north = column_at(i, j + 1, shape)
+    dx = shape.dx
+    dy = shape.dy
+    dz = z_face[k + 1] - z_face[k]
+    grains = dt / grain_density
+    west = column_at(i - 1, j, shape)
+    south = column_at(i, j - 1, shape)
+    e = x_faces.eps[col, k]
+    m = dt * e / (density * e + dt * x_faces.drag[col, k])
+    x_faces.mobility[col, k] = m
+    t_west = (e * m + f64(0.5) * (mobile_fraction[west, k] + mobile_fraction[col, k]) * grains) * dy * dz / dx
+    e = y_faces.eps[col, k]
+    m = dt * e / (density * e + dt * y_faces.drag[col, k])
+    y_faces.mobility[col, k] = m
+    t_south = (e * m + f64(0.5) * (mobile_fraction[south, k] + mobile_fraction[col, k]) * grains) * dx * dz / dy
+    t_bottom = f64(0.0)
+    if k > 0:
+        e = z_faces.eps[col, k]
+        m = dt * e / (density * e + dt * z_faces.drag[col, k])
+        z_faces.mobility[col, k] = m
+        below = z_face[k] - z_face[k - 1]
+        mobile = (below * mobile_fraction[col, k - 1] + dz * mobile_fraction[col, k]) / (below + dz)
+        t_bottom = (e * m + mobile * grains) * dx * dy / (z_centre[k] - z_centre[k - 1])
+    if k == nz - 1:
+        e = z_faces.eps[col, nz]
+        m = dt * e / (density * e + dt * z_faces.drag[col, nz])
+        z_faces.mobility[col, nz] = m
+    transmissibility[col, k] = vec3(t_west, t_south, t_bottom)
+    # superficial flux ε u* + φ ū_p on the six faces
+    west_flux = x_faces.eps[col, k] * x_faces.u[col, k] + face_solid_flux[col, k][0]
+    east_flux = x_faces.eps[east, k] * x_faces.u[east, k] + face_solid_flux[east, k][0]
+    south_flux = y_faces.eps[col, k] * y_faces.u[col, k] + face_solid_flux[col, k][1]
+    north_flux = y_faces.eps[north, k] * y_faces.u[north, k] + face_solid_flux[north, k][1]
+    bottom_flux = inflow
+    if k > 0:
+        bottom_flux = z_faces.eps[col, k] * z_faces.u[col, k] + face_solid_flux[col, k][2]
+    top_flux = z_faces.eps[col, k + 1] * z_faces.u[col, k + 1] + face_solid_flux[col, k + 1][2]
+    if nx == 1:
+        east_flux = west_flux
+    if shape.ny == 1:
+        north_flux = south_flux
+    outflow = (east_flux - west_flux) * dy * dz + (north_flux - south_flux) * dx * dz + (top_flux - bottom_flux) * dx * dy
+    rhs[col, k] = -outflow
+
+
+@wp.func
+def top_coefficient(
+    z_face: wp.array(dtype=f64), z_centre: wp.array(dtype=f64), shape: GridShape, z_faces: Faces,
+    mobile_fraction: wp.array2d(dtype=f64), grain_mobility: f64, col: wp.int32,
+) -> f64:
+    """T_top of a top cell: its coupling to p' = 0 on the top face."""
+    nz = shape.nz
+    mobility = z_faces.eps[col, nz] * z_faces.mobility[col, nz] + mobile_fraction[col, nz - 1] * grain_mobility
+    return mobility * shape.dx * shape.dy / (z_face[nz] - z_centre[nz - 1])
+
+
+@wp.kernel
+def project(
+    z_face: wp.array(dtype=f64),
+    z_centre: wp.array(dtype=f64),
+    shape: GridShape,
+    p: wp.array2d(dtype=f64),
+    x_faces: Faces,
+    y_faces: Faces,
+    z_faces: Faces,
+):
+    """u = u* − m ∇p' on the west, south and bottom faces of each cell (and the top face of a top
+    cell, with p' = 0 on it)."""
+    col, k = wp.tid()
+    nx = shape.nx
+    nz = shape.nz
+    i = col % nx
+    j = col / nx
+    if nx > 1:
+        x_faces.u[col, k] = x_faces.u[col, k] - x_faces.mobility[col, k] * (p[col, k] - p[column_at(i - 1, j, shape), k]) / shape.dx
+    if shape.ny > 1:
+        y_faces.u[col, k] = y_faces.u[col, k] - y_faces.mobility[col, k] * (p[col, k] - p[column_at(i, j - 1, shape), k]) / shape.dy
+    if k > 0:
+        z_faces.u[col, k] = z_faces.u[col, k] - z_faces.mobility[col, k] * (p[col, k] - p[col, k - 1]) / (z_centre[k] - z_centre[k - 1])
+    if k == nz - 1:
+        z_faces.u[col, nz] = z_faces.u[col, nz] + z_faces.mobility[col, nz] * p[col, k] / (z_face[nz] - z_centre[k])
+
 
 
 @wp.struct

@@ -23,6 +23,7 @@ import warp as wp
 from wavebed.devices import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import in_bed_kernels as kernels
+from wavebed.fluid import in_bed_pressure as pressure
 from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import waves
@@ -104,10 +105,10 @@ def pressure_ordering(nx: int, nz: int, periodic: bool) -> tuple[np.ndarray, int
 
 
 class DirectPressure:
-    """``kernels.solve_pressure_direct`` on a band numbered by ``pressure_ordering``: its scratch
+    """``pressure.solve_pressure_direct`` on a band numbered by ``pressure_ordering``: its scratch
     and launch arguments, and when its residual stops the run."""
 
-    kernel = kernels.solve_pressure_direct
+    kernel = pressure.solve_pressure_direct
 
     def __init__(self, settings: FluidSettings, nx: int, nz: int, periodic: bool, device):
         self.settings = settings
@@ -127,9 +128,9 @@ class DirectPressure:
 
 
 class SorPressure:
-    """``kernels.solve_pressure`` (SOR): its launch arguments, and when it has not converged."""
+    """``pressure.solve_pressure`` (SOR): its launch arguments, and when it has not converged."""
 
-    kernel = kernels.solve_pressure
+    kernel = pressure.solve_pressure
 
     def __init__(self, settings: FluidSettings, nx: int, nz: int, periodic: bool, device):
         self.settings = settings
@@ -293,7 +294,7 @@ class FluidModel(RecordedFluid):
             outputs=[self.u_star, self.w_star, self.mobility_u, self.mobility_w, self.coefficient_u, self.coefficient_w],
             device=d, record_cmd=True,
         )
-        system = kernels.PressureSystem()
+        system = pressure.PressureSystem()
         for name in ("u_star", "w_star", "eps", "grain_velocity", "coefficient_u", "coefficient_w", "rhs", "inverse_diagonal"):
             setattr(system, name, getattr(self, name))
         system.weights, system.grid, system.top = self.pressure_weights, grid, self.top_row
@@ -302,7 +303,7 @@ class FluidModel(RecordedFluid):
             solver.kernel, dim=1, inputs=[system, *solver.arguments], outputs=[self.p, self.status], device=d, record_cmd=True,
         )
         self._launches["project"] = wp.launch(
-            kernels.project, dim=faces,
+            pressure.project, dim=faces,
             inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.top_row],
             outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w,
                      self.gradient_u, self.gradient_w], device=d, record_cmd=True,

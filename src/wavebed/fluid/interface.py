@@ -9,7 +9,7 @@ puts the grain's drag back (its :class:`~wavebed.fluid.exchange.Sampling`)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -27,13 +27,17 @@ class FluidDiscretisation(Protocol):
     every grain sees, and its drag back onto the fluid). All three are recorded launches, so that
     a recorded graph replays them."""
 
-    DESCRIPTION: ClassVar[str]
-    """What the output's fluid fields are (a line for the file's attributes)."""
-    FIELDS: ClassVar[dict[str, tuple[str, str]]]
-    """The fields the output writes: name → (units, long name)."""
+    @property
+    def DESCRIPTION(self) -> str:
+        """What the output's fluid fields are (a line for the file's attributes)."""
 
-    clock: object
-    """A one-element device array: the time the next step advances to (read by recorded launches)."""
+    @property
+    def FIELDS(self) -> dict[str, tuple[str, str]]:
+        """The fields the output writes: name → (units, long name)."""
+
+    @property
+    def clock(self) -> object:
+        """A one-element device array: the time the next step advances to (read by recorded launches)."""
 
     def attach(self, granular: GranularModel) -> None:
         """Record the porosity deposit and the exchange on a grain model's arrays."""

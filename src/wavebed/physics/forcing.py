@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -41,9 +42,9 @@ class FreeStreamLaw:
     """A registered free-stream law: ``function(θ, U₁, **parameters)`` [m/s], the [forcing] keys it
     reads, and ``check(section)``: what is wrong with them together, or None."""
 
-    function: object
+    function: Callable[..., np.ndarray]
     keys: tuple[str, ...]
-    check: object = None
+    check: Callable[..., str | None] | None = None
 
     def __call__(self, theta: np.ndarray, amplitude: float, **parameters: float) -> np.ndarray:
         return self.function(theta, amplitude, **parameters)
@@ -286,11 +287,11 @@ class ForcingKind:
     it is the near-bed flow of the [waves] section (a progressive wave, below a free surface at
     waves.depth); ``check(section)``: what is wrong with its keys together, or None."""
 
-    build: object  # build(forcing_section, waves_section, gravity, density) -> Forcing
+    build: Callable[..., Forcing]  # build(forcing_section, waves_section, gravity, density) -> Forcing
     keys: tuple[str, ...]
     description: str
     reads_waves: bool = False
-    check: object = None  # check(forcing_section, dt) -> str | None
+    check: Callable[..., str | None] | None = None  # check(forcing_section, dt) -> str | None
 
 
 forcing_kinds: Registry[ForcingKind] = Registry("forcing")

@@ -2,7 +2,7 @@ from pathlib import Path
 
 from wavebed.reference import case_file_reference
 
-DOCS = Path(__file__).parent.parent / "docs"
+DOCS = Path(__file__).parents[2] / "docs"
 
 
 def test_case_file_reference_is_current():

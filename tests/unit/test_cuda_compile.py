@@ -13,7 +13,7 @@ from wavebed.physics.contact import contact_laws, rolling_models
 from wavebed.physics.drag import drag_laws
 from wavebed.physics.porosity import porosity_schemes
 from wavebed.physics.walls import side_wall_laws
-from wavebed.fluid import column_kernels, grid_kernels, in_bed_kernels  # noqa: F401 (they register their samplings)
+from wavebed.fluid import column_kernels, grid_kernels, in_bed_kernels, in_bed_pressure  # noqa: F401 (the kernel modules register their samplings)
 from wavebed.fluid.exchange import exchange_kernel, samplings
 
 ARCH = 80  # A100/H100 class; PTX from it runs on newer GPUs too
@@ -49,10 +49,9 @@ def test_force_kernel_of_every_rolling_model_compiles_for_cuda(tmp_path, motion,
     compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, rolling_friction=0.1, rolling=rolling), motion).module, tmp_path)
 
 
-def test_fluid_kernels_compile_for_cuda(tmp_path):
-    from wavebed.fluid import in_bed_kernels as fluid_kernels
-
-    compile_for_cuda(fluid_kernels.predict.module, tmp_path)
+def test_in_bed_kernels_and_pressure_solvers_compile_for_cuda(tmp_path):
+    compile_for_cuda(in_bed_kernels.predict.module, tmp_path)
+    compile_for_cuda(in_bed_pressure.solve_pressure.module, tmp_path)
 
 
 @pytest.mark.parametrize("name", porosity_schemes.names())

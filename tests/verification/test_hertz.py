@@ -19,7 +19,8 @@ from conftest import DIAMETER, MASS, collide, two_grains
 from wavebed.dem.bodies import Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.physics.contact import ContactLaw
-from wavebed.physics.contact import ContactParameters, effective_mass, hertz_damping_for_restitution, make_contact_law
+from wavebed.physics.contact import ContactParameters, make_contact_law
+from wavebed.physics.collisions import effective_mass, hertz_damping_for_restitution
 
 E, NU = 1.0e7, 0.25
 E_STAR = E / (2 * (1 - NU**2))

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-BENCHMARKS = sorted((Path(__file__).parent.parent / "benchmarks").glob("*.py"))
+BENCHMARKS = sorted((Path(__file__).parents[2] / "benchmarks").glob("*.py"))
 
 
 @pytest.mark.parametrize("path", BENCHMARKS, ids=[p.stem for p in BENCHMARKS])
@@ -18,7 +18,7 @@ def test_benchmark_runs_short(path):
 
 
 def test_the_gpu_script_runs_on_the_cpu_at_small_n():
-    script = Path(__file__).parent.parent / "benchmarks" / "gpu.sh"
+    script = Path(__file__).parents[2] / "benchmarks" / "gpu.sh"
     result = subprocess.run(["bash", str(script), "--device", "cpu", "--grains", "2000"], capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "p-steps/s" in result.stdout and "devices:" in result.stdout

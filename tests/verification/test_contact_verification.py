@@ -12,13 +12,8 @@ import pytest
 from conftest import DIAMETER, MASS, PAPER_LAW, collide, two_grains
 from wavebed.dem.bodies import Wall
 from wavebed.physics.contact import ContactLaw
-from wavebed.physics.contact import (
-    contact_duration,
-    contact_laws,
-    effective_mass,
-    restitution_coefficient,
-    tangential_models,
-)
+from wavebed.physics.contact import contact_laws, tangential_models
+from wavebed.physics.collisions import contact_duration, effective_mass, restitution_coefficient
 
 
 def law(k, eta, tangential="history"):

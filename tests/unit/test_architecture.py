@@ -87,3 +87,24 @@ def test_function_local_imports_only_where_they_keep_a_cost_out():
 def test_every_module_is_in_a_layer():
     for path in SOURCE.rglob("*.py"):
         layer_of(module_name(path))
+
+
+def test_every_registered_discretisation_has_a_builder_and_a_sampling():
+    """The fluid registry below the schema, the builders above it and the exchange's samplings
+    name the same discretisations."""
+    from wavebed.build.fluid import FLUID_BUILDERS
+    from wavebed.fluid.discretisations import fluid_discretisations
+    from wavebed.fluid.exchange import samplings
+
+    assert sorted(FLUID_BUILDERS) == fluid_discretisations.names() == samplings.names()
+
+
+def test_every_fluid_discretisation_implements_the_interface():
+    from wavebed.fluid.column import ColumnModel
+    from wavebed.fluid.grid import GridModel
+    from wavebed.fluid.in_bed import FluidModel
+    from wavebed.fluid.interface import FluidDiscretisation
+
+    for model in (ColumnModel, GridModel, FluidModel):
+        missing = [name for name in dir(FluidDiscretisation) if not name.startswith("_") and not hasattr(model, name) and name != "clock"]
+        assert not missing, (model.__name__, missing)

@@ -20,7 +20,7 @@ from wavebed.dem.model import MAX_WALLS, GranularModel
 from wavebed.physics.contact import ContactLaw
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError
-from wavebed.physics.contact import contact_duration, effective_mass, restitution_coefficient
+from wavebed.physics.collisions import contact_duration, effective_mass, restitution_coefficient
 from wavebed.registry import UnknownNameError
 
 STATE = ("x", "v", "omega", "force", "torque", "history", "wall_history", "image")
