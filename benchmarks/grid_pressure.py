@@ -22,7 +22,8 @@ import numpy as np
 import scipy.sparse.linalg as sparse_linalg
 import warp as wp
 
-sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
+TESTS = Path(__file__).parent.parent / "tests"
+sys.path[:0] = [str(TESTS / "verification"), str(TESTS)]  # test_grid, and the conftest it imports
 from test_grid import assembled_operator  # noqa: E402  (the test's own assembly of the equation)
 
 from wavebed.dem.bodies import Box, ParticleSet, Wall  # noqa: E402

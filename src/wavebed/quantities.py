@@ -1,6 +1,6 @@
 """The types of case-file values: a quantity in SI with its unit and a physically sane range, and
 a name that must be registered. Sub-models that declare their own keys (``physics/contact.py``)
-use them, as does the schema (``config.py``), so they sit below both."""
+use them, as does the schema (``config/``), so they sit below both."""
 
 from __future__ import annotations
 

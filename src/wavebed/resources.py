@@ -17,6 +17,7 @@ from wavebed.build.fluid import column_faces
 from wavebed.build.forcing import forcing_of
 from wavebed.config import key_value
 from wavebed.errors import CaseFileError
+from wavebed.fluid.discretisations import fluid_discretisations
 
 GRAIN_STATE_BYTES = 620
 """Bytes of the grain model's state per grain: positions, velocities, spins, forces, 8 neighbour
@@ -114,14 +115,15 @@ def estimate(case) -> Estimate:
     key = "grains.count" if case.grains.count else "grains.layers"
     parts = {"grains": (grain_count(case) * per_grain, key, f"fewer grains (a smaller {key} or domain)")}
     fluid = case.coupling.fluid
-    if case.coupling.mode == "two_way" and fluid == "in_bed":
+    coupled = case.coupling.mode == "two_way"
+    if coupled and not fluid_discretisations[fluid].forced:  # the paper's in-bed grid
         size = case.coupling.cell_size
         nx = max(1, round(case.domain.length / size))
         nz = max(1, math.ceil(case.domain.height / size))
         band = min(nx, nz) * (2 if case.coupling.sides == "periodic" else 1)
         factor = nx * nz * band * 8.0 if case.coupling.pressure_solver == "direct" else 0.0
         parts["fluid cells"] = (nx * nz * float(IN_BED_CELL_BYTES) + factor, "coupling.cell_size", "a larger coupling.cell_size")
-    elif case.coupling.mode == "two_way" and fluid in ("column", "grid"):
+    elif coupled:  # the water column's cells, on every column of the extended grid
         cells = column_cells(case)
         key = "column.cell_size"
         if fluid == "grid":

@@ -19,6 +19,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from tqdm import tqdm
+
 from wavebed.errors import CheckpointError, InstabilityError, OutputError, RunInterrupted
 from wavebed.schedules import Schedule
 
@@ -239,7 +241,6 @@ class _ProgressBar:
     """Simulated time, speed and ETA on stderr (tqdm)."""
 
     def __init__(self, simulation: Simulation):
-        from tqdm import tqdm
 
         self.simulation = simulation
         self.start_time = simulation.time

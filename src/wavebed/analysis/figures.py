@@ -1,4 +1,7 @@
-"""Figures drawn from the model's own laws (matplotlib, labelled with units)."""
+"""Figures drawn from the model's own laws (matplotlib, labelled with units).
+
+Each figure imports matplotlib itself and selects the Agg backend before pyplot, so that reading
+a run's numbers (``wavebed analyze`` without figures, the studies' tables) loads no plotting."""
 
 from __future__ import annotations
 
@@ -7,8 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from wavebed.physics.drag import equivalent_morison_coefficient
-from wavebed.analysis.runs import phase_snapshots, velocity_profile
-from wavebed.analysis.runs import trajectory
+from wavebed.analysis.runs import phase_snapshots, trajectory, velocity_profile
 
 
 def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.3, 0.5, 0.75),

@@ -8,6 +8,8 @@ import typing
 
 from pydantic import BaseModel
 
+import annotated_types as at
+
 from wavebed.quantities import (
     SIUnit,
 )
@@ -46,8 +48,6 @@ def field_units(field) -> str | None:
 def field_range(field) -> str:
     """The allowed range of a numeric case key, as text ("> 0, <= 100"): the tightest bound of each
     kind, from the key's own constraints and those of its quantity type."""
-    import annotated_types as at
-
     lower = upper = None
     for marker in list(field.metadata) + annotation_markers(field.annotation, at.BaseMetadata):
         for kind, symbol, side in ((at.Gt, ">", "low"), (at.Ge, ">=", "low"), (at.Lt, "<", "high"), (at.Le, "<=", "high")):

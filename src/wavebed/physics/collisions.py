@@ -7,6 +7,8 @@ from __future__ import annotations
 import functools
 import math
 
+import numpy as np
+
 
 # --- analytic answers for one linear spring–dashpot collision ----------------------------------
 
@@ -62,8 +64,6 @@ def hertz_contact_duration(effective_mass: float, effective_radius: float, effec
 def _hertz_restitutions(alphas, steps: int = 8000, span: float = 12.0):
     """Restitution of the dimensionless damped Hertz impact x″ = −x^{3/2} − α x^{1/4} x′, x(0) = 0,
     x′(0) = 1, for each α at once (RK4): e = −x′ when x returns to 0, 0 if it never does."""
-    import numpy as np
-
     alphas = np.asarray(alphas, float)
     h = span / steps
     x, v = np.zeros_like(alphas), np.ones_like(alphas)
@@ -96,8 +96,6 @@ def hertz_damping_for_restitution(restitution: float) -> float:
     """α of :func:`damping_hertz` that gives the normal restitution ``restitution`` (0 < e ≤ 1),
     from the dimensionless impact, which depends on α alone (Tsuji et al. 1992): the restitution
     of a grid of α, then of a finer grid in the bracket, interpolated."""
-    import numpy as np
-
     if not 0.0 < restitution <= 1.0:
         raise ValueError(f"restitution {restitution} outside (0, 1]")
     if restitution == 1.0:

@@ -32,6 +32,7 @@ tests use, are in :mod:`wavebed.physics.collisions`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Callable
@@ -408,8 +409,6 @@ def parameters_of_every_model() -> dict[str, Parameter]:
 
 def contact_laws() -> list[tuple[str, str, str]]:
     """Every (normal, damping, tangential) the registries compose into a valid law."""
-    import itertools
-
     combinations = itertools.product(normal_models.names(), damping_models.names(), tangential_models.names())
     return [c for c in combinations if incompatibility(*c) is None]
 

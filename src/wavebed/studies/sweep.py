@@ -11,12 +11,20 @@ from __future__ import annotations
 
 import itertools
 import json
-import signal
-import threading
+import os
 import shutil
+import signal
+import sys
+import threading
+import time
+import tomllib
+import uuid
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+
+from dask.distributed import Client, Event, LocalCluster, as_completed, get_worker, wait
+from tqdm import tqdm
 
 from wavebed.bed import BED_SECTIONS, make_bed
 from wavebed.analysis.runs import RUN_COLUMNS
@@ -97,8 +105,6 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
     own half-run: a finished run is read back, a stopped one continues from its newest checkpoint
     (to the bit), and one that had none yet is replaced. Between chunks the run polls the Dask
     event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: its checkpoint}``."""
-    import tomllib
-
 
     warnings.simplefilter("ignore")
     case = case_from_dict(tomllib.loads(case_text))
@@ -142,11 +148,8 @@ def read_summary(folder: Path) -> dict:
 def _stop_poll(name: str | None):
     """A ``stop_request`` for :class:`~wavebed.simulation.Simulation` that looks at the Dask event
     ``name`` at most every :data:`STOP_POLL_INTERVAL` s (None outside a Dask worker)."""
-    import time
-
     if name is None:
         return None
-    from dask.distributed import Event, get_worker
 
 
     try:
@@ -270,10 +273,6 @@ def _signal_of(interrupt: BaseException) -> int:
 
 def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress) -> list[dict]:
     """Run the jobs numbered ``todo`` on Dask into ``results``, stopping them all on a signal."""
-    import os
-    import uuid
-
-    from dask.distributed import Client, Event, as_completed, wait
 
 
     cluster = None
@@ -319,8 +318,6 @@ def _local_cluster(count: int, jobs):
     meant for the study cannot kill them half-born: they inherit an ignored SIGINT (Ctrl-C reaches
     every process of the terminal's group; a Ctrl-C in these few seconds is not seen), and a
     SIGTERM in these seconds stops the study once they are up."""
-    from dask.distributed import LocalCluster
-
     if threading.current_thread() is not threading.main_thread():
         return LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
     received = []
@@ -373,9 +370,6 @@ def describe_stop(number: int, jobs: list[tuple[Case, Path, Path]]) -> str:
 
 def _show_progress(futures, as_completed) -> None:
     """One bar over the runs, done/total with an ETA, on stderr; the runs themselves print nothing."""
-    import sys
-
-    from tqdm import tqdm
 
     with tqdm(total=len(futures), unit="run", desc="runs", file=sys.stderr, mininterval=1.0, disable=None) as bar:
         for _ in as_completed(futures):
