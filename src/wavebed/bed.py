@@ -277,6 +277,7 @@ def save_bed(path: Path, case: Case, result: SettlingResult) -> None:
         attrs={
             **cf.global_attributes("wavebed settled bed", "Grains settled to static equilibrium, with their contact springs: the initial state of wavebed runs."),
             "fingerprint": bed_fingerprint(case),
+            "case_name": case.name,
             "domain_length": model.box.length_x,
             "settling_time": result.time,
             "kinetic_energy_ratio": result.kinetic_energy_ratio,
@@ -310,7 +311,8 @@ def _check_bed_matches(path: Path, ds: xr.Dataset, case: Case) -> None:
         now = case.model_dump(mode="json", include=set(BED_SECTIONS))
         changed = [key for key in changed_since(now, made_for, set(BED_SECTIONS)) if key != "bed.file"]
         if changed:
-            raise WavebedError(f"bed file {path} was made for another case (differs in: {', '.join(changed)}); run `wavebed bed` again")
+            raise WavebedError(f"bed file {path} was made for another case (differs in: {', '.join(changed)}); give this case its own "
+                               f"bed.file, or make its bed there with `wavebed bed --overwrite`")
     g, length, width = case.grains, case.domain.length, case.domain.width
     fixed = ds.fixed.values.astype(bool)
     diameter, position = ds.diameter.values, ds.position.values
@@ -353,6 +355,21 @@ class Bed:
 
 
 BED_VARIABLES = ("position", "velocity", "angular_velocity", "diameter", "density", "fixed", "contact_i", "contact_j", "contact_spring", "wall_spring")
+
+
+def refuse_another_cases_bed(path: Path, case: Case) -> None:
+    """Refuse to replace ``path`` when it is a bed made for another case (by its fingerprint): two
+    cases that share a bed file would each overwrite the other's."""
+    if not path.is_file():
+        return
+    try:
+        with xr.open_dataset(path, decode_times=False) as ds:
+            fingerprint, made_for = ds.attrs.get("fingerprint"), ds.attrs.get("case_name", "another case")
+    except (OSError, ValueError, RuntimeError, KeyError):
+        return  # not a readable bed: nothing of value is lost by writing one
+    if fingerprint is not None and fingerprint != bed_fingerprint(case):
+        raise WavebedError(f"bed file {path} holds the bed of another case ({made_for!r}); "
+                           f"give this case its own bed.file, or replace that bed with `wavebed bed --overwrite`")
 
 
 def load_bed(path: Path, case: Case | None = None) -> Bed:
@@ -513,10 +530,13 @@ def tile_bed(case: Case, tile: SettlingResult) -> SettlingResult:
     return SettlingResult(model, tile.time, tile.kinetic_energy_ratio)
 
 
-def make_bed(case: Case, path: Path | None = None, *, progress: bool = False) -> tuple[Path, SettlingResult]:
+def make_bed(case: Case, path: Path | None = None, *, progress: bool = False, overwrite: bool = False) -> tuple[Path, SettlingResult]:
     """Place, settle and save the bed of ``case`` (to ``bed.file`` unless ``path`` is given); with
-    ``bed.tiles``, one tile settled and repeated."""
+    ``bed.tiles``, one tile settled and repeated. A bed file there made for another case is
+    replaced only with ``overwrite`` (before anything is settled)."""
     path = Path(path) if path is not None else case.bed_path()
+    if not overwrite:
+        refuse_another_cases_bed(path, case)
     check_memory(case)
     tile = tile_case(case)
     result = settle(tile, initial_grains(tile), progress=progress)

@@ -48,6 +48,7 @@ def _load(args):
 
 
 def cmd_init(args) -> int:
+    from wavebed.config import set_value
     from wavebed.presets import describe_case, preset_case, presets, render_case
 
     if args.list:
@@ -62,6 +63,8 @@ def cmd_init(args) -> int:
         print(f"error: {path} exists; use --force to overwrite it", file=sys.stderr)
         return EXIT_INPUT
     case = preset_case(args.preset, args.steepness, args.scale)
+    # each case file its own bed, beside it: two cases in one folder must not share one
+    case = set_value(case, "bed.file", f"{path.stem}.bed.nc")
     summary = describe_case(case)
     path.write_text(render_case(case, f"wavebed case from preset {args.preset!r}\n{summary}"))
     print(f"wrote {path}\n{summary}")
@@ -106,7 +109,7 @@ def cmd_bed(args) -> int:
     from wavebed.bed import make_bed, solid_fraction, bed_surface_height
 
     case = _load(args)
-    path, result = make_bed(case, Path(args.output) if args.output else None, progress=not args.quiet)
+    path, result = make_bed(case, Path(args.output) if args.output else None, progress=not args.quiet, overwrite=args.overwrite)
     m = result.model
     width = case.domain.width
     surface = bed_surface_height(m.positions(), m.diameter, m.mobile, m.box.length_x, width)
@@ -312,6 +315,7 @@ def main(argv: list[str] | None = None) -> int:
     p = commands.add_parser("bed", help="place and settle the bed, write the bed file")
     p.add_argument("case", help="case file (TOML), e.g. from wavebed init")
     p.add_argument("-o", "--output", help="bed file (default: bed.file of the case)")
+    p.add_argument("--overwrite", action="store_true", help="replace a bed file there that was made for another case")
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_bed)

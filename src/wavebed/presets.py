@@ -249,7 +249,8 @@ def describe_forcing(case: Case) -> str:
         critical = thresholds.soulsby_whitehouse_critical_shields(d, s, case.fluid.kinematic_viscosity, case.fluid.gravity)
         text += (
             f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {thresholds.orbital_amplitude(u1, period):.4g} m; "
-            f"Shields number (Swart f_w, 1/2 f_w U1^2) {shields:.3g} against Soulsby-Whitehouse's critical {critical:.3g}"
+            f"Shields number (Swart f_w, 1/2 f_w U1^2) {shields:.3g} against Soulsby-Whitehouse's critical {critical:.3g}; "
+            f"an estimate for a fixed bed of k_s = 2.5 d: the column resolves its grains' own roughness (θ about 2x this in the validation)"
         )
     return text
 

@@ -36,7 +36,7 @@ def test_check_and_bed_agree_on_a_tiled_bed(tmp_path, capsys):
     assert main(["check", str(path)]) == 0
     assert "60 mobile grains, 30 fixed (2 × 1 tiles)" in capsys.readouterr().out
     assert main(["bed", str(path), "-q"]) == 0
-    with xr.open_dataset(tmp_path / "bed.nc") as ds:
+    with xr.open_dataset(tmp_path / "case.bed.nc") as ds:
         assert (int((ds.fixed.values == 0).sum()), int(ds.fixed.values.sum())) == (60, 30)
 
 
@@ -60,7 +60,7 @@ def test_bed_then_run_then_restart(tmp_path, capsys):
     assert main(["check", str(case)]) == 0
     assert "74.4 steps, restitution 0.715" in capsys.readouterr().out
     assert main(["bed", str(case), "-q"]) == 0
-    assert (tmp_path / "bed.nc").exists()
+    assert (tmp_path / "case.bed.nc").exists()  # init names the bed after the case file
     out = tmp_path / "out"
     assert main(["run", str(case), "-o", str(out), "-q"]) == 0
     assert open_particles(out).sizes["time"] == 3
@@ -130,3 +130,33 @@ def test_init_scales_a_preset_to_more_grains(tmp_path):
     assert count == 4 * base.grains.number(base.domain.length, base.domain.width)
     assert main(["init", "oda1995-a", str(tmp_path / "long.toml"), "--scale", "3"]) == 0
     assert load_case(tmp_path / "long.toml").domain.length == pytest.approx(0.6)
+
+
+def test_init_names_each_case_s_bed_after_its_file(tmp_path, capsys):
+    """Two presets initialised in one folder (the tunnel tutorial's tunnel.toml and sheet.toml)
+    get two bed files, so that neither's bed replaces the other's."""
+    for preset, name in (("tunnel", "tunnel.toml"), ("tunnel-3d", "sheet.toml")):
+        assert main(["init", preset, str(tmp_path / name)]) == 0
+    files = {name: tomllib.loads((tmp_path / name).read_text())["bed"]["file"] for name in ("tunnel.toml", "sheet.toml")}
+    assert files == {"tunnel.toml": "tunnel.bed.nc", "sheet.toml": "sheet.bed.nc"}
+
+
+def test_bed_refuses_to_replace_another_case_s_bed_unless_overwrite(tmp_path, capsys):
+    """A bed file made for one case is not replaced by `wavebed bed` of another that names the same
+    file: one line, exit 2, the file's bytes unchanged; `--overwrite` replaces it, and a bed of
+    the same case may always be made again."""
+    first = write_small_case(tmp_path)
+    assert main(["bed", str(first), "-q"]) == 0
+    bed = tmp_path / tomllib.loads(first.read_text())["bed"]["file"]
+    before = bed.read_bytes()
+    data = tomllib.loads(first.read_text())
+    data["grains"]["count"] = 40
+    other = tmp_path / "other.toml"
+    other.write_text(tomli_w.dumps(data))
+    capsys.readouterr()
+    assert main(["bed", str(other), "-q"]) == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert "holds the bed of another case" in err and "--overwrite" in err and len(err.strip().splitlines()) == 1
+    assert bed.read_bytes() == before
+    assert main(["bed", str(other), "-q", "--overwrite"]) == 0
+    assert main(["bed", str(other), "-q"]) == 0  # its own bed, made again

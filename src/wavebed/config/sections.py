@@ -155,7 +155,7 @@ class BedConfig(Section):
     roughness: Literal["hemispheres", "random", "stepped", "flat"] = "hemispheres"
     """"hemispheres": fixed hemispheres of the grain diameter densely along z = 0 (a square array over a 3D bed's floor: a glued layer); "random": fixed grains at random places over the floor, none overlapping, their centres at random depths down to d/2 below it (a disordered floor that imposes no lattice on the bed); "stepped": the hemispheres' array with each grain at a random height, 12 levels d/12 apart around z = 0 (Frey 2014's flume bottom, beads glued at random heights); "flat": a plane wall."""
     file: str = "bed.nc"
-    """Bed file, relative to the case file: written by `wavebed bed`, read by `wavebed run`."""
+    """Bed file, relative to the case file: written by `wavebed bed`, read by `wavebed run`; `wavebed init` names it after the case file (`case.toml`: `case.bed.nc`), and a bed file made for another case is replaced only with `wavebed bed --overwrite`."""
     seed: int = Field(default=1, ge=0, lt=2**63)
     """Seed of the random placement: the same seed gives the same bed."""
     placement_spacing: Annotated[float, Field(gt=1.0, le=3.0)] = 1.3
