@@ -40,7 +40,12 @@ def main(argv=None):
     layer = inclined_layer(law, args.diameter, args.density, device=args.device, **size)
     tolerance = 8.0 if args.short else 1.0
     hold = {"spin_up": 0.1, "hold": 0.2} if args.short else {}
-    stops, flows = stopping_angle(layer, tolerance=tolerance, **hold)
+    print(f"tilting a layer of {layer.mobile.sum()} grains, bisecting between 10° and 40° to {tolerance:g}°:", flush=True)
+
+    def report(angle, stops):
+        print(f"  {angle:5.2f}°: {'stops' if stops else 'flows'}", flush=True)
+
+    stops, flows = stopping_angle(layer, tolerance=tolerance, report=report, **hold)
     print(f"{layer.mobile.sum()} grains of {args.diameter * 1e3:g} mm, μ = {args.friction:g}, μ_r = {args.rolling_friction:g} "
           f"({args.rolling}): the layer stops at {stops:.1f}° and flows at {flows:.1f}° (glass beads stop at {GLASS_BEADS_STOP_ANGLE}°)")
 

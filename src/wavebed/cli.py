@@ -271,15 +271,13 @@ def cmd_validate(args) -> int:
 
 def cmd_analyze(args) -> int:
     from wavebed.analysis import figures
-    from wavebed.analysis.runs import summarize
+    from wavebed.analysis.runs import describe_summary, summarize
     from wavebed.output.netcdf import open_particles
 
     folder = Path(args.output)
     with open_particles(folder) as ds:
         ds = ds.load()
-    summary = summarize(ds)
-    for key, value in summary.__dict__.items():
-        print(f"{key}: {value}")
+    print("\n".join(describe_summary(summarize(ds))))
     plots = folder / "figures"
     plots.mkdir(exist_ok=True)
     end = float(ds.time.values[-1])

@@ -238,10 +238,13 @@ class _DeferredSignals:
 
 
 class _ProgressBar:
-    """Simulated time, speed and ETA on stderr (tqdm)."""
+    """Simulated time, speed and ETA on stderr: a tqdm bar on a terminal; elsewhere (a log file, a
+    batch job) one line every :data:`LOG_EVERY` of the run, since a bar's rewrites there make one
+    endless line."""
+
+    LOG_EVERY = 0.1
 
     def __init__(self, simulation: Simulation):
-
         self.simulation = simulation
         self.start_time = simulation.time
         self.start_wall = _time.monotonic()
@@ -255,17 +258,32 @@ class _ProgressBar:
             file=sys.stderr,
             dynamic_ncols=True,
             mininterval=0.5,
-            disable=None,  # a bar only on a terminal: in a log file its rewrites make one endless line
+            disable=None,  # a bar only on a terminal
         )
+        span = simulation.stop_time - simulation.time
+        self.next_line = simulation.time + self.LOG_EVERY * span if span > 0 else math.inf
 
-    def update(self) -> None:
+    def _speed(self) -> str:
         sim = self.simulation
         elapsed = max(_time.monotonic() - self.start_wall, 1e-9)
         steps = sim.iteration - self.start_iteration
-        self.bar.set_postfix_str(
-            f"{steps / elapsed:,.0f} steps/s, {(sim.time - self.start_time) / elapsed:.3g} s sim per s", refresh=False
-        )
-        self.bar.update(sim.time - self.bar.n)
+        return f"{steps / elapsed:,.0f} steps/s, {(sim.time - self.start_time) / elapsed:.3g} s sim per s"
+
+    def update(self) -> None:
+        sim = self.simulation
+        # the last step may end a rounding error past the stop time: the bar stops at its total
+        now = min(sim.time, self.bar.total)
+        if self.bar.disable:
+            if sim.time >= self.next_line - 1e-12:
+                share = (sim.time - self.start_time) / max(sim.stop_time - self.start_time, 1e-300)
+                elapsed = _time.monotonic() - self.start_wall
+                print(f"t = {now:.4g}/{sim.stop_time:.4g} s ({min(share, 1.0):.0%}) after {elapsed:.0f} s, {self._speed()}", file=sys.stderr, flush=True)
+                span = sim.stop_time - self.start_time
+                while self.next_line <= sim.time + 1e-12:
+                    self.next_line += self.LOG_EVERY * span
+            return
+        self.bar.set_postfix_str(self._speed(), refresh=False)
+        self.bar.update(now - self.bar.n)
 
     def close(self) -> None:
         self.bar.close()

@@ -172,3 +172,15 @@ def test_tracks_of_a_bad_grain_are_refused_naming_the_key(case, tmp_path):
 
     with pytest.raises(CaseFileError, match=r"output.tracks.grains = \[500\]: grains \[500\] do not exist; allowed: 0 to 79"):
         build_simulation(set_value(case, "output.tracks.grains", [500]), tmp_path)
+
+
+def test_a_run_in_a_log_file_reports_its_progress_every_tenth(tmp_path, capsys):
+    """Off a terminal (a log file, a batch job) a run prints a line every 10 % of its simulated
+    time, up to 100 % and no further; no bar escapes into the log."""
+    case = small_case(tmp_path)
+    make_bed(case)
+    run_case(case, tmp_path / "out", progress=True)
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("t = ")]
+    shares = [int(line.split("(")[1].split("%")[0]) for line in lines]
+    assert shares == sorted(shares) and shares[-1] == 100 and 5 <= len(shares) <= 10, lines
+    assert all(" steps/s" in line for line in lines)

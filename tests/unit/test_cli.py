@@ -114,6 +114,16 @@ def test_analyze_prints_the_regime_and_draws_figures(tmp_path, capsys):
     assert main(["analyze", str(out), "--animation"]) == 0
     text = capsys.readouterr().out
     assert "regime: " in text and "moving_layer_d: " in text
+    # every value under its summary.csv name, with its unit, to 4 significant digits
+    from wavebed.analysis.runs import RUN_COLUMNS
+
+    lines = {line.split(":")[0]: line for line in text.splitlines() if ":" in line}
+    for name, column in RUN_COLUMNS.items():
+        if name in ("regime", "wall_time_s"):
+            continue
+        value = lines[name].split(": ", 1)[1].split(" ")[0]
+        assert len(value.replace("-", "").replace(".", "").split("e")[0].lstrip("0")) <= 4, lines[name]
+        assert column.units in (None, "1") or value == "nan" or f" {column.units} (" in lines[name], lines[name]
     for name in ("snapshots.png", "trajectory.png", "profile.png", "animation.gif"):
         assert (out / "figures" / name).stat().st_size > 1000
 

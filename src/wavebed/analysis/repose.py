@@ -88,16 +88,25 @@ def inclined_layer(law: ContactLaw, diameter: float, density: float, *, depth: f
     return InclinedLayer(model, model.state_dict(), model.mobile.copy(), dt)
 
 
-def stopping_angle(layer: InclinedLayer, low: float = 10.0, high: float = 40.0, tolerance: float = 1.0, **flow) -> tuple[float, float]:
+def stopping_angle(layer: InclinedLayer, low: float = 10.0, high: float = 40.0, tolerance: float = 1.0, *,
+                   report=None, **flow) -> tuple[float, float]:
     """(an angle where the layer stops, one where it keeps flowing) [°], at most ``tolerance``
-    apart, by bisection between ``low`` (must stop) and ``high`` (must flow)."""
-    if not layer.stops_at(low, **flow):
+    apart, by bisection between ``low`` (must stop) and ``high`` (must flow); ``report(angle,
+    stops)`` hears of each angle tried (each is a run of its own, seconds to a minute)."""
+
+    def stops(angle: float) -> bool:
+        result = layer.stops_at(angle, **flow)
+        if report is not None:
+            report(angle, result)
+        return result
+
+    if not stops(low):
         raise ValueError(f"the layer still flows at {low}°: lower the low end")
-    if layer.stops_at(high, **flow):
+    if stops(high):
         raise ValueError(f"the layer stops at {high}°: raise the high end")
     while high - low > tolerance:
         middle = 0.5 * (low + high)
-        if layer.stops_at(middle, **flow):
+        if stops(middle):
             low = middle
         else:
             high = middle

@@ -408,6 +408,35 @@ RUN_COLUMNS = {
 """The table columns of :class:`RunSummary` (and the run's wall time), for summary.nc."""
 
 
+REGIME_MEANINGS = {
+    "no motion": "fewer than 1 % of the surface grains left their pockets",
+    "initial motion": "1 % or more of the surface grains left their pockets, fewer than half: isolated grains",
+    "bedload": "half or more of the surface grains left their pockets, rolling and sliding in contact with the bed",
+    "saltation": "general movement, most moving grains in flight between impacts",
+    "sheet flow": f"general movement with a dense moving layer at least {SHEET_LAYER_D:g} d thick",
+    "suspension": "the turbulence can carry the grains (w_s/u* < 1), and a tenth of those that moved rose more than 3 d",
+}
+"""What each regime label of :func:`summarize` means (its docstring gives the sources)."""
+
+
+def describe_summary(summary: RunSummary) -> list[str]:
+    """The summary as ``wavebed analyze`` prints it: the regime and what it means, then each value
+    under its summary.csv name, to 4 significant digits, with its unit and meaning."""
+    lines = [f"regime: {summary.regime} ({REGIME_MEANINGS[summary.regime]})"]
+    for name, value in asdict(summary).items():
+        if name == "regime":
+            continue
+        column = RUN_COLUMNS[name]
+        if not np.isfinite(value):
+            lines.append(f"{name}: nan (none to measure: {column.long_name})")
+            continue
+        unit = "" if column.units in (None, "1") else f" {column.units}"
+        lines.append(f"{name}: {value:.4g}{unit} ({column.long_name})")
+    if summary.moving_layer_d == 0.0:
+        lines.append("(moving_layer_d 0: no layer of grains moved together as a bed; grains moved singly, if at all, over a bed at rest)")
+    return lines
+
+
 def summary_dict(ds: xr.Dataset) -> dict:
     return asdict(summarize(ds))
 
