@@ -339,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
     p = commands.add_parser("reproduce", help="run the source paper's study and write a report")
     p.add_argument("study", help="oda1995")
     p.add_argument("-o", "--output", default="oda1995", help="output folder (default: oda1995)")
-    p.add_argument("--quick", action="store_true", help="short domain and half a period: minutes, for checking the pipeline")
+    p.add_argument("--quick", action="store_true", help="short domain and half a period, for checking the pipeline; timings: the README")
     p.add_argument("--fluid-every", type=_positive_int, help="fluid step every N grain steps (default 10; the paper: 1)")
     p.add_argument("--beds", type=_positive_int, help="bed realisations for case A's onset scan (default 3; --quick: 2)")
     _add_job_options(p)
@@ -347,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
 
     p = commands.add_parser("validate", help="run the water column's validation cases against experiments and write a report")
     p.add_argument("-o", "--output", default="validation", help="output folder (default: validation)")
-    p.add_argument("--quick", action="store_true", help="one period, three velocities, a small bed: a few minutes")
+    p.add_argument("--quick", action="store_true", help="a check of the machinery (small beds, short runs, no verdict); timings: the README")
     _add_job_options(p)
     p.set_defaults(handler=cmd_validate)
 

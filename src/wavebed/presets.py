@@ -64,7 +64,7 @@ presets.register("tunnel-3d")(
             "Sheet flow of 2 mm quartz in an oscillating water tunnel, U1 = 2.19 m/s, T = 5 s (Shields number 1 with Swart's "
             "f_w): a 3D bed 40 layers deep, 10 d x 5 d periodic in x and y over a disordered floor, the water column with the "
             "mixing length; the case `wavebed validate` checks against Ribberink (1998) and Dohmen-Janssen's sheet layer. "
-            "About 2000 grains, a period in about 6 min on 2 cores; --scale for more."
+            "About 2000 grains; --scale for more."
         ),
         "domain": {"length": 0.02, "width": 0.01, "height": 0.5},
         "grains": {"layers": 40},

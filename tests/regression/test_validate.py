@@ -32,7 +32,10 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
     paper = {(r["fluid"], r["steepness"]): r["surface_share"] for r in rows if r["kind"] == "case_a"}
     for steepness in Settings.quick().steepness:
         assert paper[("column", steepness)] <= paper[("in_bed", steepness)]
-    assert "inside the experimental scatter" in report.read_text()
+    text = report.read_text()
+    # the quick report says in its first lines what it is, and draws no verdict
+    assert "(quick check of the machinery)" in text.splitlines()[0] and "not a validation" in text
+    assert "experimental scatter." not in text and "within a factor" not in text and "outside a factor" not in text
     # the flume's bed settles to the measured surface (Frey 2014, exp. 6: 7.06 d) within one bead
     import json
 

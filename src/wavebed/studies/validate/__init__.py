@@ -88,4 +88,4 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
         sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, _, folder in sheet_runs]
         write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",
                     summary="One row per sheet-flow run: half-cycle transport beside Ribberink (1998), Nielsen (1992) and Meyer-Peter–Müller, and the sheet layer.")
-        return write_report(output, rows, measured, sheet)
+        return write_report(output, rows, measured, sheet, quick=settings.machinery_check)

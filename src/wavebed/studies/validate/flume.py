@@ -55,7 +55,7 @@ def measure_flume(folder: Path, case: Case) -> dict:
     }
 
 
-def flume_section(flume: dict, figures_dir: Path) -> list[str]:
+def flume_section(flume: dict, figures_dir: Path, *, verdicts: bool = True) -> list[str]:
     """The report's section on Frey's flume: transport and surface beside the data, the figure."""
     ratio = flume["transport_simulated"] / flume["transport_measured"]
     within = 1.0 / FLUME_TRANSPORT_FACTOR <= ratio <= FLUME_TRANSPORT_FACTOR
@@ -70,7 +70,7 @@ def flume_section(flume: dict, figures_dir: Path) -> list[str]:
         f"| transport rate q = ∫ φ u dz [m²/s] | {flume['transport_simulated']:.3g} | {flume['transport_measured']:.3g} |",
         f"| bed surface (highest φ ≥ 0.25) [d] | {flume['surface_simulated']:.2f} | {flume['surface_measured']:.2f} |",
         "",
-        f"- Transport {ratio:.2f} × the measured rate: {'within' if within else 'outside'} a factor {FLUME_TRANSPORT_FACTOR:g}.",
+        f"- Transport {ratio:.2f} × the measured rate" + (f": {'within' if within else 'outside'} a factor {FLUME_TRANSPORT_FACTOR:g}." if verdicts else "."),
         "",
         "![flume](figures/flume.png)",
         "",

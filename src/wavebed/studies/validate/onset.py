@@ -97,9 +97,24 @@ def onset(rows: list[dict], key: str) -> tuple[float, float]:
     return below, first
 
 
-def onset_section(tunnel: list[dict], critical: float) -> list[str]:
+def monotonic(scan: list[dict], key: str) -> bool:
+    """Whether the runs of a scan move from some ``key`` up and not below: only then is there an onset."""
+    moves = [r["moves"] for r in sorted(scan, key=lambda r: r[key])]
+    return moves == sorted(moves)
+
+
+def not_monotonic(scan: list[dict], key: str, unit: str) -> str:
+    """The runs that break a scan's order, for the report."""
+    ordered = sorted(scan, key=lambda r: r[key])
+    first = next(r[key] for r in ordered if r["moves"])
+    still = [r[key] for r in ordered if not r["moves"] and r[key] > first]
+    return (f"no onset: the scan is not monotonic (moves at {first:.3f} {unit} but not at {', '.join(f'{v:.3f}' for v in still)} {unit}); "
+            "more runs, or more bed realisations, are needed to place one")
+
+
+def onset_section(tunnel: list[dict], critical: float, *, verdicts: bool = True) -> list[str]:
     """The report's onset section: the tunnel scans' table, and the onset of each scan against the
-    experimental scatter."""
+    experimental scatter (without ``verdicts``, the onsets alone)."""
     d, s = 2.0e-3, 2.65
     lines = [
         "## Onset of motion in an oscillating water tunnel (2 mm quartz)",
@@ -120,6 +135,9 @@ def onset_section(tunnel: list[dict], critical: float) -> list[str]:
     lines.append("")
     for grains, period in dict.fromkeys((r["grains"], r["period_s"]) for r in tunnel):
         scan = [r for r in tunnel if r["grains"] == grains and r["period_s"] == period]
+        if not monotonic(scan, "velocity_amplitude_m_s"):
+            lines.append(f"- {grains}, T = {period:g} s: {not_monotonic(scan, 'velocity_amplitude_m_s', 'm/s')}.")
+            continue
         below, first = onset(scan, "shields_swart")
         u_below, u_first = onset(scan, "velocity_amplitude_m_s")
         komar_miller = thresholds.komar_miller_threshold_velocity(d, period, s)
@@ -128,8 +146,8 @@ def onset_section(tunnel: list[dict], critical: float) -> list[str]:
         )
         lines.append(
             f"- {grains}, T = {period:g} s: motion starts between U₁ = {u_below:.3f} and {u_first:.3f} m/s, θ = {below:.3f}–{first:.3f} "
-            f"(Soulsby–Whitehouse {critical:.3f}; Komar–Miller's critical orbital velocity {komar_miller:.3f} m/s): "
-            f"{'inside' if inside else 'outside'} the experimental scatter."
+            f"(Soulsby–Whitehouse {critical:.3f}; Komar–Miller's critical orbital velocity {komar_miller:.3f} m/s)"
+            + (f": {'inside' if inside else 'outside'} the experimental scatter." if verdicts else ".")
         )
     return lines
 
@@ -154,6 +172,9 @@ def case_a_section(paper: list[dict]) -> list[str]:
     lines.append("")
     for fluid in ("in_bed", "column"):
         scan = [r for r in paper if r["fluid"] == fluid]
+        if not monotonic(scan, "shields_swart"):
+            lines.append(f"- {fluid}: {not_monotonic(scan, 'shields_swart', '(θ)')}.")
+            continue
         below, first = onset(scan, "shields_swart")
         lines.append(f"- {fluid}: motion starts between θ = {below:.3f} and {first:.3f}.")
     return lines

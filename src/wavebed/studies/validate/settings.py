@@ -5,11 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
-
-
 @dataclass(frozen=True)
 class Settings:
     """What ``validate`` runs; ``quick()`` is a smaller variant for a first look and the tests."""
+
     length: float = 0.08
     periods: tuple[float, ...] = (2.0, 5.0)
     velocities: dict = field(default_factory=lambda: {2.0: (0.15, 0.2, 0.225, 0.25, 0.275, 0.3, 0.4), 5.0: (0.2, 0.25, 0.3, 0.35, 0.4, 0.5)})
@@ -30,9 +29,13 @@ class Settings:
     """A 3D bed 10 d × 5 d, periodic, over a random floor; None: plane grains (which slide as crystal layers)."""
     grains: tuple[str, ...] = ("spheres", "sand_like")
     """The grain models (``GRAIN_MODELS``) of the tunnel's quartz, onset and sheet flow, each over its own beds."""
+    machinery_check: bool = False
+    """A check of the machinery (small beds, short runs): its report says so and draws no verdict."""
+
     @classmethod
     def quick(cls) -> "Settings":
         return cls(
             length=0.04, periods=(2.0,), velocities={2.0: (0.15, 0.25, 0.4)}, steepness=("1/100", "1/40"), case_a_length=0.04,
             flume_time=2.0, flume_length=0.18, sheet_shields=(1.0,), sheet_period=1.0, sheet_layers=16.0, sheet_width=None,
+            machinery_check=True,
         )

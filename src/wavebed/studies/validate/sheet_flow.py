@@ -80,7 +80,7 @@ def measure_sheet_flow(folder: Path, case: Case, theta: float, grains: str) -> d
     return row
 
 
-def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
+def sheet_flow_section(sheet: list[dict], figures_dir: Path, *, verdicts: bool = True) -> list[str]:
     """The report's sheet-flow section: the table, a line per run, the figure."""
     lines = [
         "## Sheet flow in an oscillating water tunnel (2 mm quartz, sine free stream)",
@@ -103,7 +103,7 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path) -> list[str]:
     lines.append("")
     for r in sheet:
         within = 1.0 / SHEET_TRANSPORT_FACTOR <= r["ratio_ribberink"] <= SHEET_TRANSPORT_FACTOR
-        lines.append(f"- {r['grains']}, θ_max = {r['theta_max']:g}: transport {r['ratio_ribberink']:.2f} × Ribberink's, "
-                     f"{'within' if within else 'outside'} a factor {SHEET_TRANSPORT_FACTOR:g}.")
+        verdict = f", {'within' if within else 'outside'} a factor {SHEET_TRANSPORT_FACTOR:g}" if verdicts else ""
+        lines.append(f"- {r['grains']}, θ_max = {r['theta_max']:g}: transport {r['ratio_ribberink']:.2f} × Ribberink's{verdict}.")
     figures.sheet_flow_figure(figures_dir / "sheet_flow.png", sheet)
     return lines + ["", "![sheet flow](figures/sheet_flow.png)", ""]
