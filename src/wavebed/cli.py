@@ -282,8 +282,10 @@ def cmd_analyze(args) -> int:
     plots.mkdir(exist_ok=True)
     end = float(ds.time.values[-1])
     figures.snapshot_figure(plots / "snapshots.png", ds, [q * end for q in (0, 0.25, 0.5, 0.75, 1.0)])
-    figures.trajectory_figure(plots / "trajectory.png", {folder.name: ds})
-    figures.profile_figure(plots / "profile.png", {folder.name: ds})
+    # the run named by its case, not by its folder ("out" tells a reader nothing)
+    label = f"{ds.attrs.get('case_name', folder.name)}, t = {end:.3g} s"
+    figures.trajectory_figure(plots / "trajectory.png", {label: ds})
+    figures.profile_figure(plots / "profile.png", {label: ds})
     if args.animation:
         figures.animation(plots / "animation.gif", ds, title=folder.name)
     print(f"figures in {plots}")
