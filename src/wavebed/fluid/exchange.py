@@ -69,9 +69,9 @@ class Sampling:
 
     name: str
     view: type
-    instant: object
-    sees: object
-    gives: object
+    instant: wp.Function
+    sees: wp.Function
+    gives: wp.Function
 
 
 # no ``from __future__ import annotations`` here: the kernel's ``view`` is annotated with the

@@ -88,7 +88,7 @@ class Closure:
     ``turbulent``: it makes an eddy viscosity (a laminar column's wave boundary layer is Stokes');
     ``needs_k_omega``: it evolves k and ω, which are then part of the flow's health."""
 
-    update: object
+    update: wp.Function  # update(column, parameters, dt): ν_t on the faces, the floor's C_0
     description: str
     turbulent: bool = True
     needs_k_omega: bool = False

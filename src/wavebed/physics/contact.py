@@ -93,7 +93,7 @@ class SubModel:
     and says whether that depends on the impact speed; a damping model its ``restitution(law, m*)``
     and a ``check(law, m*)`` of its constants for the lightest pair."""
 
-    function: object
+    function: object  # a wp.Function, or (rolling) a factory of one for a motion's spin length
     description: str
     parameters: dict[str, Parameter] = field(default_factory=dict)
     fill: Callable[[ContactParameters, "ContactLaw"], None] | None = None

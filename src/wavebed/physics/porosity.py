@@ -34,7 +34,7 @@ TWO_PI = 2.0 * math.pi
 
 @dataclass(frozen=True)
 class PorosityScheme:
-    measure: object
+    measure: wp.Function
     volumetric: bool  # cell measure Δx Δz t (True) or Δx Δz (False)
     smoothing: bool  # reach includes the smoothing width
     description: str
