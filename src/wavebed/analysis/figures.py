@@ -106,6 +106,8 @@ def trajectory_figure(path, runs: dict[str, object]):
         axes.plot(ex * 100, ez * 100, label=label)
     axes.set_xlabel("η_x [cm]")
     axes.set_ylabel("η_z [cm]")
+    # a grain that hardly moved would get tick labels of five decimals, run into each other
+    axes.ticklabel_format(style="sci", scilimits=(-2, 3), useMathText=True)
     axes.set_title("trajectory of a surface grain from mid-domain")
     axes.grid(alpha=0.3)
     axes.legend(fontsize=8)
