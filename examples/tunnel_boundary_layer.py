@@ -18,7 +18,7 @@ from wavebed.config import set_value
 from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.presets import preset_case
 from wavebed.run import run_case
-from wavebed.studies.validate.cases import swart_shields
+from wavebed.build.forcing import swart_shields
 
 
 def main(argv=None):
@@ -42,7 +42,7 @@ def main(argv=None):
     shields = np.abs(tau).max() / ((case.grains.density - g.density) * g.gravity * case.grains.diameter)
     share, count = surface_motion(ds, 0.0)
     print(f"after {float(ds.time.values[-1]):.2f} s: peak bed shear {np.abs(tau).max():.3f} Pa, Shields number {shields:.3f} "
-          f"(Swart's f_w for the whole period: {swart_shields(case.forcing.velocity_amplitude, case.forcing.period, case):.3f})")
+          f"(Swart's f_w for the whole period: {swart_shields(case):.3f})")
     print(f"{share:.0%} of the {count} surface grains left their pockets")
 
 

@@ -235,7 +235,7 @@ def describe_forcing(case: Case) -> str:
     """The water column's forcing and its expected regime: the free stream, the orbital excursion,
     Swart's friction factor and the Shields number (½ f_w convention) beside Soulsby–Whitehouse's
     critical value."""
-    from wavebed.build.forcing import forcing_of, free_stream_amplitude
+    from wavebed.build.forcing import forcing_of, free_stream_amplitude, swart_shields
     from wavebed.physics import thresholds
 
     forcing = forcing_of(case)
@@ -245,7 +245,7 @@ def describe_forcing(case: Case) -> str:
     u1, period = free_stream_amplitude(case), forcing.period
     if math.isfinite(period) and u1 > 0:
         d, s = case.grains.diameter, case.grains.density / case.fluid.density
-        shields = thresholds.shields_number(u1, period, d, s, case.fluid.kinematic_viscosity, law="swart", convention="half", gravity=case.fluid.gravity)
+        shields = swart_shields(case, u1, period)
         critical = thresholds.soulsby_whitehouse_critical_shields(d, s, case.fluid.kinematic_viscosity, case.fluid.gravity)
         text += (
             f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {thresholds.orbital_amplitude(u1, period):.4g} m; "

@@ -34,6 +34,9 @@ def test_a_sweep_runs_on_a_local_dask_cluster_and_writes_its_table(tmp_path):
     assert all("units" in table[name].attrs for name in table.data_vars if table[name].dtype.kind not in "OUS")
     assert cf_failures(tmp_path / "sweep" / "summary.nc") == []
     assert (tmp_path / "sweep" / "summary.csv").read_text().startswith("run,waves.steepness,")
+    # each run's Shields number (Swart's f_w at k_s = 2.5 d), rising with the steepness, and the figure
+    assert 0.0 < table.shields_swart.values[0] < table.shields_swart.values[1]
+    assert (tmp_path / "sweep" / "figures" / "sweep.png").stat().st_size > 10_000
 
 
 def test_a_sweep_into_a_folder_of_runs_is_refused_unless_overwrite(tmp_path):

@@ -183,6 +183,41 @@ def onset_figure(path, tunnel: list[dict], paper: list[dict], critical: float, s
     plt.close(fig)
 
 
+def sweep_figure(path, rows: list[dict], key: str, *, critical: float, initial: float, general: float) -> Path:
+    """What a sweep shows against the key it swept: the share of the surface grains that left
+    their pockets and the share of all mobile grains that moved, against the Shields number of
+    each run's free stream (Swart's f_w) when the sweep changes it, else against the key's value;
+    with the regime thresholds of ``summarize`` and Soulsby–Whitehouse's critical θ. Where the
+    surface share first crosses ``initial`` is the onset of motion; ``general`` is general motion."""
+    plt = _pyplot()
+    thetas = [r["shields_swart"] for r in rows]
+    by_theta = all(np.isfinite(thetas)) and len(set(thetas)) > 1
+    x = thetas if by_theta else [float(r[key]) for r in rows]
+    order = np.argsort(x)
+    figure, axes = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    for name, label, style in (("surface_moved_fraction", "surface grains out of their pockets", "o-"),
+                               ("moved_fraction", "mobile grains that moved 0.5 d", "s--")):
+        axes.plot(np.asarray(x)[order], np.asarray([r[name] for r in rows])[order], style, label=label)
+    for r, value in zip(rows, x):
+        axes.annotate(f"{key.split('.')[-1]} = {r[key]}", (value, r["surface_moved_fraction"]), fontsize=7,
+                      textcoords="offset points", xytext=(4, 4))
+    axes.axhline(initial, color="grey", lw=0.8, ls=":", label=f"initial motion: {initial:.0%} of the surface")
+    axes.axhline(general, color="grey", lw=0.8, ls="--", label=f"general motion: {general:.0%}")
+    if by_theta:
+        axes.axvline(critical, color="k", lw=0.8, ls=":", label=f"Soulsby–Whitehouse θ_cr = {critical:.3f}")
+        axes.set_xlabel("Shields number θ of the free stream (½ f_w U², Swart's f_w at k_s = 2.5 d)")
+    else:
+        axes.set_xlabel(key)
+    axes.set_ylabel("share")
+    axes.set_ylim(-0.03, 1.03)
+    axes.set_title(f"sweep of {key}", fontsize=10)
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=7)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return Path(path)
+
+
 def flume_figure(path, flume: dict) -> None:
     """Solid fraction and bead velocity against height: the simulation beside Frey's (2014) data."""
     import matplotlib

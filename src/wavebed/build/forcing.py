@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import TYPE_CHECKING
 
 from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.fluid.in_bed import LinearWave
-from wavebed.physics import waves
+from wavebed.physics import thresholds, waves
 from wavebed.physics.forcing import Forcing, forcing_kinds, stokes_waves
 
 if TYPE_CHECKING:
@@ -56,3 +57,18 @@ def free_stream_amplitude(case: Case) -> float:
 def free_stream_period(case: Case) -> float:
     """The period of the case's free stream [s] (a series' length; inf for a steady current)."""
     return free_stream(case).period
+
+
+def swart_shields(case: Case, velocity: float | None = None, period: float | None = None) -> float:
+    """θ = ½ f_w U²/((s − 1) g d) of the case's grains under a free stream of amplitude
+    ``velocity`` [m/s] and ``period`` [s], by default the case's own (:func:`free_stream_amplitude`),
+    with Swart's (1974) f_w at k_s = 2.5 d; NaN for a current alone. An estimate for a fixed bed:
+    the water column resolves its grains' own roughness."""
+    if velocity is None or period is None:
+        stream = free_stream(case)
+        velocity, period = stream.peak_velocity, stream.period
+    if not math.isfinite(period):
+        return math.nan
+    g, f = case.grains, case.fluid
+    return thresholds.shields_number(velocity, period, g.diameter, g.density / f.density, f.kinematic_viscosity,
+                                     law="swart", convention="half", gravity=f.gravity)

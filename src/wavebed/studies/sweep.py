@@ -26,7 +26,11 @@ from pathlib import Path
 from dask.distributed import Client, Event, LocalCluster, as_completed, get_worker, wait
 from tqdm import tqdm
 
+from wavebed.analysis import figures
+from wavebed.analysis.runs import GENERAL_MOTION_SHARE, INITIAL_MOTION_SHARE
 from wavebed.bed import BED_SECTIONS, make_bed
+from wavebed.build.forcing import swart_shields
+from wavebed.physics import thresholds
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
 from wavebed.errors import CaseFileError, CheckpointError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
@@ -188,10 +192,21 @@ def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler
         summaries = run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
         rows = []
         for variant, summary in zip(runs, summaries):
-            rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values}, **summary})
-        columns = {**RUN_COLUMNS, **{key: Column(_units(key), f"case key {key}") for key in sets}}
+            rows.append({"run": variant.name, **{key: key_value(variant.case, key) for key in variant.values},
+                         "shields_swart": swart_shields(variant.case), **summary})
+        columns = {**RUN_COLUMNS, "shields_swart": SHIELDS_COLUMN, **{key: Column(_units(key), f"case key {key}") for key in sets}}
         write_table(output, rows, columns, title="wavebed sweep summary", summary=f"One row per run of a sweep of {', '.join(sets) or 'one case'}: the case keys swept and what each run measured.")
+        if sets:
+            (output / "figures").mkdir(exist_ok=True)
+            g = case.grains
+            critical = thresholds.soulsby_whitehouse_critical_shields(g.diameter, g.density / case.fluid.density, case.fluid.kinematic_viscosity, case.fluid.gravity)
+            figures.sweep_figure(output / "figures" / "sweep.png", rows, next(iter(sets)), critical=critical,
+                                 initial=INITIAL_MOTION_SHARE, general=GENERAL_MOTION_SHARE)
     return rows
+
+
+SHIELDS_COLUMN = Column("1", "Shields number of the run's free stream, 1/2 f_w U^2/((s - 1) g d), Swart's f_w at k_s = 2.5 d")
+
 
 
 def study_folder(output: Path):

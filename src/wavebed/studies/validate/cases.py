@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from wavebed.bed import make_bed
+from wavebed.build.forcing import swart_shields
 from wavebed.config import Case, set_value
-from wavebed.physics import thresholds
 from wavebed.presets import preset_case
 from wavebed.studies.validate.settings import Settings
 
@@ -31,14 +31,6 @@ def tunnel_preset(grains: str) -> Case:
     for key, value in GRAIN_MODELS[grains].items():
         case = set_value(case, key, value)
     return case
-
-
-def swart_shields(velocity: float, period: float, case: Case) -> float:
-    g = case.fluid
-    return thresholds.shields_number(
-        velocity, period, case.grains.diameter, case.grains.density / g.density, g.kinematic_viscosity,
-        law="swart", convention="half", gravity=g.gravity,
-    )
 
 
 def tunnel_cases(settings: Settings, grains: str) -> dict[float, Case]:
@@ -82,7 +74,7 @@ def free_stream_for_shields(theta: float, period: float, case: Case) -> float:
     low, high = 1.0e-3, 10.0
     for _ in range(80):
         middle = 0.5 * (low + high)
-        low, high = (middle, high) if swart_shields(middle, period, case) < theta else (low, middle)
+        low, high = (middle, high) if swart_shields(case, middle, period) < theta else (low, middle)
     return round(0.5 * (low + high), 4)
 
 

@@ -15,12 +15,11 @@ from wavebed.analysis.runs import (
     bed_surface,
     surface_motion,
 )
-from wavebed.build.forcing import free_stream_amplitude, free_stream_period
+from wavebed.build.forcing import swart_shields, free_stream_amplitude, free_stream_period
 from wavebed.config import Case
 from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.output.table import Column
 from wavebed.physics import thresholds
-from wavebed.studies.validate.cases import swart_shields
 
 
 ONSET_SHARE = 0.05
@@ -77,7 +76,7 @@ def measure(kind: str, folder: Path, case: Case, grains: str) -> dict:
     u1 = free_stream_amplitude(case)
     row["steepness"] = "" if kind == "tunnel" else _fraction(case.waves.steepness)
     row["velocity_amplitude_m_s"] = u1
-    row["shields_swart"] = swart_shields(u1, period, case)
+    row["shields_swart"] = swart_shields(case, u1, period)
     simulated = math.nan
     if case.coupling.fluid == "column":
         with open_fluid(folder) as fluid:
