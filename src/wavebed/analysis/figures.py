@@ -49,7 +49,7 @@ def _pyplot():
 
 
 def _snapshot_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
-    """Grains as discs (fixed ones grey) with velocity arrows, in cm."""
+    """Grains as discs (fixed ones grey) with velocity arrows, in cm; a key to each."""
     from matplotlib.collections import EllipseCollection
 
     x, z = ds.x.values[time_index] * 100, ds.z.values[time_index] * 100
@@ -61,8 +61,15 @@ def _snapshot_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
                                           transOffset=axes.transData, facecolors=colours, edgecolors="0.2", linewidths=0.2))
     moving = ~fixed
     # an arrow of 1 cm per `scale` m/s: quiver draws u / scale data units (cm)
-    axes.quiver(x[moving], z[moving], u[moving], w[moving], angles="xy", scale_units="xy", scale=scale,
-                width=0.002, color="tab:blue")
+    arrows = axes.quiver(x[moving], z[moving], u[moving], w[moving], angles="xy", scale_units="xy", scale=scale,
+                         width=0.002, color="tab:blue")
+    # the keys, right of the panel: which grains are fixed, and the arrow scale
+    from matplotlib.patches import Patch
+
+    axes.legend(handles=[Patch(facecolor="tab:orange", edgecolor="0.2", label="mobile grain"),
+                         Patch(facecolor="0.6", edgecolor="0.2", label="fixed (roughness)")],
+                loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
+    axes.quiverkey(arrows, 1.06, 0.2, scale, f"{scale:g} m/s", labelpos="E", coordinates="axes", fontproperties={"size": 7})
     axes.set_aspect("equal")
     axes.set_xlim(0, x.max() + sizes.max())
     axes.set_ylim(-0.2, max(3.0, z.max() + 2 * sizes.max()))
@@ -71,11 +78,21 @@ def _snapshot_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
     axes.set_ylabel("z [cm]")
 
 
+def snapshot_size(ds, panels: int, panel_height: float = 1.7) -> tuple[float, float]:
+    """A canvas [in] whose panels have the bed's aspect (its length over the height drawn), with
+    room for the keys on the right, between 4 and 12 inches wide."""
+    d = float(ds.diameter.values.max()) * 100
+    length = float(ds.x.values.max()) * 100 + d
+    height = max(3.0, float(ds.z.values.max()) * 100 + 2 * d) + 0.2
+    width = min(12.0, max(4.0, panel_height * length / height + 2.3))
+    return width, panel_height * panels + 0.5
+
+
 def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = None):
     """Grain positions with velocity vectors at the given times [s] (the paper's Figs. 4 and 5).
     Arrows: 1 cm of arrow per 0.5 m/s."""
     plt = _pyplot()
-    figure, axes = plt.subplots(len(times), 1, figsize=(7.5, 1.7 * len(times) + 0.5), constrained_layout=True, squeeze=False)
+    figure, axes = plt.subplots(len(times), 1, figsize=snapshot_size(ds, len(times)), constrained_layout=True, squeeze=False)
     for ax, t in zip(axes[:, 0], times):
         index = int(np.argmin(np.abs(ds.time.values - t)))
         label = f"t = {ds.time.values[index]:.3f} s" + (f" = {ds.time.values[index] / period:.2f} T" if period else "")

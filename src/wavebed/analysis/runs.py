@@ -138,6 +138,8 @@ def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple
     sel = m.isel(time=times if times is not None else slice(1, None))
     z = sel.z.values.ravel() / d
     u = sel.u.values.ravel()
+    if z.size == 0:  # a run of one snapshot: nothing to average after the first
+        return np.array([]), np.array([])
     edges = np.arange(0.0, z.max() + bin_d, bin_d)
     index = np.digitize(z, edges) - 1
     sums = np.bincount(index, weights=u, minlength=len(edges))[: len(edges) - 1]
