@@ -105,7 +105,8 @@ def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = 
 def runs_snapshot_figure(path, runs: dict[str, object], phase: float, period: float):
     """Several runs side by side at one phase t = phase × T (the paper's Fig. 5)."""
     plt = _pyplot()
-    figure, axes = plt.subplots(len(runs), 1, figsize=(7.5, 1.7 * len(runs) + 0.5), constrained_layout=True, squeeze=False)
+    figure, axes = plt.subplots(len(runs), 1, figsize=snapshot_size(next(iter(runs.values())), len(runs)), constrained_layout=True,
+                                squeeze=False)
     for ax, (label, ds) in zip(axes[:, 0], runs.items()):
         index = int(np.argmin(np.abs(ds.time.values - phase * period)))
         _snapshot_axes(ax, ds, index, f"{label}, t = {ds.time.values[index] / period:.2f} T")
