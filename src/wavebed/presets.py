@@ -235,14 +235,14 @@ def describe_forcing(case: Case) -> str:
     """The water column's forcing and its expected regime: the free stream, the orbital excursion,
     Swart's friction factor and the Shields number (½ f_w convention) beside Soulsby–Whitehouse's
     critical value."""
-    from wavebed.build.forcing import forcing_of, free_stream_amplitude, swart_shields
+    from wavebed.build.forcing import forcing_of, swart_shields
     from wavebed.physics import thresholds
 
     forcing = forcing_of(case)
     text = f"forcing: {forcing.description}"
     if forcing.steady_acceleration(case.fluid.gravity):
         text += f"; steady current driven at G = {forcing.steady_acceleration(case.fluid.gravity):.4g} m/s^2"
-    u1, period = free_stream_amplitude(case), forcing.period
+    u1, period = forcing.peak_velocity, forcing.period  # the forced case's free stream: free_stream_amplitude's, built once
     if math.isfinite(period) and u1 > 0:
         d, s = case.grains.diameter, case.grains.density / case.fluid.density
         shields = swart_shields(case, u1, period)

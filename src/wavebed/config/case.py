@@ -10,7 +10,7 @@ from typing import Annotated
 
 from pydantic import BeforeValidator, PrivateAttr, model_validator
 
-from wavebed.physics.contact import ContactLaw
+from wavebed.physics.contact import ContactLaw, normal_models
 from wavebed.physics.forcing import forcing_kinds
 from wavebed.physics import walls, waves
 from wavebed.fluid.discretisations import fluid_discretisations
@@ -208,7 +208,7 @@ class Case(Section):
         if f.bed_slope * f.pressure_gradient > 0.0:
             raise ValueError(f"forcing.bed_slope = {f.bed_slope:g} and forcing.pressure_gradient = {f.pressure_gradient:g} Pa/m drive opposite currents "
                              "(a slope down +x drives +x, a positive gradient drives -x); allowed: one of them, or both driving the same way")
-        if ContactLaw.of(self.contact).models()["normal"].speed_dependent:
+        if normal_models[self.contact.normal].speed_dependent:
             settling = math.sqrt(2.0 * buoyant_gravity(self) * largest)
             if self.contact.impact_speed < settling:
                 raise ValueError(f"contact.impact_speed = {self.contact.impact_speed:g} m/s is below a grain's speed after falling one diameter "

@@ -15,7 +15,7 @@ from wavebed.analysis.runs import (
     bed_surface,
     surface_motion,
 )
-from wavebed.build.forcing import swart_shields, free_stream_amplitude, free_stream_period
+from wavebed.build.forcing import free_stream, swart_shields
 from wavebed.config import Case
 from wavebed.output.netcdf import open_fluid, open_particles
 from wavebed.output.table import Column
@@ -65,7 +65,8 @@ ROW_COLUMNS = {
 def measure(kind: str, folder: Path, case: Case, grains: str) -> dict:
     """The numbers the report shows for one run of grain model ``grains``."""
     row = {"run": folder.name, "kind": kind, "grains": grains, "fluid": case.coupling.fluid}
-    period = free_stream_period(case)
+    stream = free_stream(case)  # built once: its period and its largest |U|
+    period = stream.period
     with open_particles(folder) as ds:
         share, count = surface_motion(ds, period)
         first_period, _ = surface_motion(ds, 0.0, end_time=period)
@@ -73,7 +74,7 @@ def measure(kind: str, folder: Path, case: Case, grains: str) -> dict:
     row.update(surface_share=share, surface_share_first_period=first_period, surface_grains=count, moves=share >= ONSET_SHARE,
                period_s=period)
     g = case.fluid
-    u1 = free_stream_amplitude(case)
+    u1 = stream.peak_velocity
     row["steepness"] = "" if kind == "tunnel" else _fraction(case.waves.steepness)
     row["velocity_amplitude_m_s"] = u1
     row["shields_swart"] = swart_shields(case, u1, period)
