@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.devices import check_device
+from wavebed.parallel.grains import DecomposedGranularModel
 from wavebed.physics.contact import ContactLaw
 
 if TYPE_CHECKING:  # the schema's types, for annotations only: the builders read sections, not the schema's code
@@ -35,12 +36,16 @@ def motion(domain: DomainConfig) -> str:
 
 
 def granular_model(
-    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, spin_damping: float = 0.0, settled: bool = False
-) -> GranularModel:
+    case: Case, particles: ParticleSet, *, gravity: float, background_damping: float = 0.0, spin_damping: float = 0.0, settled: bool = False,
+    communicator=None,
+) -> GranularModel | DecomposedGranularModel:
     """A grain model for ``case`` with body acceleration ``gravity`` [m/s²] downwards; a
-    ``settled`` bed may carry contact overlaps up to ``time.max_overlap``."""
+    ``settled`` bed may carry contact overlaps up to ``time.max_overlap``. With an MPI
+    ``communicator`` of several ranks, the grains are spread over them
+    (:class:`~wavebed.parallel.grains.DecomposedGranularModel`)."""
     check_device(case.device)
-    model = GranularModel(
+    decomposed = communicator is not None and communicator.size > 1
+    model = (DecomposedGranularModel if decomposed else GranularModel)(
         particles,
         ContactLaw.of(case.contact),
         box(case.domain),
@@ -51,6 +56,7 @@ def granular_model(
         motion=motion(case.domain),
         device=case.device,
         initial_overlap_tolerance=case.time.max_overlap if settled else INITIAL_OVERLAP_TOLERANCE,
+        **({"communicator": communicator} if decomposed else {}),
     )
     model.check_time_step(case.time.dt, case.time.steps_per_contact)
     return model

@@ -99,7 +99,7 @@ class HealthChecks:
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         """Stop on NaN, on an overlap beyond ``max_overlap`` × d, on a grain above the domain, or
         on grains moving more than half the skin in one step (the list could then miss contacts)."""
-        x, v = self.x.numpy(), self.v.numpy()
+        x, v, overlap = self._health_arrays()
         finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
         if not finite.all():
             bad = np.flatnonzero(~finite)
@@ -111,7 +111,6 @@ class HealthChecks:
                 f"(position {x[i]}, velocity {v[i]}){others}",
                 time=time, iteration=iteration, quantity="NaN", index=i,
             )
-        overlap = self.overlaps()
         i = int(np.argmax(overlap))
         if overlap[i] > max_overlap:
             raise InstabilityError(
@@ -137,11 +136,15 @@ class HealthChecks:
                 time=time, iteration=iteration, quantity="speed", index=i,
             )
 
+    def _health_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(positions, half-step velocities, overlaps) of every grain, by global id."""
+        return self.x.numpy(), self.v.numpy(), self.overlaps()
+
     # --- diagnostics and state ----------------------------------------------------------------
 
     def overlaps(self) -> np.ndarray:
         """Largest overlap of each grain with a listed partner or a wall now, as a fraction of the
-        smaller diameter (0 where it touches nothing); a pair is reported at its lower index."""
+        smaller diameter (0 where it touches nothing); each grain of a pair reports it."""
         wp.launch(
             kernels.overlap_ratio,
             dim=self.count,

@@ -8,10 +8,16 @@ motion's vector types are inlined at compile time.
 Each kernel thread handles ``per_thread`` consecutive grains: 1 on a GPU, a few dozen on the CPU,
 where Warp runs threads one after another and a thread's set-up costs as much as a contact.
 
-Conventions: grain ``i`` stores in its neighbour list only partners ``j > i`` (a half list), so each
-pair is evaluated once and Newton's third law holds to round-off; forces are accumulated with
-atomic adds. Positions are wrapped into [0, L) in a periodic x, and every pair distance uses the
-minimum image, which needs L > 2 × cut-off (checked by the model).
+Conventions: the neighbour list is full: each grain lists every partner, sorted by the partners'
+global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
+A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
+are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
+other's negative. The force on a grain is then a function of its partners' states alone, not of
+how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
+the serial run's numbers to the bit (:mod:`wavebed.parallel`). Only the first ``owned`` grains are
+stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
+in a periodic x, and every pair distance uses the minimum image, which needs L > 2 × cut-off
+(checked by the model).
 """
 
 from __future__ import annotations
@@ -56,6 +62,8 @@ def build_neighbor_list(
     x: wp.array(dtype=vec3),
     radius: wp.array(dtype=f64),
     fixed: wp.array(dtype=wp.int32),
+    gid: wp.array(dtype=wp.int32),
+    owned: wp.int32,
     skin: f64,
     search_radius: f64,
     domain: Domain,
@@ -76,14 +84,15 @@ def build_neighbor_list(
     most_neighbors: wp.array(dtype=wp.int32),
     per_thread: wp.int32,
 ):
-    """Half Verlet list: j > i within R_i + R_j + skin, carrying each pair's tangential history
+    """Full Verlet list of the ``owned`` grains: every j within R_i + R_j + skin (owned or ghost),
+    sorted by ``gid``, carrying each pair's tangential history
     (and its rolling spring, where the rolling model keeps one: ``rolling_history`` as long as
     ``neighbors``, else a placeholder) over from the previous list; not both fixed. Counts beyond ``capacity`` are reported through
     ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently.
     The walls a mobile grain is within the skin of go into the bits of ``near_walls``: it cannot
     reach any other before the next rebuild, so the force kernel looks at no other."""
     first = wp.tid() * per_thread
-    for i in range(first, wp.min(first + per_thread, x.shape[0])):
+    for i in range(first, wp.min(first + per_thread, owned)):
         xi = x[i]
         x_reference[i] = xi
         n = int(0)
@@ -106,7 +115,7 @@ def build_neighbor_list(
                 query = wp.hash_grid_query(grid, centre, search_radius)
                 j = int(0)
                 while wp.hash_grid_query_next(query, j):
-                    if j <= i:
+                    if j == i:
                         continue
                     if fixed[i] != 0 and fixed[j] != 0:
                         continue
@@ -128,6 +137,27 @@ def build_neighbor_list(
                                 rolling_history[i * capacity + n] = carried_spring
                         n += 1
         count[i] = n
+        # insertion sort by the partners' global ids: the order the force kernel sums in
+        for a in range(1, wp.min(n, capacity)):
+            slot = i * capacity + a
+            moving = neighbors[slot]
+            moving_history = history[slot]
+            moving_spring = vec3(f64(0.0))
+            if springs:
+                moving_spring = rolling_history[slot]
+            b = a - 1
+            while b >= 0:
+                if gid[neighbors[i * capacity + b]] < gid[moving]:
+                    break
+                neighbors[i * capacity + b + 1] = neighbors[i * capacity + b]
+                history[i * capacity + b + 1] = history[i * capacity + b]
+                if springs:
+                    rolling_history[i * capacity + b + 1] = rolling_history[i * capacity + b]
+                b -= 1
+            neighbors[i * capacity + b + 1] = moving
+            history[i * capacity + b + 1] = moving_history
+            if springs:
+                rolling_history[i * capacity + b + 1] = moving_spring
         # unused slots are cleared, so a list's content is a function of the positions alone
         for k in range(wp.min(n, capacity), capacity):
             neighbors[i * capacity + k] = 0
@@ -239,12 +269,13 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         wall_contact: ContactParameters,
         domain: Domain,
         dt: f64,
+        owned: wp.int32,
         force: wp.array(dtype=vec3),
         torque: wp.array(dtype=vec3),
         per_thread: wp.int32,
     ):
         first = wp.tid() * per_thread
-        for i in range(first, wp.min(first + per_thread, x.shape[0])):
+        for i in range(first, wp.min(first + per_thread, owned)):
             xi = local(x[i])
             ri = radius[i]
             mi_inverse = inverse_mass[i]
@@ -270,16 +301,10 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
                     f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
                     fi += f
-                    # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
-                    arm = moment(n, f)
-                    ti += ri * arm
-                    wp.atomic_sub(force, j, stored(f))
-                    wp.atomic_add(torque, j, stored_spin(rj * arm))
+                    ti += ri * moment(n, f)
                     if grain_contact.rolling_friction > f64(0.0):
                         inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
-                        rolled = roll(rolling_history, slot, wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
-                        ti += rolled
-                        wp.atomic_sub(torque, j, stored_spin(rolled))
+                        ti += roll(rolling_history, slot, wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
                 else:
                     history[slot] = vec3(f64(0.0))
                     if wp.static(rolling_spring):
@@ -304,8 +329,8 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
                             wall_history[slot] = vec3(f64(0.0))
                             if wp.static(rolling_spring):
                                 wall_rolling_history[slot] = vec3(f64(0.0))
-            wp.atomic_add(force, i, stored(fi))
-            wp.atomic_add(torque, i, stored_spin(ti))
+            force[i] = stored(fi)
+            torque[i] = stored_spin(ti)
 
     return compute_forces
 
@@ -328,6 +353,7 @@ def make_kick_drift_kernel(motion):
         half_skin: f64,
         domain: Domain,
         dt: f64,
+        owned: wp.int32,
         rebuild: wp.array(dtype=wp.int32),
         image: wp.array(dtype=wp.int32),
         per_thread: wp.int32,
@@ -335,9 +361,9 @@ def make_kick_drift_kernel(motion):
         """One leapfrog step of the half-step velocities, v(t+Δt/2) = v(t−Δt/2) + Δt F(t)/m,
         and the drift x(t+Δt) = x(t) + Δt v(t+Δt/2) (velocity Verlet with its two half kicks
         merged); then wrap into the periodic box, flag a neighbour-list rebuild once any grain
-        has moved half the skin, and clear the force accumulators for the next evaluation."""
+        has moved half the skin. The forces are left for the force kernel to overwrite."""
         first = wp.tid() * per_thread
-        for i in range(first, wp.min(first + per_thread, x.shape[0])):
+        for i in range(first, wp.min(first + per_thread, owned)):
             vi = local(v[i]) + dt * inverse_mass[i] * local(force[i])
             v[i] = stored(vi)
             omega[i] = stored_spin(local_spin(omega[i]) + dt * inverse_inertia[i] * local_spin(torque[i]))
@@ -360,8 +386,6 @@ def make_kick_drift_kernel(motion):
             moved = minimum_image(xs - x_reference[i], domain)
             if wp.dot(moved, moved) > half_skin * half_skin:
                 rebuild[0] = 1
-            force[i] = vec3(f64(0.0))
-            torque[i] = vec3(f64(0.0))
 
     return kick_drift
 
@@ -466,7 +490,8 @@ def set_contact_history(
     capacity: wp.int32,
     history: wp.array(dtype=vec3),
 ):
-    """Put saved springs (from a bed file), tangential or rolling, into the slots of the current list."""
+    """Put saved springs, tangential or rolling, into grain i's slot of each pair (i, j): the one
+    direction given (a full list holds the other side's spring, its negative, in j's slots)."""
     c = wp.tid()
     i = pair_i[c]
     for k in range(count[i]):

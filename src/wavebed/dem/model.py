@@ -71,6 +71,12 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         CPU): ~1 µs a step instead of ~10 µs of Python launches. ``False`` launches kernel by
         kernel, with the same results to the bit.
 
+    global_ids, owned : a rank's part of a decomposed run (:mod:`wavebed.parallel`): the grains'
+        ids in the whole run (default 0, 1, ...), which order each grain's sum over its contacts,
+        and how many of the grains, the first ones, this model steps (default all); the rest are
+        ghosts, whose state the rank's owner writes. ``check=False`` skips the checks of the
+        initial state, which that owner has made.
+
     The non-contact forces are read from ``external_force``, ``drag_coefficient`` and
     ``fluid_velocity`` (set by a fluid); after writing them call :meth:`update_body_forces`, or
     write the body forces in the same kernel through ``body_forces`` (``kernels.set_body_force``),
@@ -93,6 +99,9 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         capture: bool = True,
         neighbor_capacity: int = 8,
         initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE,
+        global_ids: np.ndarray | None = None,
+        owned: int | None = None,
+        check: bool = True,
     ):
         wall_contact = wall_contact or contact
         if (wall_contact.normal, wall_contact.damping, wall_contact.tangential, wall_contact.rolling) != (
@@ -122,8 +131,10 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
                 )
         if len(box.walls) > MAX_WALLS:
             raise InitialStateError(f"{len(box.walls)} walls given; at most {MAX_WALLS} are supported")
-        self._check_initial_state(particles, initial_overlap_tolerance)
-        self._check_motion(particles, gravity)
+        if check:
+            self._check_initial_state(particles, initial_overlap_tolerance)
+            self._check_motion(particles, gravity)
+        self.owned = self.count if owned is None else int(owned)
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
@@ -132,7 +143,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         d = self.device
         # launch shape only: on the CPU one thread per grain would cost more set-up than physics
         self.per_thread = 1 if d.is_cuda else CPU_GRAINS_PER_THREAD
-        self.threads = -(-self.count // self.per_thread)
+        self.threads = -(-self.owned // self.per_thread)
         self.x = wp.array(particles.position, dtype=vec3, device=d)
         self.image = wp.zeros(self.count, dtype=wp.int32, device=d)  # periodic crossings of x = L
         # full-step velocities until the first force evaluation, half-step ones after it
@@ -155,6 +166,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.contact_inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.inverse_inertia = wp.array(inverse_inertia, dtype=wp.float64, device=d)
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
+        self.global_ids = np.arange(self.count, dtype=np.int32) if global_ids is None else np.asarray(global_ids, np.int32)
+        self.gid = wp.array(self.global_ids, dtype=wp.int32, device=d)
         self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
         self.body_force = wp.zeros(self.count, dtype=vec3, device=d)
         self.linear_drag = wp.zeros(self.count, dtype=wp.float64, device=d)

@@ -39,7 +39,7 @@ class NeighborLists:
             kernels.build_neighbor_list,
             dim=self.threads,
             inputs=[
-                self._grid.id, self.x, self.radius, self.fixed, self.skin, self.search_radius,
+                self._grid.id, self.x, self.radius, self.fixed, self.gid, self.owned, self.skin, self.search_radius,
                 self.domain, self.wall_point, self.wall_normal,
                 self.neighbor_count, self.neighbors, self.history, self.rolling_history, self.capacity, capacity,
             ],

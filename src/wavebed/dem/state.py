@@ -17,19 +17,31 @@ vec3 = wp.vec3d
 class SavedState:
     """The state of :class:`~wavebed.dem.model.GranularModel` as arrays on the host."""
 
-    def contacts(self, rolling: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pairs (i, j) with a live tangential spring and that spring ξ [m]; ``rolling``: those with
-        a live rolling spring and its torque M_k [N m] (the "epsd" rolling model)."""
-        count = self.neighbor_count.numpy()
-        neighbors = self.neighbors.numpy().reshape(self.count, self.capacity)
-        history = (self.rolling_history if rolling else self.history).numpy().reshape(self.count, self.capacity, 3)
+    def contacts(self, rolling: bool = False, both_sides: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pairs (i, j), i < j by global id, with a live tangential spring and i's spring ξ [m]
+        (j's is −ξ); ``rolling``: those with a live rolling spring and i's torque M_k [N m] (the
+        "epsd" rolling model). ``both_sides``: each owned grain's own springs, (j, i) too."""
+        count = self.neighbor_count.numpy()[: self.owned]
+        neighbors = self.neighbors.numpy().reshape(-1, self.capacity)[: self.owned]
+        history = (self.rolling_history if rolling else self.history).numpy().reshape(-1, self.capacity, 3)[: self.owned]
         slot = np.arange(self.capacity)[None, :] < count[:, None]
         live = slot & np.any(history != 0.0, axis=2)
         i, k = np.nonzero(live)
-        return i.astype(np.int32), neighbors[i, k].astype(np.int32), history[i, k]
+        j = neighbors[i, k]
+        if not both_sides:
+            lower = self.global_ids[i] < self.global_ids[j]
+            i, k, j = i[lower], k[lower], j[lower]
+        return i.astype(np.int32), j.astype(np.int32), history[i, k]
 
     def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
-        """Load tangential (or ``rolling``) springs saved by :meth:`contacts` into the current list."""
+        """Load tangential (or ``rolling``) springs saved by :meth:`contacts` into the current list:
+        ξ into i's slot for j, −ξ into j's slot for i."""
+        history = np.asarray(history, np.float64).reshape(-1, 3)
+        self.set_own_contacts(i, j, history, rolling)
+        self.set_own_contacts(j, i, -history, rolling)
+
+    def set_own_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
+        """Load springs into grain i's slot for j alone (each grain's own, as a rank receives them)."""
         if len(i) == 0:
             return
         wp.launch(
@@ -57,6 +69,7 @@ class SavedState:
         if self.rolling_springs:
             state.update({name: getattr(self, name).numpy().copy() for name in self._ROLLING_STATE})
         state["capacity"] = np.array(self.capacity)
+        state["full_neighbor_list"] = np.array(1)
         state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
         state["gravity"] = np.array(self.gravity)
         state["background_damping"] = np.array(self.background_damping)
@@ -78,9 +91,19 @@ class SavedState:
         for name in names:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+        if "full_neighbor_list" not in state:
+            self._complete_half_list()
         self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]), float(state.get("spin_damping", 0.0)))
         half_step_dt = float(state["half_step_dt"])
         self._half_step_dt = None if math.isnan(half_step_dt) else half_step_dt
+
+    def _complete_half_list(self) -> None:
+        """A checkpoint of an earlier wavebed holds a half list (partners j > i, the pair's spring
+        in i's slot): list every pair from both sides, with −ξ in j's slot."""
+        pairs = [self.contacts(rolling=rolling, both_sides=True) for rolling in ((False, True) if self.rolling_springs else (False,))]
+        self.build_neighbor_list()
+        for rolling, (i, j, history) in zip((False, True), pairs):
+            self.set_contacts(i, j, history, rolling=rolling)
 
     def positions(self) -> np.ndarray:
         return self.x.numpy().copy()

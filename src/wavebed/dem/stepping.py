@@ -63,7 +63,7 @@ class RecordedSteps:
             dim=self.threads,
             inputs=[
                 self.x, self.v, self.omega, self.force, self.torque, self.inverse_mass,
-                self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt,
+                self.inverse_inertia, self.x_reference, 0.5 * self.skin, self.domain, dt, self.owned,
             ],
             outputs=[self._counters, self.image, self.per_thread],
             device=d,
@@ -77,7 +77,7 @@ class RecordedSteps:
                 self.body_force, self.linear_drag, self.spin_drag,
                 self.neighbor_count, self.neighbors, self.history, self.capacity,
                 self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
-                self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
+                self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt, self.owned,
             ],
             outputs=[self.force, self.torque, self.per_thread],
             device=d,

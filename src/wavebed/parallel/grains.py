@@ -1,0 +1,437 @@
+"""The grain model over MPI ranks: each rank owns the grains in its sub-box of a process grid
+(:mod:`wavebed.parallel.decomposition`) and steps them with a :class:`GranularModel` of its owned
+grains and its ghosts, the grains within the cut-off plus skin of its sub-box that its neighbours
+own.
+
+Every step the owners send their ghosts' positions and velocities forward. At each neighbour-list
+rebuild (when any grain anywhere has moved half the skin) the grains that left a sub-box move to
+their new owner with their contact springs (tangential and rolling, and those with the walls), and
+the ghosts are chosen again. Each grain sums its contacts in the order of its partners' global ids
+(:mod:`wavebed.dem.kernels`), so a decomposed run gives the serial run's numbers to the bit, on any
+number of ranks.
+
+What a writer reads (positions, velocities, the state of a checkpoint) is gathered to every rank in
+global-id order, as the serial model has it, so that the files and the checkpoints do not depend on
+how many ranks wrote them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet
+from wavebed.dem.health import HealthChecks
+from wavebed.dem.model import GranularModel
+from wavebed.dem.motion import motions
+from wavebed.errors import InitialStateError, InstabilityError
+from wavebed.parallel.decomposition import ProcessGrid, choose_grid
+from wavebed.physics.contact import ContactLaw
+
+vec3 = wp.vec3d
+
+GRAIN_STATE = (
+    "x", "v", "omega", "force", "torque", "image", "inverse_mass", "external_force", "drag_coefficient",
+    "fluid_velocity", "body_force", "linear_drag", "spin_drag",
+)
+"""The per-grain arrays of the local model that move with a grain to its new owner (the rest
+follow from its global id, or are rebuilt with the list)."""
+
+GHOST_STATE = ("x", "v", "omega")
+"""What a ghost's owner sends forward every step: what the force kernel reads of a partner that
+changes within a step."""
+
+
+@wp.kernel
+def pack_ghosts(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), omega: wp.array(dtype=vec3),
+                index: wp.array(dtype=wp.int32), buffer: wp.array(dtype=vec3)):
+    """The positions and velocities of the owned grains ``index`` that a neighbour sees, three
+    vectors a grain."""
+    t = wp.tid()
+    i = index[t]
+    buffer[3 * t] = x[i]
+    buffer[3 * t + 1] = v[i]
+    buffer[3 * t + 2] = omega[i]
+
+
+@wp.kernel
+def unpack_ghosts(buffer: wp.array(dtype=vec3), first: wp.int32,
+                  x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), omega: wp.array(dtype=vec3)):
+    """A neighbour's ghosts into their slots, which start at ``first``."""
+    t = wp.tid()
+    x[first + t] = buffer[3 * t]
+    v[first + t] = buffer[3 * t + 1]
+    omega[first + t] = buffer[3 * t + 2]
+
+
+class DecomposedGranularModel(HealthChecks):
+    """The grains of a run over the ranks of ``communicator`` (an mpi4py communicator), with the
+    interface of :class:`GranularModel` that a simulation and its writers use.
+
+    Every rank is given the whole ``particles`` (from the bed file) and keeps the grains it owns.
+    ``ranks_x`` fixes how many ranks go across x (default: the grid with the least ghost traffic);
+    the other keywords are :class:`GranularModel`'s. A rank count that cannot tile the box is
+    refused before anything runs."""
+
+    def __init__(self, particles: ParticleSet, contact: ContactLaw, box: Box, *, communicator, ranks_x: int | None = None,
+                 wall_contact: ContactLaw | None = None, gravity=(0.0, 0.0, -9.81), background_damping: float = 0.0,
+                 spin_damping: float = 0.0, skin: float, motion: str = "plane", device: str = "cpu",
+                 neighbor_capacity: int = 8, initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE, capture: bool = True):
+        from mpi4py import MPI
+
+        self._mpi = MPI
+        self.comm = communicator
+        self.rank, self.size = communicator.rank, communicator.size
+        self.contact, self.wall_contact = contact, wall_contact or contact
+        self.box, self.skin = box, float(skin)
+        self.motion, self.motion_name = motions[motion], motion
+        self.device_name = device
+        self.count = particles.count
+        self.mobile = ~particles.fixed
+        self.diameter = particles.diameter.copy()
+        self.density = particles.density.copy()
+        self.fixed = particles.fixed.copy()
+        self.mass = particles.mass
+        self.rolling_springs = contact.rolling_spring
+        self.walls = len(box.walls)
+        self.search_radius = float(particles.diameter.max() + self.skin)
+        self.grid: ProcessGrid = choose_grid(
+            self.size, box.length_x, box.length_y, periodic_x=box.periodic_x, periodic_y=box.periodic_y,
+            halo=self.search_radius, ranks_x=ranks_x,
+        )
+        self._check_initial_state(particles, initial_overlap_tolerance)
+        self._check_motion(particles, gravity)
+        self.gravity = tuple(float(g) for g in gravity)
+        self.background_damping, self.spin_damping = float(background_damping), float(spin_damping)
+        self.capacity = int(neighbor_capacity)
+        self.neighbours = self.grid.neighbours(self.rank)
+        self._half_step_dt: float | None = None
+        self.rebuilds = 0
+        self.migrations = 0
+        """Grains this rank has handed to another at rebuilds."""
+        self._flag = np.zeros(1, np.int32)
+        self._any_flag = np.zeros(1, np.int32)
+        mine = np.flatnonzero(self.grid.owners(particles.position) == self.rank).astype(np.int32)
+        grains = {
+            "gid": mine, "x": particles.position[mine], "v": particles.velocity[mine] * self.mobile[mine, None],
+            "omega": particles.angular_velocity[mine] * self.mobile[mine, None],
+        }
+        self._install(grains, self._no_contacts())
+        self.rebuilds = 1
+
+    # --- the local model -------------------------------------------------------------------------
+
+    def _no_contacts(self) -> dict[str, np.ndarray]:
+        empty = np.zeros((0, 3))
+        return {"i": np.zeros(0, np.int32), "j": np.zeros(0, np.int32), "spring": empty, "rolling": empty}
+
+    def _install(self, grains: dict[str, np.ndarray], contacts: dict[str, np.ndarray]) -> None:
+        """Make the rank's local model of its owned ``grains`` (host arrays by name, with their
+        global ids "gid") and the ghosts its neighbours send, and load their springs."""
+        order = np.argsort(grains["gid"], kind="stable")
+        grains = {name: value[order] for name, value in grains.items()}
+        ghosts, sources = self._swap_ghosts(grains)
+        gid = np.concatenate([grains["gid"]] + [g["gid"] for g in ghosts])
+        x = np.concatenate([grains["x"]] + [g["x"] for g in ghosts])
+        v = np.concatenate([grains["v"]] + [g["v"] for g in ghosts])
+        omega = np.concatenate([grains["omega"]] + [g["omega"] for g in ghosts])
+        particles = ParticleSet(position=x, diameter=self.diameter[gid], density=self.density[gid], fixed=self.fixed[gid],
+                                velocity=v, angular_velocity=omega)
+        owned = len(grains["gid"])
+        local = GranularModel(
+            particles, self.contact, self.box, wall_contact=self.wall_contact, gravity=self.gravity,
+            background_damping=self.background_damping, spin_damping=self.spin_damping, skin=self.skin,
+            motion=self.motion_name, device=self.device_name, capture=False, neighbor_capacity=self.capacity,
+            global_ids=gid, owned=owned, check=False,
+        )
+        for name in GRAIN_STATE[3:]:
+            if name in grains:
+                target = getattr(local, name).numpy()
+                target[:owned] = grains[name]
+                getattr(local, name).assign(target)
+        for name in ("wall_history", "wall_rolling_history"):
+            if name in grains:
+                target = getattr(local, name).numpy().reshape(-1, self.walls, 3)
+                target[:owned] = grains[name]
+                getattr(local, name).assign(target.reshape(-1, 3))
+        sorter = np.argsort(gid)
+        for key, rolling in (("spring", False), ("rolling", True)):
+            if rolling and not self.rolling_springs:
+                continue
+            i, j = contacts["i"], contacts["j"]
+            if len(i) == 0:
+                continue
+            li = sorter[np.searchsorted(gid, i, sorter=sorter)]
+            lj_at = np.searchsorted(gid, j, sorter=sorter)
+            lj = sorter[np.minimum(lj_at, len(gid) - 1)]
+            present = gid[lj] == j
+            if not present.all():
+                raise InstabilityError(f"grain {int(i[~present][0])}'s contact partner {int(j[~present][0])} is not within "
+                                       "the ghost layer of its new rank: it moved more than half the skin between rebuilds")
+            local.set_own_contacts(li.astype(np.int32), lj.astype(np.int32), contacts[key], rolling=rolling)
+        if "body_force" not in grains:
+            local.update_body_forces()
+        local._half_step_dt = self._half_step_dt
+        self.local = local
+        self.capacity = local.capacity
+        self.owned = owned
+        self._plan_ghost_updates(local, sources, [len(g["gid"]) for g in ghosts])
+
+    def _swap_ghosts(self, grains: dict[str, np.ndarray]) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray]]:
+        """Send each neighbour the owned grains it sees; return what they send (in neighbour
+        order) and the indices sent to each."""
+        sources = [np.flatnonzero(self.grid.seen_by(r, grains["x"])).astype(np.int32) for r in self.neighbours]
+        outgoing = [{name: grains[name][index] for name in ("gid",) + GHOST_STATE} for index in sources]
+        return self._exchange(outgoing), sources
+
+    def _exchange(self, outgoing: list) -> list:
+        """Each neighbour's object for each neighbour's object (pickled; at rebuilds only)."""
+        requests = [self.comm.isend(item, dest=r, tag=11) for r, item in zip(self.neighbours, outgoing)]
+        incoming = [self.comm.recv(source=r, tag=11) for r in self.neighbours]
+        self._mpi.Request.waitall(requests)
+        return incoming
+
+    def _plan_ghost_updates(self, local: GranularModel, sources: list[np.ndarray], received: list[int]) -> None:
+        d = local.device
+        self._send = []
+        for index in sources:
+            buffer = wp.zeros(3 * max(len(index), 1), dtype=vec3, device=d)
+            self._send.append((len(index), wp.array(index, dtype=wp.int32, device=d), buffer))
+        self._receive = []
+        first = self.owned
+        for count in received:
+            buffer = wp.zeros(3 * max(count, 1), dtype=vec3, device=d)
+            self._receive.append((count, first, buffer))
+            first += count
+        self._host = d.is_cpu
+
+    def _update_ghosts(self) -> None:
+        """The step's ghost positions and velocities from their owners."""
+        local, MPI = self.local, self._mpi
+        requests = []
+        for (count, _, buffer), r in zip(self._receive, self.neighbours):
+            requests.append(self.comm.Irecv([buffer.numpy(), MPI.DOUBLE], source=r, tag=12) if self._host else None)
+        staged = []
+        for (count, index, buffer), r in zip(self._send, self.neighbours):
+            if count:
+                wp.launch(pack_ghosts, dim=count, inputs=[local.x, local.v, local.omega, index], outputs=[buffer], device=local.device)
+            data = buffer.numpy()
+            staged.append(data)
+            requests.append(self.comm.Isend([data, MPI.DOUBLE], dest=r, tag=12))
+        if not self._host:
+            received = [np.empty((3 * max(c, 1), 3)) for c, _, _ in self._receive]
+            for data, r in zip(received, self.neighbours):
+                self.comm.Recv([data, MPI.DOUBLE], source=r, tag=12)
+        MPI.Request.Waitall([q for q in requests if q is not None])
+        for k, (count, first, buffer) in enumerate(self._receive):
+            if count:
+                if not self._host:
+                    buffer.assign(received[k])
+                wp.launch(unpack_ghosts, dim=count, inputs=[buffer, first], outputs=[local.x, local.v, local.omega], device=local.device)
+
+    # --- stepping --------------------------------------------------------------------------------
+
+    def compute_forces(self, dt: float) -> None:
+        self.local.compute_forces(dt)
+        self._half_step_dt = self.local._half_step_dt
+        self._update_ghosts()
+
+    def step(self, dt: float, steps: int = 1) -> None:
+        """Advance ``steps`` velocity-Verlet steps of size ``dt`` [s] on every rank together."""
+        if self._half_step_dt is None:
+            self.compute_forces(dt)
+        local = self.local
+        if local._recorded_dt != dt:
+            local._record(dt)
+            self._half_step_dt = local._half_step_dt
+        for _ in range(steps):
+            local._kick_drift_launch.launch()
+            self._flag[0] = local._read_counters()[0]
+            self.comm.Allreduce(self._flag, self._any_flag, op=self._mpi.MAX)
+            if self._any_flag[0]:
+                self._redistribute()
+                local = self.local
+                local._record(dt)
+            else:
+                self._update_ghosts()
+            local._force_launch.launch()
+
+    def _redistribute(self) -> None:
+        """Move the grains that left their sub-box to their new owners, with their springs, and
+        choose the ghosts again (a neighbour-list rebuild)."""
+        grains, contacts = self._owned_state()
+        owner = self.grid.owners(grains["x"])
+        strays = ~np.isin(owner, [self.rank] + self.neighbours)
+        if strays.any():
+            k = int(np.flatnonzero(strays)[0])
+            raise InstabilityError(
+                f"grain {int(grains['gid'][k])} at x = {grains['x'][k, 0]:.6g} m crossed more than one sub-box "
+                f"between two neighbour-list rebuilds (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
+                "faster than the list allows", quantity="migration", index=int(grains["gid"][k]),
+            )
+        leaving = [owner == r for r in self.neighbours]
+        outgoing = []
+        for goes in leaving:
+            carried = np.isin(contacts["i"], grains["gid"][goes])
+            outgoing.append(({name: value[goes] for name, value in grains.items()},
+                             {name: value[carried] for name, value in contacts.items()}))
+        incoming = self._exchange(outgoing)
+        stays = owner == self.rank
+        self.migrations += int((~stays).sum())
+        kept = np.isin(contacts["i"], grains["gid"][stays])
+        grains = {name: np.concatenate([value[stays]] + [g[name] for g, _ in incoming]) for name, value in grains.items()}
+        contacts = {name: np.concatenate([value[kept]] + [c[name] for _, c in incoming]) for name, value in contacts.items()}
+        self._install(grains, contacts)
+        self.rebuilds += 1
+
+    def _owned_state(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The owned grains' migrating state and their own springs, by global id."""
+        local, owned = self.local, self.owned
+        grains = {"gid": local.global_ids[:owned].copy()}
+        for name in GRAIN_STATE:
+            grains[name] = local.__dict__[name].numpy()[:owned].copy()
+        grains["wall_history"] = local.wall_history.numpy().reshape(-1, max(self.walls, 1), 3)[:owned].copy() if self.walls else None
+        if self.walls and self.rolling_springs:
+            grains["wall_rolling_history"] = local.wall_rolling_history.numpy().reshape(-1, self.walls, 3)[:owned].copy()
+        grains = {name: value for name, value in grains.items() if value is not None}
+        return grains, self._own_springs(local)
+
+    def _own_springs(self, local: GranularModel) -> dict[str, np.ndarray]:
+        """Each owned grain's live springs, tangential and rolling, keyed by the pair's global ids
+        (a pair where only one kind is live has zero for the other)."""
+        gid = local.global_ids
+        i, j, spring = local.contacts(both_sides=True)
+        if not self.rolling_springs:
+            return {"i": gid[i], "j": gid[j], "spring": spring, "rolling": np.zeros_like(spring)}
+        ri, rj, rolling = local.contacts(rolling=True, both_sides=True)
+        tangential_key = gid[i].astype(np.int64) * self.count + gid[j]
+        rolling_key = gid[ri].astype(np.int64) * self.count + gid[rj]
+        keys = np.union1d(tangential_key, rolling_key)
+        springs, rollings = np.zeros((len(keys), 3)), np.zeros((len(keys), 3))
+        springs[np.searchsorted(keys, tangential_key)] = spring
+        rollings[np.searchsorted(keys, rolling_key)] = rolling
+        return {"i": (keys // self.count).astype(np.int32), "j": (keys % self.count).astype(np.int32),
+                "spring": springs, "rolling": rollings}
+
+    # --- set-up -------------------------------------------------------------------------------
+
+    def set_body_force(self, gravity, background_damping: float, spin_damping: float = 0.0) -> None:
+        self.gravity = tuple(float(g) for g in gravity)
+        self.background_damping, self.spin_damping = float(background_damping), float(spin_damping)
+        self.local.set_body_force(self.gravity, self.background_damping, self.spin_damping)
+
+    def set_added_mass(self, added_mass: np.ndarray) -> None:
+        self.local.set_added_mass(np.asarray(added_mass, np.float64).reshape(self.count)[self.local.global_ids])
+
+    def set_external_force(self, force: np.ndarray) -> None:
+        self.local.set_external_force(np.asarray(force, np.float64).reshape(self.count, 3)[self.local.global_ids])
+
+    # --- what writers read, by global id -----------------------------------------------------------
+
+    def _gather(self, values: np.ndarray) -> np.ndarray:
+        """An array over the owned grains of every rank, in global-id order, on every rank."""
+        parts = self.comm.allgather((self.local.global_ids[: self.owned], values[: self.owned]))
+        gathered = np.empty((self.count,) + values.shape[1:], values.dtype)
+        for gid, part in parts:
+            gathered[gid] = part
+        return gathered
+
+    def positions(self) -> np.ndarray:
+        return self._gather(self.local.x.numpy())
+
+    def images(self) -> np.ndarray:
+        return self._gather(self.local.image.numpy())
+
+    def velocities(self) -> np.ndarray:
+        return self._gather(self.local._full_step_velocities()[0].numpy())
+
+    def angular_velocities(self) -> np.ndarray:
+        return self._gather(self.local._full_step_velocities()[1].numpy())
+
+    def overlaps(self) -> np.ndarray:
+        return self._gather(self.local.overlaps())
+
+    def _health_arrays(self):
+        return self._gather(self.local.x.numpy()), self._gather(self.local.v.numpy()), self.overlaps()
+
+    def kinetic_energy(self) -> float:
+        v, w = self.velocities(), self.angular_velocities()
+        inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
+        m = self.mobile
+        return float(0.5 * np.sum(self.mass[m] * np.sum(v[m] ** 2, axis=1)) + 0.5 * np.sum(inertia[m] * np.sum(w[m] ** 2, axis=1)))
+
+    # --- checkpoints: the serial model's layout, on any number of ranks ----------------------------
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The state a serial :class:`GranularModel` of the same grains would save, gathered in
+        global-id order (its neighbour list with partners by global id): a checkpoint restarts on
+        any number of ranks."""
+        local, owned = self.local, self.owned
+        state = {name: self._gather(getattr(local, name).numpy()) for name in
+                 ("x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "near_walls", "external_force",
+                  "drag_coefficient", "fluid_velocity", "image")}
+        capacity = self.comm.allreduce(local.capacity, op=self._mpi.MAX)
+
+        def slots(array, dtype, width):
+            values = np.zeros((local.count, capacity) + width, dtype)
+            values[:, : local.capacity] = array.numpy().reshape((local.count, local.capacity) + width)
+            return values
+
+        partners = slots(local.neighbors, np.int32, ())
+        partners[:owned] = local.global_ids[partners[:owned]]
+        count = state["neighbor_count"]
+        state["neighbors"] = np.where(np.arange(capacity)[None, :] < count[:, None], self._gather(partners), 0).reshape(-1)
+        state["history"] = self._gather(slots(local.history, np.float64, (3,))).reshape(-1, 3)
+        walls = max(self.walls, 1)
+        wall_history = local.wall_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
+        state["wall_history"] = self._gather(wall_history).reshape(-1, 3)
+        if self.rolling_springs:
+            state["rolling_history"] = self._gather(slots(local.rolling_history, np.float64, (3,))).reshape(-1, 3)
+            wall_rolling = local.wall_rolling_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
+            state["wall_rolling_history"] = self._gather(wall_rolling).reshape(-1, 3)
+        state["capacity"] = np.array(capacity)
+        state["full_neighbor_list"] = np.array(1)
+        state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
+        state["gravity"] = np.array(self.gravity)
+        state["background_damping"] = np.array(self.background_damping)
+        state["spin_damping"] = np.array(self.spin_damping)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from a state in the serial layout (:meth:`state_dict`, or a serial run's
+        checkpoint), whatever number of ranks wrote it."""
+        if state["x"].shape[0] != self.count:
+            raise InitialStateError(f"checkpoint holds {state['x'].shape[0]} grains, the case {self.count}")
+        missing = [name for name in ("rolling_history", "wall_rolling_history") if self.rolling_springs and name not in state]
+        if missing:
+            raise InitialStateError(f"checkpoint lacks {', '.join(missing)}: it was written with another rolling model")
+        inverse_mass = self._gather(self.local.inverse_mass.numpy())
+        mine = np.flatnonzero(self.grid.owners(state["x"]) == self.rank).astype(np.int32)
+        grains = {name: np.asarray(state[name])[mine] for name in
+                  ("x", "v", "omega", "force", "torque", "image", "external_force", "drag_coefficient", "fluid_velocity")}
+        grains["gid"], grains["inverse_mass"] = mine, inverse_mass[mine]
+        if self.walls:
+            grains["wall_history"] = np.asarray(state["wall_history"]).reshape(self.count, self.walls, 3)[mine]
+            if self.rolling_springs:
+                grains["wall_rolling_history"] = np.asarray(state["wall_rolling_history"]).reshape(self.count, self.walls, 3)[mine]
+        capacity = int(state["capacity"])
+        count = np.asarray(state["neighbor_count"])
+        partners = np.asarray(state["neighbors"]).reshape(self.count, capacity)
+        listed = np.arange(capacity)[None, :] < count[:, None]
+        i, k = np.nonzero(listed)
+        j = partners[i, k]
+        spring = np.asarray(state["history"]).reshape(self.count, capacity, 3)[i, k]
+        rolling = (np.asarray(state["rolling_history"]).reshape(self.count, capacity, 3)[i, k] if self.rolling_springs
+                   else np.zeros_like(spring))
+        if "full_neighbor_list" not in state:  # an earlier wavebed's half list: each pair from both sides
+            i, j = np.concatenate([i, j]), np.concatenate([j, i])
+            spring, rolling = np.concatenate([spring, -spring]), np.concatenate([rolling, -rolling])
+        live = np.isin(i, mine) & (np.any(spring != 0, axis=1) | np.any(rolling != 0, axis=1))
+        contacts = {"i": i[live].astype(np.int32), "j": j[live].astype(np.int32), "spring": spring[live], "rolling": rolling[live]}
+        half_step_dt = float(state["half_step_dt"])
+        self._half_step_dt = None if np.isnan(half_step_dt) else half_step_dt
+        self.gravity = tuple(float(g) for g in state["gravity"])
+        self.background_damping = float(state["background_damping"])
+        self.spin_damping = float(state.get("spin_damping", 0.0))
+        self.capacity = max(self.capacity, capacity)
+        self._install(grains, contacts)

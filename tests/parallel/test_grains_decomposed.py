@@ -1,0 +1,62 @@
+"""Verification: the grains alone on 1–4 MPI ranks give the serial run's state to the bit.
+
+Expected value: the serial run of the same bed, made by the same script without MPI. Why equality
+holds (and so the tolerance is zero): each grain sums its contacts in its partners' global-id
+order, from the same partner states, whatever rank or slot they sit in (wavebed.dem.kernels). The
+beds flow down a slope, so grains cross sub-boxes (migrations, counted) and the periodic ends
+(image counts), with rolling springs, walls and periodic y in 3D.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from launching import HERE, launch
+
+SCRIPT = str(HERE / "grains_run.py")
+STEPS = "5000"
+FIELDS = ("x", "v", "omega", "image")
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("serial")
+    runs = {}
+    for bed in ("2d", "3d", "3d-walls"):
+        launch(0, SCRIPT, bed, STEPS, str(folder / f"{bed}.npz"))
+        runs[bed] = np.load(folder / f"{bed}.npz")
+    return runs
+
+
+CASES = [("2d", 1), ("2d", 2), ("2d", 3), ("2d", 4), ("3d", 2), ("3d", 4), ("3d-walls", 3),
+         pytest.param("3d", 3, marks=pytest.mark.slow), pytest.param("3d-walls", 2, marks=pytest.mark.slow),
+         pytest.param("3d-walls", 4, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("bed,ranks", CASES)
+def test_decomposed_run_matches_serial_to_the_bit(serial, tmp_path, bed, ranks):
+    out = tmp_path / "run.npz"
+    launch(ranks, SCRIPT, bed, STEPS, str(out))
+    run, reference = np.load(out), serial[bed]
+    for name in FIELDS:
+        assert np.array_equal(run[name], reference[name]), f"{name}: largest difference {np.abs(run[name] - reference[name]).max()}"
+    assert int(run["rebuilds"]) == int(reference["rebuilds"]) > 20
+    if ranks > 1:
+        assert int(run["migrations"]) > 0, "no grain crossed a sub-box: the test would not see migration"
+    if bed != "3d-walls":
+        assert np.abs(reference["image"]).max() >= 1, "no grain crossed the periodic end"
+
+
+def test_checkpoint_of_two_ranks_continues_on_one_and_three(tmp_path):
+    """A 2-rank state after 2500 steps, continued 2500 steps on 1 and on 3 ranks, against 5000
+    serial steps straight through."""
+    launch(2, SCRIPT, "2d", "2500", str(tmp_path / "half.npz"), "--save-state", str(tmp_path / "state.npz"))
+    launch(0, SCRIPT, "2d", STEPS, str(tmp_path / "straight.npz"))
+    straight = np.load(tmp_path / "straight.npz")
+    for ranks in (0, 3):
+        out = tmp_path / f"continued{ranks}.npz"
+        launch(ranks, SCRIPT, "2d", "2500", str(out), "--restart-from", str(tmp_path / "state.npz"))
+        continued = np.load(out)
+        for name in FIELDS:
+            assert np.array_equal(continued[name], straight[name]), f"{ranks} ranks, {name}"
