@@ -17,6 +17,7 @@ from wavebed.build import granular_model
 from wavebed.config import Case, buoyant_gravity, changed_since
 from wavebed.dem.bodies import ParticleSet
 from wavebed.dem.model import GranularModel
+from wavebed.parallel.grains import DecomposedGranularModel
 from wavebed.errors import InitialStateError, WavebedError
 from wavebed.output import cf
 from wavebed.resources import check_memory
@@ -412,17 +413,18 @@ def load_bed(path: Path, case: Case | None = None) -> Bed:
     )
 
 
-def model_from_bed(case: Case, bed: Bed, *, gravity: float) -> GranularModel:
-    """A model starting from a saved bed, its contact springs included."""
-    model = granular_model(case, bed.particles, gravity=gravity, settled=True)
+def model_from_bed(case: Case, bed: Bed, *, gravity: float, communicator=None) -> GranularModel | DecomposedGranularModel:
+    """A model starting from a saved bed, its contact springs included; spread over the ranks of
+    an MPI ``communicator`` where one is given."""
+    model = granular_model(case, bed.particles, gravity=gravity, settled=True, communicator=communicator)
     model.set_contacts(bed.contact_i, bed.contact_j, bed.contact_spring)
     if bed.wall_spring.shape == (model.count, len(model.box.walls), 3):
-        model.wall_history.assign(bed.wall_spring.reshape(-1, 3))
+        model.set_wall_springs(bed.wall_spring)
     if bed.rolling_springs is not None and model.rolling_springs:
         i, j, spring, wall = bed.rolling_springs
         model.set_contacts(i, j, spring, rolling=True)
         if wall.shape == (model.count, len(model.box.walls), 3):
-            model.wall_rolling_history.assign(wall.reshape(-1, 3))
+            model.set_wall_springs(wall, rolling=True)
     return model
 
 

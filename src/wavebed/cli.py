@@ -124,12 +124,18 @@ def cmd_bed(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from contextlib import nullcontext
+
     from wavebed.bed import make_bed
     from wavebed.devices import check_device
     from wavebed.config import set_value
     from wavebed.output.lock import FolderLock
+    from wavebed.parallel.communicator import launched_ranks, world
+    from wavebed.parallel.ranks import ranks_of
     from wavebed.run import prepare_output, run_case
 
+    if args.ranks and args.ranks > 1 and launched_ranks() <= 1:
+        return _launch_ranks(args)
     case = _load(args)
     if args.end_time is not None:
         case = set_value(case, "time.end_time", args.end_time, origin="--end-time")
@@ -138,18 +144,51 @@ def cmd_run(args) -> int:
     restart = None
     if args.restart is not None:
         restart = Path(args.restart) if args.restart != "latest" else output
-    prepare_output(output, restart=restart is not None, overwrite=args.overwrite)  # before minutes of settling
-    with FolderLock(output):
+    ranks = ranks_of(world())
+    # before minutes of settling; on several ranks, rank 0 alone touches the folder
+    ranks.first(lambda: prepare_output(output, restart=restart is not None, overwrite=args.overwrite))
+    with FolderLock(output) if ranks.writes else nullcontext():
         if restart is None and not case.bed_path().exists():
-            print(f"no bed file {case.bed_path()}: making it first (wavebed bed)", file=sys.stderr)
-            make_bed(case, progress=not args.quiet)
+            _say(f"no bed file {case.bed_path()}: making it first (wavebed bed)")
+            ranks.first(lambda: make_bed(case, progress=not args.quiet))
         simulation = run_case(case, output, restart=restart, progress=not args.quiet, overwrite=args.overwrite)
-    print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s; output in {output}")
+    if ranks.writes:
+        on = f" on {ranks.size} ranks" if ranks.size > 1 else ""
+        print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s{on}; output in {output}")
     return 0
 
 
+def _launch_ranks(args) -> int:
+    """``wavebed run --ranks N``: this process becomes ``mpiexec -n N`` of the same command (so a
+    signal reaches mpiexec, which hands it to every rank, and the exit code is the job's)."""
+    import os
+
+    from wavebed.parallel.communicator import mpiexec_command
+
+    words = list(args.argv)
+    for k, word in enumerate(words):
+        if word == "--ranks":
+            del words[k:k + 2]
+            break
+        if word.startswith("--ranks="):
+            del words[k]
+            break
+    try:
+        command = mpiexec_command(args.ranks, words)
+    except RuntimeError as error:
+        raise WavebedError(str(error)) from None
+    sys.stdout.flush()
+    os.execv(command[0], command)
+    return 0  # not reached: execv replaces this process
+
+
+def _say(text: str) -> None:
+    """A line on stderr (on several ranks, rank 0's: :class:`wavebed.parallel.job.Job`)."""
+    print(text, file=sys.stderr)
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"warning: {message}", file=sys.stderr)
+    _say(f"warning: {message}")
 
 
 def cmd_threshold(args) -> int:
@@ -327,6 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--end-time", help="override time.end_time, e.g. '0.5 s'")
     p.add_argument("--overwrite", action="store_true", help="replace the run already in the output folder (its output and checkpoints are deleted)")
     p.add_argument("--device", help="cpu or cuda (overrides the case)")
+    p.add_argument("--ranks", type=_positive_int, help="run on this many MPI ranks (launches mpiexec -n N; docs/parallel.md)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_run)
 
@@ -368,34 +408,64 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=cmd_threshold)
 
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
+    job = _job(args)
+    if job is None or isinstance(job, int):
+        return job or _handle(args, argv)
+    global _say
+    _say = job.say
+    return job.end(_handle(args, argv))
+
+
+def _job(args):
+    """The MPI job this command runs in (None on one rank), or the exit code of a command that
+    cannot run on several."""
+    from wavebed.parallel.communicator import launched_ranks
+
+    ranks = launched_ranks()
+    if ranks <= 1:
+        return None
+    if args.command != "run":
+        from wavebed.parallel.communicator import launched_rank
+
+        if launched_rank() == 0:
+            _say(f"error: wavebed {args.command} runs on one rank; of the commands, only `wavebed run` spreads over {ranks} ranks")
+        return EXIT_INPUT
+    from wavebed.parallel.job import Job
+
+    return Job()
+
+
+def _handle(args, argv) -> int:
+    """Run the command's handler, and say in one line how it failed."""
     previous_term = _terminate_as_interrupt()
     try:
         return args.handler(args)
     except KeyboardInterrupt:  # before or after a run's stepping, where there is nothing to save
-        print("\ninterrupted", file=sys.stderr)
+        _say("\ninterrupted")
         return EXIT_SIGNAL_BASE + signal.SIGINT
     except InstabilityError as error:
         kept = f"\nthe last good checkpoint is kept: {error.checkpoint}" if getattr(error, "checkpoint", None) else ""
-        print(f"error: the run went unstable: {error}{kept}", file=sys.stderr)
+        _say(f"error: the run went unstable: {error}{kept}")
         return EXIT_UNSTABLE
     except StudyInterrupted as interrupted:
-        print(f"\n{interrupted}\ncontinue with: {resume_command(argv)}", file=sys.stderr)
+        _say(f"\n{interrupted}\ncontinue with: {resume_command(argv)}")
         return EXIT_SIGNAL_BASE + interrupted.signal_number
     except RunInterrupted as interrupted:
-        print(f"\n{interrupted}", file=sys.stderr)
+        _say(f"\n{interrupted}")
         return EXIT_SIGNAL_BASE + interrupted.signal_number
     except (WavebedError, units.UnitError) as error:
         if args.debug:
             raise
         for line in str(error).splitlines():
-            print(f"error: {line}", file=sys.stderr)
+            _say(f"error: {line}")
         return EXIT_INPUT
     except Exception as error:  # a bug, not bad input: say so in one line, trace it with --debug
         if args.debug:
             raise
         where = traceback.extract_tb(error.__traceback__)[-1]
-        print(f"error: internal error {type(error).__name__}: {error} (at {Path(where.filename).name}:{where.lineno}); "
-              "rerun with --debug for the traceback and report it", file=sys.stderr)
+        _say(f"error: internal error {type(error).__name__}: {error} (at {Path(where.filename).name}:{where.lineno}); "
+             "rerun with --debug for the traceback and report it")
         return EXIT_INTERNAL
     finally:
         if previous_term is not None:

@@ -18,11 +18,13 @@ from typing import Literal
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import coupled_model
 from wavebed.config import Case, buoyant_gravity, changed_since
-from wavebed.errors import CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
+from wavebed.errors import CaseFileError, CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint, read_header
 from wavebed.output.lock import FolderLock
 from wavebed.output.tracks import TrackWriter, tracked_grains
+from wavebed.parallel.communicator import world
+from wavebed.parallel.ranks import ranks_of
 from wavebed.presets import render_case
 from wavebed.resources import check_memory
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
@@ -141,24 +143,36 @@ def build_simulation(case: Case, output: Path, *, restart: Path | None = None, p
     ``overwrite`` the run already there is deleted only once the new model is built, so that a
     case, bed or device that fails to build leaves it as it was."""
     output = Path(output)
-    replaced = prepare_output(output, restart=restart is not None, overwrite=overwrite)
-    lock = FolderLock(output).acquire()
+    communicator = world()
+    ranks = ranks_of(communicator)
+    # on several ranks, rank 0 alone touches the folder, and writes the files
+    replaced = ranks.first(lambda: prepare_output(output, restart=restart is not None, overwrite=overwrite))
+    lock = ranks.first(lambda: FolderLock(output).acquire())
     try:
-        simulation = _assemble(case, output, restart=restart, progress=progress, replaced=replaced)
+        simulation = _assemble(case, output, restart=restart, progress=progress, replaced=replaced, communicator=communicator)
     except BaseException:
-        lock.release()
+        if lock is not None:
+            lock.release()
         raise
     simulation.folder_lock = lock
     return simulation
 
 
-def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool, replaced: list[str]) -> Simulation:
+def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool, replaced: list[str] | None,
+              communicator=None) -> Simulation:
     check_memory(case)
+    ranks = ranks_of(communicator)
+    if ranks.size > 1 and case.coupling.mode != "none":
+        raise CaseFileError(
+            f"coupling.mode = {case.coupling.mode!r} on {ranks.size} ranks: a decomposed run moves the grains alone "
+            '(coupling.mode = "none") so far; run a coupled case on one rank'
+        )
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
-    model = coupled_model(case, model_from_bed(case, bed, gravity=buoyant_gravity(case)), bed.surface_height)
+    granular = model_from_bed(case, bed, gravity=buoyant_gravity(case), communicator=communicator)
+    model = coupled_model(case, granular, bed.surface_height)
     if replaced:
-        remove_run(output)
+        ranks.first(lambda: remove_run(output))
     attributes = {"case_name": case.name, "case": render_case(case)}
     writers = {
         name: output_writers[name](output, TimeInterval(case.output.interval), attributes=attributes)
@@ -182,10 +196,11 @@ def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool,
         max_overlap=case.time.max_overlap,
         progress=progress,
         output_writers=writers,
+        ranks=ranks,
     )
     if restart is not None:
         path = restore_latest(simulation, Path(restart), case)
-        if progress:
+        if progress and ranks.writes:
             print(f"restarting from {path} at t = {simulation.time:.6g} s", file=sys.stderr)
     return simulation
 
@@ -198,10 +213,11 @@ def run_case(case: Case, output: Path, *, restart: Path | None = None, progress:
     simulation = build_simulation(case, output, restart=restart, progress=progress, overwrite=overwrite)
     try:
         simulation.stop_request = stop_request
-        (output / "case.toml").write_text(render_case(case, f"case as run by wavebed into {output.name}"))
+        simulation.ranks.first(lambda: (output / "case.toml").write_text(render_case(case, f"case as run by wavebed into {output.name}")))
         simulation.run()
     finally:
-        simulation.folder_lock.release()
+        if simulation.folder_lock is not None:
+            simulation.folder_lock.release()
     return simulation
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from wavebed.errors import CheckpointError, InstabilityError, OutputError, RunInterrupted
+from wavebed.parallel.ranks import Ranks, SingleRank
 from wavebed.schedules import Schedule
 
 
@@ -85,6 +86,10 @@ class Simulation:
     it had received that signal (a study's runs on Dask workers, where no handler can be installed)."""
     folder_lock: object | None = None
     """The lock on the output folder that this simulation writes (held while it exists)."""
+    ranks: SingleRank | Ranks = field(default_factory=SingleRank)
+    """The ranks of a decomposed run (:mod:`wavebed.parallel`): every rank runs this simulation,
+    they agree on which writers are due and on a signal, and rank 0 writes what a model's
+    ``snapshot`` gathers."""
 
     @property
     def time(self) -> float:
@@ -116,13 +121,24 @@ class Simulation:
         return max(1, min(candidates))
 
     def _actuate(self) -> None:
-        for name, writer in self.output_writers.items():
-            if writer.schedule(self):
-                with _naming_the_file(name, writer, self):
-                    writer.write(self, self.model)
+        writers = self.output_writers
+        due = self.ranks.any([bool(writer.schedule(self)) for writer in writers.values()])
+        names = [name for name, is_due in zip(writers, due) if is_due]
+        if names:
+            view = self._output_view(state="checkpoint" in names)
+            if self.ranks.writes:
+                for name in names:
+                    with _naming_the_file(name, writers[name], self):
+                        writers[name].write(self, view)
         for callback in self.callbacks.values():
             if callback.schedule(self):
                 callback.function(self)
+
+    def _output_view(self, *, state: bool):
+        """What the writers read: the model itself, or what a decomposed model gathers from its
+        ranks (``snapshot``; every rank takes part, with ``state`` for a checkpoint)."""
+        snapshot = getattr(self.model, "snapshot", None)
+        return self.model if snapshot is None else snapshot(state=state)
 
     def _check(self) -> None:
         self.model.check_health(self.dt, self.time, self.iteration, self.max_overlap)
@@ -141,20 +157,22 @@ class Simulation:
         with _DeferredSignals() as signals:
             try:
                 for name, writer in self.output_writers.items():
-                    with _naming_the_file(name, writer, self):
-                        writer.open(self.model, restart_time)
+                    if self.ranks.writes:
+                        with _naming_the_file(name, writer, self):
+                            writer.open(self.model, restart_time)
                     writer.schedule.initialize(self)
                 for callback in self.callbacks.values():
                     callback.schedule.initialize(self)
                 if not self.restarted:
                     self.model.compute_forces(self.dt)
-                bar = _ProgressBar(self) if self.progress else None
+                bar = _ProgressBar(self) if self.progress and self.ranks.writes else None
                 self._check()
                 self._actuate()
                 while self.time < self.stop_time - 1e-9 * self.dt:
                     received = signals.received
                     if received is None and self.stop_request is not None:
                         received = self.stop_request()
+                    received = self.ranks.signal(received)
                     if received is not None:
                         self._stop_on_signal(received)
                     steps = self._steps_to_next_event()
@@ -177,8 +195,9 @@ class Simulation:
                 self.wall_time += _time.monotonic() - start
                 if bar:
                     bar.close()
-                for writer in self.output_writers.values():
-                    writer.close()
+                if self.ranks.writes:
+                    for writer in self.output_writers.values():
+                        writer.close()
 
     def _stop_on_signal(self, signal_number: int) -> None:
         path = self._write_final_checkpoint()
@@ -189,10 +208,13 @@ class Simulation:
 
     def _write_final_checkpoint(self):
         checkpoint = self.output_writers.get("checkpoint")
-        if checkpoint is not None:
-            with _naming_the_file("checkpoint", checkpoint, self):
-                return checkpoint.write(self, self.model)
-        return None
+        if checkpoint is None:
+            return None
+        view = self._output_view(state=True)
+        if not self.ranks.writes:
+            return None
+        with _naming_the_file("checkpoint", checkpoint, self):
+            return checkpoint.write(self, view)
 
 
 @contextmanager

@@ -14,7 +14,7 @@ SOURCE = Path(wavebed.__file__).parent
 LAYERS = [
     ("base", ["wavebed", "wavebed.errors", "wavebed.units", "wavebed.registry", "wavebed.quantities", "wavebed.devices", "wavebed.data"]),
     ("physics", ["wavebed.physics"]),
-    ("models", ["wavebed.dem", "wavebed.fluid", "wavebed.output", "wavebed.schedules"]),
+    ("models", ["wavebed.dem", "wavebed.fluid", "wavebed.output", "wavebed.schedules", "wavebed.parallel"]),
     ("schema", ["wavebed.config"]),
     ("assembly", ["wavebed.build", "wavebed.resources", "wavebed.bed", "wavebed.presets", "wavebed.reference"]),
     ("runs", ["wavebed.simulation", "wavebed.run"]),

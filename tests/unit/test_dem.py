@@ -114,13 +114,17 @@ def test_collision_across_the_periodic_boundary_matches_one_inside():
 
 
 def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng):
+    """The full list: every pair within the skin from both sides, each grain's partners in
+    ascending global id (the order its contact forces are summed in)."""
     particles = gas(rng, count=150, length=0.04, speed=0.0)
     small = GranularModel(particles, PAPER_LAW, Box(0.04, True, []), gravity=(0, 0, 0), skin=1.0 * DIAMETER, neighbor_capacity=1)
     assert small.capacity > 1
     count = small.neighbor_count.numpy()
-    listed = {(i, j) for i in range(small.count) for j in small.neighbors.numpy().reshape(small.count, small.capacity)[i, : count[i]]}
-    expected = {tuple(p) for p in close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
-    assert listed == expected
+    rows = small.neighbors.numpy().reshape(small.count, small.capacity)
+    listed = {(i, int(j)) for i in range(small.count) for j in rows[i, : count[i]]}
+    pairs = {tuple(p) for p in close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
+    assert listed == pairs | {(j, i) for i, j in pairs}
+    assert all(np.all(np.diff(rows[i, : count[i]]) > 0) for i in range(small.count))
 
 
 def test_overlapping_initial_grains_are_refused_by_name():

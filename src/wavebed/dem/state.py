@@ -57,6 +57,11 @@ class SavedState:
             device=self.device,
         )
 
+    def set_wall_springs(self, springs: np.ndarray, rolling: bool = False) -> None:
+        """The springs of every grain with every wall, (count, walls, 3) (a bed file's)."""
+        target = self.wall_rolling_history if rolling else self.wall_history
+        target.assign(np.asarray(springs, np.float64).reshape(-1, 3))
+
     _STATE = (
         "x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "neighbors", "history", "wall_history",
         "near_walls", "external_force", "drag_coefficient", "fluid_velocity", "image",

@@ -40,3 +40,26 @@ def local_rank() -> int:
         if value and value.isdigit():
             return int(value)
     return 0
+
+
+def launched_rank() -> int:
+    """This process's rank as the launcher numbers it (0 outside mpiexec/srun), read before MPI starts."""
+    for name in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK"):
+        value = os.environ.get(name)
+        if value and value.isdigit():
+            return int(value)
+    return 0
+
+
+def mpiexec_command(ranks: int, arguments: list[str]) -> list[str]:
+    """``mpiexec -n ranks python -m wavebed.cli arguments``, with the mpiexec beside this Python (the
+    mpich wheel's) or on the PATH."""
+    import shutil
+    import sys
+    from pathlib import Path
+
+    beside = Path(sys.executable).parent / "mpiexec"
+    launcher = str(beside) if beside.exists() else shutil.which("mpiexec")
+    if launcher is None:
+        raise RuntimeError('no mpiexec to launch the ranks with: pip install "wavebed[mpi]", or load the site\'s MPI')
+    return [launcher, "-n", str(ranks), sys.executable, "-m", "wavebed.cli", *arguments]

@@ -111,22 +111,35 @@ def choose_grid(ranks: int, length_x: float, length_y: float, *, periodic_x: boo
         if not options:
             raise InitialStateError(f"{ranks} ranks cannot be laid out {ranks_x} across x"
                                     + ("" if length_y > 0 else " in a bed without a width (all ranks go along x)"))
-    fitting = [(rx, ry) for rx, ry in options if length_x / rx >= halo and (ry == 1 or length_y / ry >= halo)]
+    fitting = [(rx, ry) for rx, ry in options if _fits(rx, ry, length_x, length_y, halo)]
     if not fitting:
         widest = max(options, key=lambda o: min(length_x / o[0], length_y / o[1] if o[1] > 1 else math.inf))
+        fewer = next((n for n in range(ranks - 1, 0, -1) if _layouts(n, length_x, length_y, halo)), 1)
+        most = _most_ranks(length_x, length_y, halo)
         raise InitialStateError(
             f"{ranks} ranks cannot tile the box {length_x:g} m × {length_y:g} m: a sub-box "
             f"({length_x / widest[0]:.4g} m × {length_y / widest[1] if length_y > 0 else 0:.4g} m at best) would be narrower than the "
-            f"neighbour cut-off plus skin ({halo:.4g} m); use at most "
-            f"{max_ranks(length_x, length_y, halo)} ranks"
+            f"neighbour cut-off plus skin ({halo:.4g} m); {fewer} ranks tile it"
+            + (f", and at most {most[0]} ({most[1][0]} × {most[1][1]})" if most[0] > fewer else "")
         )
     # the boundary a rank shares with others, per unit depth: the least ghost traffic
     rx, ry = min(fitting, key=lambda o: (o[1] - 1) * length_x + (o[0] - 1) * (length_y if length_y > 0 else 1.0))
     return ProcessGrid(rx, ry, float(length_x), float(length_y), bool(periodic_x), bool(periodic_y), float(halo))
 
 
-def max_ranks(length_x: float, length_y: float, halo: float) -> int:
-    """The most ranks whose sub-boxes are all at least ``halo`` wide."""
+def _fits(rx: int, ry: int, length_x: float, length_y: float, halo: float) -> bool:
+    return length_x / rx >= halo and (ry == 1 or length_y / ry >= halo)
+
+
+def _layouts(ranks: int, length_x: float, length_y: float, halo: float) -> list[tuple[int, int]]:
+    """The process grids of ``ranks`` whose sub-boxes are all at least ``halo`` wide."""
+    if length_y <= 0:
+        return [(ranks, 1)] if length_x / ranks >= halo else []
+    return [(rx, ranks // rx) for rx in range(1, ranks + 1) if ranks % rx == 0 and _fits(rx, ranks // rx, length_x, length_y, halo)]
+
+
+def _most_ranks(length_x: float, length_y: float, halo: float) -> tuple[int, tuple[int, int]]:
+    """The most ranks that tile the box, and their grid."""
     across = max(1, int(length_x // halo))
     deep = max(1, int(length_y // halo)) if length_y > 0 else 1
-    return across * deep
+    return across * deep, (across, deep)

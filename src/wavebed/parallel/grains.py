@@ -17,6 +17,8 @@ how many ranks wrote them.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import warp as wp
 
@@ -167,7 +169,8 @@ class DecomposedGranularModel(HealthChecks):
             present = gid[lj] == j
             if not present.all():
                 raise InstabilityError(f"grain {int(i[~present][0])}'s contact partner {int(j[~present][0])} is not within "
-                                       "the ghost layer of its new rank: it moved more than half the skin between rebuilds")
+                                       "the ghost layer of its new rank: it moved more than half the skin between rebuilds",
+                                       time=math.nan, iteration=-1, quantity="migration", index=int(i[~present][0]))
             local.set_own_contacts(li.astype(np.int32), lj.astype(np.int32), contacts[key], rolling=rolling)
         if "body_force" not in grains:
             local.update_body_forces()
@@ -267,7 +270,7 @@ class DecomposedGranularModel(HealthChecks):
             raise InstabilityError(
                 f"grain {int(grains['gid'][k])} at x = {grains['x'][k, 0]:.6g} m crossed more than one sub-box "
                 f"between two neighbour-list rebuilds (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
-                "faster than the list allows", quantity="migration", index=int(grains["gid"][k]),
+                "faster than the list allows", time=math.nan, iteration=-1, quantity="migration", index=int(grains["gid"][k]),
             )
         leaving = [owner == r for r in self.neighbours]
         outgoing = []
@@ -360,6 +363,43 @@ class DecomposedGranularModel(HealthChecks):
         m = self.mobile
         return float(0.5 * np.sum(self.mass[m] * np.sum(v[m] ** 2, axis=1)) + 0.5 * np.sum(inertia[m] * np.sum(w[m] ** 2, axis=1)))
 
+    def snapshot(self, *, state: bool = False) -> "GrainSnapshot":
+        """What writers read, gathered from every rank by global id (every rank must call it);
+        with ``state``, a checkpoint's state too."""
+        return GrainSnapshot(
+            count=self.count, mobile=self.mobile, diameter=self.diameter, box=self.box,
+            position=self.positions(), velocity=self.velocities(), angular_velocity=self.angular_velocities(),
+            image=self.images(), state=self.state_dict() if state else None,
+        )
+
+    # --- a bed's springs -------------------------------------------------------------------------
+
+    def _local_indices(self, gids: np.ndarray) -> np.ndarray:
+        """The local slot of each global id, −1 where this rank holds no such grain."""
+        gid = self.local.global_ids
+        sorter = np.argsort(gid)
+        at = np.minimum(np.searchsorted(gid, gids, sorter=sorter), len(gid) - 1)
+        found = sorter[at]
+        return np.where(gid[found] == gids, found, -1) if len(gid) else np.full(len(gids), -1)
+
+    def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
+        """A bed's springs (pairs by global id, i's spring ξ, j's −ξ): each rank loads its owned grains' side."""
+        i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
+        history = np.asarray(history, np.float64).reshape(-1, 3)
+        li, lj = self._local_indices(i), self._local_indices(j)
+        for a, b, spring in ((li, lj, history), (lj, li, -history)):
+            mine = (a >= 0) & (a < self.owned)
+            if (b[mine] < 0).any():
+                raise InitialStateError("a bed contact's partner lies beyond the ghost layer of its rank: the bed file's springs do not match its grains")
+            self.local.set_own_contacts(a[mine].astype(np.int32), b[mine].astype(np.int32), spring[mine], rolling=rolling)
+
+    def set_wall_springs(self, springs: np.ndarray, rolling: bool = False) -> None:
+        """The springs of every grain with every wall, (count, walls, 3), by global id."""
+        target = self.local.wall_rolling_history if rolling else self.local.wall_history
+        values = target.numpy().reshape(-1, self.walls, 3)
+        values[: self.owned] = np.asarray(springs).reshape(self.count, self.walls, 3)[self.local.global_ids[: self.owned]]
+        target.assign(values.reshape(-1, 3))
+
     # --- checkpoints: the serial model's layout, on any number of ranks ----------------------------
 
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -435,3 +475,30 @@ class DecomposedGranularModel(HealthChecks):
         self.spin_damping = float(state.get("spin_damping", 0.0))
         self.capacity = max(self.capacity, capacity)
         self._install(grains, contacts)
+
+
+class GrainSnapshot:
+    """The grains of a decomposed run as its writers read them: gathered host arrays by global id,
+    with the accessors of :class:`GranularModel`."""
+
+    def __init__(self, *, count, mobile, diameter, box, position, velocity, angular_velocity, image, state):
+        self.count, self.mobile, self.diameter, self.box = count, mobile, diameter, box
+        self._position, self._velocity, self._angular_velocity, self._image = position, velocity, angular_velocity, image
+        self._state = state
+
+    def positions(self) -> np.ndarray:
+        return self._position
+
+    def velocities(self) -> np.ndarray:
+        return self._velocity
+
+    def angular_velocities(self) -> np.ndarray:
+        return self._angular_velocity
+
+    def images(self) -> np.ndarray:
+        return self._image
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        if self._state is None:
+            raise RuntimeError("this snapshot was taken without the state (snapshot(state=True) for a checkpoint)")
+        return self._state

@@ -1,0 +1,100 @@
+"""Regression: ``mpiexec -n N wavebed run`` writes the files a serial run writes, continues a
+checkpoint of N ranks on M, and stops as a serial run does on bad input and on signals.
+
+Expected values: the serial run of the same case (the files compared to the bit, for the reason in
+test_grains_decomposed.py)."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from launching import launch, mpiexec
+from wavebed.output.checkpoint import read_header
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+
+@pytest.fixture(scope="module")
+def case(tmp_path_factory):
+    """A 3D bed of the oda1995-a-3d preset, 1 cm × 1 cm, its grains alone."""
+    folder = tmp_path_factory.mktemp("case")
+    launch(0, "-m", "wavebed.cli", "init", "oda1995-a-3d", str(folder / "case.toml"))
+    text = (folder / "case.toml").read_text()
+    text = text.replace('mode = "two_way"', 'mode = "none"').replace("end_time = 2.0", "end_time = 0.02")
+    text = text.replace("length = 0.02", "length = 0.01").replace("width = 0.02", "width = 0.01")
+    (folder / "case.toml").write_text(text)
+    launch(0, "-m", "wavebed.cli", "bed", str(folder / "case.toml"), "-q")
+    return folder / "case.toml"
+
+
+def wavebed(ranks: int, *arguments: str, check: bool = True):
+    return launch(ranks, "-m", "wavebed.cli", *arguments, check=check)
+
+
+def same_particles(one, two) -> bool:
+    with xr.open_dataset(one, decode_times=False) as a, xr.open_dataset(two, decode_times=False) as b:
+        return a.sizes == b.sizes and all(np.array_equal(a[name].values, b[name].values) for name in a.variables)
+
+
+def test_two_ranks_write_the_serial_files_and_three_continue_them(case, tmp_path):
+    serial, parallel = tmp_path / "serial", tmp_path / "parallel"
+    wavebed(0, "run", str(case), "-o", str(serial), "-q")
+    done = wavebed(2, "run", str(case), "-o", str(parallel), "-q")
+    assert done.stdout.count("done:") == 1 and "on 2 ranks" in done.stdout, done.stdout
+    assert same_particles(serial / "particles.nc", parallel / "particles.nc")
+    last = sorted((serial / "checkpoints").glob("*.npz"))[-1].name
+    with np.load(serial / "checkpoints" / last) as a, np.load(parallel / "checkpoints" / last) as b:
+        assert all(np.array_equal(a[k], b[k]) for k in a.files if k != "header")
+    for name in sorted(p.name for p in (serial / "vtk").iterdir()):
+        assert (serial / "vtk" / name).read_bytes() == (parallel / "vtk" / name).read_bytes(), name
+    wavebed(0, "run", str(case), "-o", str(serial), "--restart", "--end-time", "0.04", "-q")
+    wavebed(3, "run", str(case), "-o", str(parallel), "--restart", "--end-time", "0.04", "-q")
+    assert same_particles(serial / "particles.nc", parallel / "particles.nc")
+
+
+def test_run_ranks_launches_mpiexec(case, tmp_path):
+    done = wavebed(0, "run", str(case), "-o", str(tmp_path / "out"), "--ranks", "2", "-q")
+    assert "on 2 ranks" in done.stdout
+
+
+def test_a_rank_count_that_cannot_tile_the_box_is_one_line(case, tmp_path):
+    failed = wavebed(12, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
+    lines = [line for line in failed.stderr.splitlines() if line.startswith("error")]
+    assert failed.returncode == 2 and len(lines) == 1, failed.stderr
+    assert "12 ranks cannot tile the box 0.01 m × 0.01 m" in lines[0] and "9 ranks tile it" in lines[0]
+
+
+def test_a_command_other_than_run_is_refused_on_several_ranks(case):
+    failed = wavebed(2, "check", str(case), check=False)
+    assert failed.returncode == 2 and failed.stderr.count("error:") == 1 and "only `wavebed run`" in failed.stderr
+
+
+def test_sigterm_under_mpiexec_checkpoints_and_the_run_continues(case, tmp_path):
+    out = tmp_path / "out"
+    command = [mpiexec(), "-n", "2", *launch_words("run", str(case), "-o", str(out), "--end-time", "5", "-q")]
+    job = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "checkpoints").glob("*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    time.sleep(2.0)
+    job.send_signal(signal.SIGTERM)
+    _, stderr = job.communicate(timeout=120)
+    assert job.returncode == 143, stderr
+    assert stderr.count("SIGTERM: stopped at t =") == 1, stderr
+    stopped = sorted((out / "checkpoints").glob("*.npz"))[-1]
+    header = read_header(stopped)
+    later = header["iteration"] * header["dt"] + 0.01
+    wavebed(2, "run", str(case), "-o", str(out), "--restart", "--end-time", f"{later:.6f}", "-q")
+    assert sorted((out / "checkpoints").glob("*.npz"))[-1] != stopped
+
+
+def launch_words(*arguments: str) -> list[str]:
+    import sys
+
+    return [sys.executable, "-m", "wavebed.cli", *arguments]
