@@ -98,3 +98,53 @@ def launch_words(*arguments: str) -> list[str]:
     import sys
 
     return [sys.executable, "-m", "wavebed.cli", *arguments]
+
+
+@pytest.fixture(scope="module")
+def tunnel(tmp_path_factory):
+    """The tunnel-3d preset's sheet flow on an 8-layer bed, with every per-grain part of the water
+    column on: velocity fluctuations (a random stream per grain), shear lift and added mass."""
+    folder = tmp_path_factory.mktemp("tunnel")
+    launch(0, "-m", "wavebed.cli", "init", "tunnel-3d", str(folder / "case.toml"))
+    text = (folder / "case.toml").read_text()
+    for old, new in (("layers = 40.0", "layers = 8.0"), ("lift_coefficient = 0.0", "lift_coefficient = 0.2"),
+                     ("added_mass_coefficient = 0.0", "added_mass_coefficient = 0.5"),
+                     ("velocity_fluctuations = false", "velocity_fluctuations = true"),
+                     ("end_time = 10.0", "end_time = 0.15"), ("interval = 0.078125", "interval = 0.05")):
+        assert old in text, old
+        text = text.replace(old, new)
+    (folder / "case.toml").write_text(text)
+    launch(0, "-m", "wavebed.cli", "bed", str(folder / "case.toml"), "-q")
+    return folder / "case.toml"
+
+
+def test_coupled_to_the_column_two_and_three_ranks_give_the_serial_run(tunnel, tmp_path):
+    """The column's deposits are summed exactly (fluid/exact_sums.py), so the coupled run is the
+    serial one to the bit too, grains crossing sub-boxes with their fluctuations and springs."""
+    serial = tmp_path / "serial"
+    wavebed(0, "run", str(tunnel), "-o", str(serial), "-q")
+    with xr.open_dataset(serial / "particles.nc", decode_times=False) as particles:
+        x = particles.x.values
+        crossed = int(((x[0] >= 0.01) != (x[-1] >= 0.01)).sum())
+    assert crossed > 0, "no grain crossed between the two ranks' sub-boxes"
+    for ranks in (2, 3):
+        out = tmp_path / f"ranks{ranks}"
+        wavebed(ranks, "run", str(tunnel), "-o", str(out), "-q")
+        assert same_particles(serial / "particles.nc", out / "particles.nc"), ranks
+        assert same_particles(serial / "fluid.nc", out / "fluid.nc"), ranks
+    wavebed(0, "run", str(tunnel), "-o", str(serial), "--restart", "--end-time", "0.2", "-q")
+    wavebed(3, "run", str(tunnel), "-o", str(tmp_path / "ranks2"), "--restart", "--end-time", "0.2", "-q")
+    assert same_particles(serial / "particles.nc", tmp_path / "ranks2" / "particles.nc")
+    assert same_particles(serial / "fluid.nc", tmp_path / "ranks2" / "fluid.nc")
+
+
+def test_a_fluid_that_runs_on_one_rank_is_refused_in_one_line(tunnel, tmp_path):
+    text = tunnel.read_text().replace('fluid = "column"', 'fluid = "grid"')
+    for column_only in ("lift_coefficient = 0.2", "added_mass_coefficient = 0.5", "velocity_fluctuations = true"):
+        text = text.replace(column_only, "")
+    text = text.replace('file = "case.bed.nc"', f'file = "{tunnel.parent / "case.bed.nc"}"')
+    case = tmp_path / "grid.toml"
+    case.write_text(text)
+    failed = wavebed(2, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
+    assert failed.returncode == 2 and failed.stderr.count("error:") == 1, failed.stderr
+    assert "coupling.fluid = 'grid' runs on one rank" in failed.stderr

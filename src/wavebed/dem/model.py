@@ -168,6 +168,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
         self.global_ids = np.arange(self.count, dtype=np.int32) if global_ids is None else np.asarray(global_ids, np.int32)
         self.gid = wp.array(self.global_ids, dtype=wp.int32, device=d)
+        # a fluid spreads the drag over spheres of the run's mean radius (a rank's model is told it)
+        self.run_mean_radius = float(np.mean(0.5 * self.diameter)) if self.count else 0.0
         self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
         self.body_force = wp.zeros(self.count, dtype=vec3, device=d)
         self.linear_drag = wp.zeros(self.count, dtype=wp.float64, device=d)

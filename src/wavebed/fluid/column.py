@@ -26,6 +26,7 @@ from wavebed.devices import resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import column_kernels as kernels
 from wavebed.fluid import slabs
+from wavebed.fluid.exact_sums import ExactSum
 from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
@@ -201,6 +202,9 @@ class ColumnModel(RecordedFluid):
         self.node_drag = wp.zeros(n, dtype=wp.float64, device=d)
         self.node_source = wp.zeros(n, dtype=wp.float64, device=d)
         self.node_vertical = wp.zeros(n, dtype=wp.float64, device=d)
+        # the grains' deposits are summed exactly, in any order (fluid/exact_sums.py)
+        self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
+        self._node_sums = [ExactSum(array) for array in (self.node_drag, self.node_source, self.node_vertical)]
         # what a grain sees of the bed around each centre (kernels.smooth_bed)
         self.seen_eps = wp.ones(n, dtype=wp.float64, device=d)
         self.seen_flux = wp.zeros(n, dtype=wp.float64, device=d)
@@ -215,6 +219,9 @@ class ColumnModel(RecordedFluid):
         self._step = step_kernel(settings.closure, settings.side_wall_friction)
         self._exchange = exchange_kernel(settings.drag, kernels.column_sampling)
         self._grains = None
+        self.reduce = None
+        """Where the grains are spread over ranks, what sums their deposits over all of them
+        (``reduce(arrays)``, in place): the column is then the same on every rank."""
 
     # --- the state the output and the tests read ------------------------------------------------
 
@@ -262,19 +269,22 @@ class ColumnModel(RecordedFluid):
         """Record the porosity deposit and the exchange on a GranularModel's arrays."""
         g, d = granular, self.device
         self._grains = g
-        threads = -(-g.count // g.per_thread)
+        # the grains this model steps (a rank's owned ones; its ghosts are deposited by their owners)
+        x, v, radius, fixed = (array[: g.owned] for array in (g.x, g.v, g.radius, g.fixed))
+        threads = -(-g.owned // g.per_thread)
         # the fixed grains never move: their volume is deposited once
-        self.fixed_solid.zero_()
+        fixed_sums, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(
             slabs.deposit_solid, dim=threads,
-            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread],
-            outputs=[self.fixed_solid, self.solid_momentum], device=d,
+            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread],
+            outputs=[fixed_sums.sums, unused.sums], device=d,
         )
-        self.solid_momentum.zero_()
+        self._reduce(fixed_sums.sums)
+        fixed_sums.resolve()
         self._launches["deposit"] = wp.launch(
             slabs.deposit_solid, dim=threads,
-            inputs=[g.x, g.v, g.radius, g.fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
-            outputs=[self.solid, self.solid_momentum], device=d, record_cmd=True,
+            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
+            outputs=[self._solid_sums.sums, self._momentum_sums.sums], device=d, record_cmd=True,
         )
         self._launches["finish"] = wp.launch(
             kernels.finish_porosity, dim=self.nz,
@@ -289,7 +299,7 @@ class ColumnModel(RecordedFluid):
         self.renewal = wp.zeros(g.count, dtype=wp.float64, device=d)
         self.lift = wp.zeros(g.count, dtype=wp.float64, device=d)
         if g.count and not self.settings.spread_radius:
-            self.constants.spread_radius = float(np.mean(g.radius.numpy()))
+            self.constants.spread_radius = g.run_mean_radius
             self.stencils = tabulate_stencils(self.column.z_face, self.column.z_centre, self.constants)
             self._recorded_dt = None  # launches carry a copy of the constants and stencils: record the step's again
         if self.settings.added_mass_coefficient > 0.0:
@@ -308,17 +318,32 @@ class ColumnModel(RecordedFluid):
             self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear)
         view.u, view.fluid_acceleration, view.exchange_count = self.column.u, self.fluid_acceleration, self.exchange_count
         view.fluctuation, view.renewal, view.lift_force = self.fluctuation, self.renewal, self.lift
-        view.node_drag, view.node_source, view.node_vertical = self.node_drag, self.node_source, self.node_vertical
+        view.global_id = g.gid
+        view.node_drag, view.node_source, view.node_vertical = (sums.sums for sums in self._node_sums)
         s = self.settings
         self._launches["exchange"] = wp.launch(
             self._exchange, dim=threads,
-            inputs=[g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
+            inputs=[x, v, radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
             device=d, record_cmd=True,
         )
+
+    def grain_arrays(self) -> dict[str, wp.array]:
+        """The column's state of each attached grain, which moves with a grain to another rank
+        (none before grains are attached)."""
+        if self._grains is None:
+            return {}
+        return {"fluctuation": self.fluctuation, "renewal": self.renewal, "lift": self.lift}
+
+    def _reduce(self, *arrays) -> None:
+        if self.reduce is not None:
+            self.reduce(arrays)
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and w̄_p from the attached grains (the column needs no previous ε)."""
         self._launches["deposit"].launch()
+        self._reduce(self._solid_sums.sums, self._momentum_sums.sums)
+        self._solid_sums.resolve()
+        self._momentum_sums.resolve()
         self._launches["finish"].launch()
         self._launches["top"].launch()
 
@@ -326,6 +351,9 @@ class ColumnModel(RecordedFluid):
         """What the grains see of the bed, then the exchange with every grain."""
         self._launches["smooth"].launch()
         self._launches["exchange"].launch()
+        self._reduce(*(sums.sums for sums in self._node_sums))
+        for sums in self._node_sums:
+            sums.resolve()
 
     def drag_on_fluid(self) -> np.ndarray:
         """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag (and lift) on the fluid as the last

@@ -37,6 +37,7 @@ import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
 from wavebed.physics import closures
+from wavebed.fluid.exact_sums import add_exactly
 from wavebed.fluid.exchange import Sampling, samplings
 from wavebed.fluid.slabs import locate, volume_below
 from wavebed.physics.closures import Column, solve_tridiagonal
@@ -491,9 +492,11 @@ class ColumnView:
     exchange_count: wp.array(dtype=wp.int32)
     fluctuation: wp.array(dtype=vec3)
     renewal: wp.array(dtype=f64)
-    node_drag: wp.array(dtype=f64)
-    node_source: wp.array(dtype=f64)
-    node_vertical: wp.array(dtype=f64)
+    global_id: wp.array(dtype=wp.int32)  # each grain's id in the run: its stream of random numbers
+    # the exchange's deposits on the nodes, summed exactly (fluid/exact_sums.py)
+    node_drag: wp.array2d(dtype=wp.int64)
+    node_source: wp.array2d(dtype=wp.int64)
+    node_vertical: wp.array2d(dtype=wp.int64)
     lift_force: wp.array(dtype=f64)
 
 
@@ -549,7 +552,7 @@ def column_sees(view: ColumnView, acceleration: f64, g: wp.int32, pos: vec3, vg:
             seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
             shear = seen[0]
             scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
-            state = wp.rand_init(constants.seed + view.exchange_count[0], g)
+            state = wp.rand_init(constants.seed + view.exchange_count[0], view.global_id[g])
             view.fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
             # without turbulence there is nothing to draw: look again at the next exchange
             view.renewal[g] = wp.where(scale > f64(0.0), clock + wp.min(f64(0.33) / wp.max(shear, f64(1.0e-6)), f64(1.0)), clock)
@@ -581,13 +584,14 @@ def column_gives(view: ColumnView, where: ColumnNodes, g: wp.int32, c: f64, vg: 
     hi = where.hi
     t = where.t
     vertical = -c * (fluid[2] - vg[2]) - where.lift
-    wp.atomic_add(view.node_drag, lo, (f64(1.0) - t) * c)
     # the fluid gives up c (u_f + u' − u_p); c u_f is implicit in the column's step
-    wp.atomic_add(view.node_source, lo, (f64(1.0) - t) * c * (vg[0] - (fluid[0] - where.u_mean)))
-    wp.atomic_add(view.node_vertical, lo, (f64(1.0) - t) * vertical)
-    wp.atomic_add(view.node_drag, hi, t * c)
-    wp.atomic_add(view.node_source, hi, t * c * (vg[0] - (fluid[0] - where.u_mean)))
-    wp.atomic_add(view.node_vertical, hi, t * vertical)
+    source = c * (vg[0] - (fluid[0] - where.u_mean))
+    add_exactly(view.node_drag, lo, (f64(1.0) - t) * c)
+    add_exactly(view.node_source, lo, (f64(1.0) - t) * source)
+    add_exactly(view.node_vertical, lo, (f64(1.0) - t) * vertical)
+    add_exactly(view.node_drag, hi, t * c)
+    add_exactly(view.node_source, hi, t * source)
+    add_exactly(view.node_vertical, hi, t * vertical)
 
 
 column_sampling = samplings.register("column")(Sampling("column", ColumnView, column_instant, column_sees, column_gives))

@@ -44,8 +44,21 @@ class CoupledModel:
     diameter = property(lambda self: self.granular.diameter)
     box = property(lambda self: self.granular.box)
 
+    @property
+    def _decomposed(self) -> bool:
+        """Grains spread over MPI ranks (wavebed.parallel): the fluid is attached to the rank's own
+        model, again at every rebuild, and sums its deposits over the ranks."""
+        return hasattr(self.granular, "companions")
+
     def _record(self) -> None:
-        self.fluid.attach(self.granular)
+        if self._decomposed:
+            g = self.granular
+            self.fluid.reduce = g.sum_over_ranks
+            if self.fluid not in g.companions:
+                g.companions.append(self.fluid)
+            self.fluid.attach(g.local)
+        else:
+            self.fluid.attach(self.granular)
 
     def _exchange(self) -> None:
         """Sample the fluid at every grain (at the time the fluid's clock holds); the exchange
@@ -110,9 +123,24 @@ class CoupledModel:
     def angular_velocities(self):
         return self.granular.angular_velocities()
 
+    def snapshot(self, *, state: bool = False):
+        """What writers read (see :meth:`wavebed.parallel.grains.DecomposedGranularModel.snapshot`):
+        the grains gathered from the ranks beside the fluid, which every rank holds whole."""
+        if not self._decomposed:
+            return self
+        return CoupledSnapshot(self.granular.snapshot(), self.fluid, self.state_dict() if state else None)
+
+    def _fluid_state(self) -> dict[str, np.ndarray]:
+        state = self.fluid.state_dict()
+        if self._decomposed:
+            for name in self.fluid.grain_arrays():
+                if name in state:
+                    state[name] = self.granular.gather(state[name])
+        return state
+
     def state_dict(self) -> dict[str, np.ndarray]:
         state = {f"grains/{k}": v for k, v in self.granular.state_dict().items()}
-        state.update({f"fluid/{k}": v for k, v in self.fluid.state_dict().items()})
+        state.update({f"fluid/{k}": v for k, v in self._fluid_state().items()})
         state["coupling/iteration"] = np.array(self.iteration)
         state["coupling/dt"] = np.array(self.dt)
         return state
@@ -124,7 +152,37 @@ class CoupledModel:
         if not self._started:
             self._record()
         self._started = True
-        self.fluid.load_state_dict({k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")})
+        fluid = {k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")}
+        if self._decomposed:
+            for name in self.fluid.grain_arrays():
+                if name in fluid:
+                    fluid[name] = self.granular.local_part(fluid[name])
+        self.fluid.load_state_dict(fluid)
         self.iteration = int(state["coupling/iteration"])
         self._set_coupled_steps()
         self.dt = float(state["coupling/dt"])
+
+
+class CoupledSnapshot:
+    """A decomposed coupled run as its writers read it: the gathered grains and the fluid."""
+
+    def __init__(self, grains, fluid, state):
+        self.grains, self.fluid, self._state = grains, fluid, state
+        self.count, self.mobile, self.diameter, self.box = grains.count, grains.mobile, grains.diameter, grains.box
+
+    def positions(self):
+        return self.grains.positions()
+
+    def images(self):
+        return self.grains.images()
+
+    def velocities(self):
+        return self.grains.velocities()
+
+    def angular_velocities(self):
+        return self.grains.angular_velocities()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        if self._state is None:
+            raise RuntimeError("this snapshot was taken without the state (snapshot(state=True) for a checkpoint)")
+        return self._state

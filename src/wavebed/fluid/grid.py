@@ -29,6 +29,7 @@ from wavebed.errors import InstabilityError
 from wavebed.fluid import grid_kernels as kernels
 from wavebed.fluid import grid_pressure as pressure
 from wavebed.fluid import slabs
+from wavebed.fluid.exact_sums import ExactSum
 from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.column import ColumnLaws, closure_parameters, column_constants, forcing_table, initial_turbulence, tabulate_stencils
 from wavebed.fluid.recorded import RecordedFluid
@@ -233,18 +234,19 @@ class GridModel(RecordedFluid):
         g, d = granular, self.device
         self._grains = g
         threads = -(-g.count // g.per_thread)
-        self.fixed_solid.zero_()
-        scratch = wp.zeros_like(self.solid_momentum)
+        fixed, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(slabs.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, self.fixed_solid, scratch], device=d)
+            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, fixed.sums, unused.sums], device=d)
+        fixed.resolve()
+        self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
         if g.count and not self.settings.spread_radius:
-            self.constants.spread_radius = float(np.mean(g.radius.numpy()))
+            self.constants.spread_radius = g.run_mean_radius
             self.stencils = tabulate_stencils(self.z_face, self.z_centre, self.constants)
             self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
         launches = self._launches
         launches["deposit"] = wp.launch(slabs.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self.solid,
-            self.solid_momentum], device=d, record_cmd=True)
+            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self._solid_sums.sums,
+            self._momentum_sums.sums], device=d, record_cmd=True)
         launches["finish"] = wp.launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
             self.solid, self.solid_momentum, self.fixed_solid, self.z_face, self.shape, self.settings.min_porosity, self.eps,
             self.solid_flux, self.mobile_fraction, self.rise], device=d, record_cmd=True)
@@ -267,6 +269,8 @@ class GridModel(RecordedFluid):
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and the solid flux from the attached grains (the grid needs no previous ε)."""
         self._launches["deposit"].launch()
+        self._solid_sums.resolve()
+        self._momentum_sums.resolve()
         self._launches["finish"].launch()
         self._launches["bed"].launch()
         if self._recorded_dt is None:

@@ -12,6 +12,7 @@ import math
 import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
+from wavebed.fluid.exact_sums import add_exactly
 
 f64 = wp.float64
 vec3 = wp.vec3d
@@ -79,12 +80,14 @@ def deposit_solid(
     shape: GridShape,
     which: wp.int32,
     per_thread: wp.int32,
-    solid: wp.array2d(dtype=f64),
-    solid_momentum: wp.array2d(dtype=vec3),
+    solid: wp.array2d(dtype=wp.int64),
+    solid_momentum: wp.array2d(dtype=wp.int64),
 ):
     """Each grain's volume V and V u_p: the exact sphere–slab volume of each cell it crosses in z,
     shared among the four columns around it linearly in x and y; the mobile grains (every fluid
-    step) or the fixed ones (once: they never move)."""
+    step) or the fixed ones (once: they never move). Summed exactly (``exact_sums``: cell c of
+    column col in row col nz + k, and V u_p's components in rows 3 row + 0, 1, 2), so that the
+    cells do not depend on the grains' order, their ranks or GPU atomics."""
     nz = shape.nz
     first = wp.tid() * per_thread
     for g in range(first, wp.min(first + per_thread, x.shape[0])):
@@ -107,8 +110,11 @@ def deposit_solid(
                     j = int(hy[b])
                     weight = wp.where(a == 1, hx[2], f64(1.0) - hx[2]) * wp.where(b == 1, hy[2], f64(1.0) - hy[2])
                     if weight > f64(0.0):
-                        col = i + shape.nx * j
-                        wp.atomic_add(solid, col, k, weight * m)
-                        wp.atomic_add(solid_momentum, col, k, weight * m * v[g])
+                        row = (i + shape.nx * j) * nz + k
+                        add_exactly(solid, row, weight * m)
+                        momentum = weight * m * v[g]
+                        add_exactly(solid_momentum, 3 * row, momentum[0])
+                        add_exactly(solid_momentum, 3 * row + 1, momentum[1])
+                        add_exactly(solid_momentum, 3 * row + 2, momentum[2])
             below = above
             k += 1

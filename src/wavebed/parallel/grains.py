@@ -111,6 +111,12 @@ class DecomposedGranularModel(HealthChecks):
         self.rebuilds = 0
         self.migrations = 0
         """Grains this rank has handed to another at rebuilds."""
+        self.companions: list = []
+        """Fluids attached to the rank's local model: ``attach(local)`` again at every rebuild, and
+        their ``grain_arrays()`` move with the grains."""
+        self._coupling = None
+        self.coupled_steps = wp.zeros(1, dtype=wp.int64, device="cpu")
+        self.run_mean_radius = float(np.mean(0.5 * self.diameter)) if self.count else 0.0
         self._flag = np.zeros(1, np.int32)
         self._any_flag = np.zeros(1, np.int32)
         mine = np.flatnonzero(self.grid.owners(particles.position) == self.rank).astype(np.int32)
@@ -174,6 +180,15 @@ class DecomposedGranularModel(HealthChecks):
             local.set_own_contacts(li.astype(np.int32), lj.astype(np.int32), contacts[key], rolling=rolling)
         if "body_force" not in grains:
             local.update_body_forces()
+        local.run_mean_radius = self.run_mean_radius
+        for k, companion in enumerate(self.companions):
+            companion.attach(local)
+            for name, target in companion.grain_arrays().items():
+                carried = grains.get(f"companion{k}/{name}")
+                if carried is not None:
+                    values = target.numpy()
+                    values[:owned] = carried
+                    target.assign(values)
         local._half_step_dt = self._half_step_dt
         self.local = local
         self.capacity = local.capacity
@@ -258,6 +273,39 @@ class DecomposedGranularModel(HealthChecks):
             else:
                 self._update_ghosts()
             local._force_launch.launch()
+            if self._coupling is not None:
+                self._count_coupled_step(dt)
+
+    def couple(self, fluid_step, every: int, clock) -> None:
+        """Run ``fluid_step()`` after every ``every``-th step's force evaluation, with ``clock[0]``
+        first set to that step's time n Δt (as :meth:`GranularModel.couple`); n counts in
+        ``coupled_steps``."""
+        self._coupling = (fluid_step, int(every), clock)
+
+    def _count_coupled_step(self, dt: float) -> None:
+        fluid_step, every, clock = self._coupling
+        counter = self.coupled_steps.numpy()
+        counter[0] += 1
+        if counter[0] % every == 0:
+            clock.assign(np.array([float(counter[0]) * dt]))
+            fluid_step()
+
+    def sum_over_ranks(self, arrays) -> None:
+        """Each array summed over the ranks, in place (a fluid's deposits of the grains it holds)."""
+        for array in arrays:
+            values = array.numpy()
+            flat = values.reshape(-1)
+            self.comm.Allreduce(self._mpi.IN_PLACE, flat, op=self._mpi.SUM)
+            if not array.device.is_cpu:
+                array.assign(values)
+
+    def local_part(self, values: np.ndarray) -> np.ndarray:
+        """A per-grain array of the run, by global id, as the rank's local model holds it."""
+        return np.asarray(values)[self.local.global_ids]
+
+    def gather(self, values: np.ndarray) -> np.ndarray:
+        """A per-grain array of the local model, by global id over the run (every rank takes part)."""
+        return self._gather(values)
 
     def _redistribute(self) -> None:
         """Move the grains that left their sub-box to their new owners, with their springs, and
@@ -297,6 +345,9 @@ class DecomposedGranularModel(HealthChecks):
         if self.walls and self.rolling_springs:
             grains["wall_rolling_history"] = local.wall_rolling_history.numpy().reshape(-1, self.walls, 3)[:owned].copy()
         grains = {name: value for name, value in grains.items() if value is not None}
+        for k, companion in enumerate(self.companions):
+            for name, array in companion.grain_arrays().items():
+                grains[f"companion{k}/{name}"] = array.numpy()[:owned].copy()
         return grains, self._own_springs(local)
 
     def _own_springs(self, local: GranularModel) -> dict[str, np.ndarray]:
