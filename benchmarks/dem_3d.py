@@ -1,10 +1,12 @@
 """Benchmark: a 3D bed of grains (periodic in x and y, no fluid) stepping under gravity, wavebed
 against LAMMPS (``gran/hooke/history``, the same constants, dt, skin, drag, frozen roughness and
-bottom wall) on 1 and 2 MPI ranks. Prints particle-steps per second, wavebed's memory per grain
-and how its cost grows with the number of grains, each figure the best of ``--repeats`` runs.
+bottom wall), each on 1 and 2 MPI ranks. Prints particle-steps per second, wavebed's memory per
+grain, its parallel efficiency and how its cost grows with the number of grains, each figure the
+best of ``--repeats`` runs.
 
-    python benchmarks/dem_3d.py                          # 10^4 and 10^5 grains, and LAMMPS
+    python benchmarks/dem_3d.py                          # 10^4 and 10^5 grains on 1 and 2 ranks, and LAMMPS
     python benchmarks/dem_3d.py --grains 1e4 1e5 1e6     # the cost from 10^4 to 10^6 (is it linear?)
+    python benchmarks/dem_3d.py --ranks 1 2 4            # wavebed's ranks under mpiexec (the [mpi] extra's)
     python benchmarks/dem_3d.py --device cuda --grains 1e5 1e6
     python benchmarks/dem_3d.py --short                  # a quick check that it runs
 """
@@ -13,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -55,19 +59,48 @@ def memory_per_grain(model) -> float:
     return total / model.count
 
 
-def run_wavebed(case, steps: int) -> tuple[float, object]:
+def run_wavebed(case, steps: int, communicator=None) -> tuple[float, object]:
     particles = initial_grains(case)
-    model = granular_model(case, particles, gravity=buoyant_gravity(case), background_damping=case.bed.settling_damping)
+    model = granular_model(case, particles, gravity=buoyant_gravity(case), background_damping=case.bed.settling_damping,
+                           communicator=communicator)
     dt = case.time.dt
     model.compute_forces(dt)
     model.step(dt, 10)  # compile and warm up outside the timing
+    if communicator is not None:
+        communicator.Barrier()
     start = time.perf_counter()
     model.step(dt, steps)
     if case.device != "cpu":
         import warp as wp
 
         wp.synchronize_device(case.device)
+    if communicator is not None:
+        communicator.Barrier()
     return time.perf_counter() - start, model
+
+
+def run_ranks(size: int, steps: int, ranks: int, device: str) -> float:
+    """Particle-steps per second of wavebed on ``ranks`` MPI ranks (this script under mpiexec)."""
+    from wavebed.parallel.communicator import mpiexec_command
+
+    command = mpiexec_command(ranks, [])[:4] + [str(Path(__file__).resolve()), "--rank-worker", "--grains", str(size),
+                                                 "--steps", str(steps), "--device", device]
+    result = subprocess.run(command, capture_output=True, text=True)
+    found = re.findall(r"particle-steps/s ([0-9.eE+-]+)", result.stdout)
+    if result.returncode != 0 or not found:
+        raise RuntimeError(f"wavebed on {ranks} ranks failed:\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}")
+    return float(found[-1])
+
+
+def rank_worker(size: int, steps: int, device: str) -> None:
+    from wavebed.parallel.communicator import world
+
+    communicator = world()
+    seconds, model = run_wavebed(bed_case(size, device), steps, communicator)
+    if communicator is None or communicator.rank == 0:
+        ranks = 1 if communicator is None else communicator.size
+        grid = "" if communicator is None else f" grid {model.grid.ranks_x}x{model.grid.ranks_y}"
+        print(f"ranks {ranks}{grid} grains {model.count} particle-steps/s {model.count * steps / seconds:.6e}", flush=True)
 
 
 def main() -> None:
@@ -78,27 +111,64 @@ def main() -> None:
     parser.add_argument("--short", action="store_true", help="2000 grains, 200 steps")
     parser.add_argument("--repeats", type=int, default=2, help="runs of each code; the fastest counts")
     parser.add_argument("--lammps", default=find_lammps(), help="LAMMPS executable (Debian: apt-get install lammps)")
+    parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2], help="MPI ranks of each code (default 1 2)")
+    parser.add_argument("--rank-worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     sizes = [2000] if args.short else [int(n) for n in args.grains]
-    print(f"{'grains':>8s} {'steps':>6s} {'wavebed [p-steps/s]':>20s} {'bytes/grain':>11s} {'LAMMPS 1 rank':>14s} {'2 ranks':>10s} {'ratio (1 rank)':>15s}")
+    if args.rank_worker:
+        rank_worker(sizes[0], args.steps, args.device)
+        return
+    ranks = sorted(set(args.ranks) | {1})
+    print(machine())
+    header = f"{'grains':>8s} {'steps':>6s} {'bytes/grain':>11s}"
+    for r in ranks:
+        header += f" {f'wavebed {r}':>12s} {f'LAMMPS {r}':>12s} {'ratio':>6s}"
+    print(header + (f" {'efficiency':>10s}" if len(ranks) > 1 else "") + "   [p-steps/s: particle-steps per second; ratio = wavebed/LAMMPS; efficiency: wavebed's on the most ranks]")
     first = None
+    costs = {r: [] for r in ranks}
     for size in sizes:
         case = bed_case(size, args.device)
         steps = 200 if args.short else (args.steps or max(100, int(1e7 / size)))
-        ours, theirs = 0.0, {1: 0.0, 2: 0.0}
+        ours = {r: 0.0 for r in ranks}
+        theirs = {r: 0.0 for r in ranks}
         for _ in range(args.repeats):
             seconds, model = run_wavebed(case, steps)
-            ours = max(ours, model.count * steps / seconds)
+            ours[1] = max(ours[1], model.count * steps / seconds)
+            for r in ranks[1:]:
+                ours[r] = max(ours[r], run_ranks(size, steps, r, args.device))
             if args.lammps and args.device == "cpu":
                 particles = initial_grains(case)
-                for ranks in (1, 2):
-                    lammps_seconds, atoms = run_lammps(case, particles, steps, args.lammps, ranks=ranks)
-                    theirs[ranks] = max(theirs[ranks], atoms * steps / lammps_seconds)
-        first = first or (model.count, ours)
-        peer = f"{theirs[1]:14.3e} {theirs[2]:10.3e} {ours / theirs[1]:15.2f}" if theirs[1] else f"{'(no lmp)':>14s} {'':>10s} {'':>15s}"
-        print(f"{model.count:8d} {steps:6d} {ours:20.3e} {memory_per_grain(model):11.0f} {peer}")
+                for r in ranks:
+                    lammps_seconds, atoms = run_lammps(case, particles, steps, args.lammps, ranks=r)
+                    theirs[r] = max(theirs[r], atoms * steps / lammps_seconds)
+        first = first or model.count
+        row = f"{model.count:8d} {steps:6d} {memory_per_grain(model):11.0f}"
+        for r in ranks:
+            costs[r].append((model.count, ours[r]))
+            peer = f"{theirs[r]:12.3e} {ours[r] / theirs[r]:6.2f}" if theirs[r] else f"{'(no lmp)':>12s} {'':>6s}"
+            row += f" {ours[r]:12.3e} {peer}"
+        if len(ranks) > 1:
+            row += f" {ours[ranks[-1]] / (ranks[-1] * ours[1]):10.0%}"
+        print(row)
     if len(sizes) > 1:
-        print(f"cost per particle-step from {first[0]} grains to {model.count}: ratio {first[1] / ours:.2f} (1.00 is linear)")
+        for r in ranks:
+            (n0, c0), (n1, c1) = costs[r][0], costs[r][-1]
+            print(f"cost per particle-step from {n0} grains to {n1} on {r} rank{'s' if r > 1 else ''}: ratio {c0 / c1:.2f} (1.00 is linear)")
+
+
+def machine() -> str:
+    """This machine's cores and last-level cache, which the figures depend on."""
+    import os
+
+    cache = "unknown"
+    try:
+        index = max(Path("/sys/devices/system/cpu/cpu0/cache").glob("index*"), key=lambda p: int((p / "level").read_text()))
+        cache = (index / "size").read_text().strip()
+    except (OSError, ValueError):
+        pass
+    model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                  if line.startswith("model name")), "unknown CPU") if Path("/proc/cpuinfo").exists() else "unknown CPU"
+    return f"machine: {model}, {os.cpu_count()} cores, last-level cache {cache}"
 
 
 if __name__ == "__main__":

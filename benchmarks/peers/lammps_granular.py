@@ -78,7 +78,9 @@ def run_lammps(case, particles, steps: int, lammps: str, *, ranks: int = 1) -> t
         env = dict(os.environ, OMP_NUM_THREADS="1")
         command = [lammps, "-in", "in.settle", "-log", "none", "-screen", "log.txt"]
         if ranks > 1:
-            command = ["mpirun", "--allow-run-as-root", "-np", str(ranks), *command]
+            # LAMMPS's own MPI (Debian's is Open MPI), not an mpirun of another MPI earlier on the PATH (the mpich wheel's)
+            launcher = shutil.which("mpirun.openmpi") or "mpirun"
+            command = [launcher, "--allow-run-as-root", "-np", str(ranks), *command]
         result = subprocess.run(command, cwd=folder, env=env, capture_output=True, text=True)
         log = (folder / "log.txt").read_text() if (folder / "log.txt").exists() else result.stdout
         if result.returncode != 0:

@@ -26,3 +26,11 @@ def resolve_device(name: str):
     except (RuntimeError, ValueError) as error:
         available = ", ".join(str(d) for d in wp.get_devices())
         raise InitialStateError(f"device {name!r} is not available here ({error}); available: {available}") from None
+
+
+def rank_device(name: str, local_rank: int) -> str:
+    """The device of one rank of a decomposed run: ``"cuda"`` is the node's GPU number local_rank
+    (modulo the GPUs there are), one rank per GPU; any other name as given."""
+    if name != "cuda" or not wp.is_cuda_available():
+        return name
+    return f"cuda:{local_rank % wp.get_cuda_device_count()}"

@@ -17,13 +17,14 @@ from typing import Literal
 
 from wavebed.bed import load_bed, model_from_bed
 from wavebed.build import coupled_model
-from wavebed.config import Case, buoyant_gravity, changed_since
+from wavebed.config import Case, buoyant_gravity, changed_since, set_value
+from wavebed.devices import rank_device
 from wavebed.errors import CaseFileError, CheckpointError, FolderHoldsRun, OutputError, RecoveryWarning
 from wavebed.output import output_writers
 from wavebed.output.checkpoint import Checkpointer, checkpoints, read_checkpoint, read_header
 from wavebed.output.lock import FolderLock
 from wavebed.output.tracks import TrackWriter, tracked_grains
-from wavebed.parallel.communicator import world
+from wavebed.parallel.communicator import local_rank, world
 from wavebed.parallel.ranks import ranks_of
 from wavebed.presets import render_case
 from wavebed.resources import check_memory
@@ -171,6 +172,8 @@ def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool,
             f"coupling.fluid = {case.coupling.fluid!r} runs on one rank: on {ranks.size} ranks the grains couple to "
             f"{' or '.join(repr(f) for f in DECOMPOSED_FLUIDS)} (docs/parallel.md), or run alone (coupling.mode = \"none\")"
         )
+    if ranks.size > 1 and case.device == "cuda":
+        case = set_value(case, "device", rank_device(case.device, local_rank()), origin="the rank's GPU")
     bed = load_bed(case.bed_path(), case)
     # Buoyancy, the hydrostatic part of −V_p ∇p, enters as a reduced gravity; the fluid adds the rest.
     granular = model_from_bed(case, bed, gravity=buoyant_gravity(case), communicator=communicator)

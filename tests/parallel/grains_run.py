@@ -37,10 +37,14 @@ def main() -> None:
     parser.add_argument("output")
     parser.add_argument("--restart-from", help="a state saved by --save-state, to continue from")
     parser.add_argument("--save-state", help="where to save the final state_dict")
+    parser.add_argument("--kick", action="store_true", help="send the highest grain two sub-boxes along x in its first step")
     args = parser.parse_args()
     case = case_from_dict({"coupling": {"mode": "none"}, **BEDS[args.bed]}, "mpi-test")
     communicator = world()
     particles = initial_grains(case)
+    if args.kick:
+        top = int(np.argmax(particles.position[:, 2]))
+        particles.velocity[top, 0] = 0.5 * case.domain.length / case.time.dt
     g = 9.81 * 0.6
     model = granular_model(case, particles, gravity=g, communicator=communicator)
     model.set_body_force((g * np.sin(TILT), 0.0, -g * np.cos(TILT)), 0.0)

@@ -29,9 +29,11 @@ def serial(tmp_path_factory):
     return runs
 
 
-CASES = [("2d", 1), ("2d", 2), ("2d", 3), ("2d", 4), ("3d", 2), ("3d", 4), ("3d-walls", 3),
-         pytest.param("3d", 3, marks=pytest.mark.slow), pytest.param("3d-walls", 2, marks=pytest.mark.slow),
-         pytest.param("3d-walls", 4, marks=pytest.mark.slow)]
+SLOW = pytest.mark.slow
+CASES = [("2d", 2), ("2d", 3), ("2d", 4), ("3d", 2), ("3d-walls", 3),
+         pytest.param("2d", 1, marks=SLOW), pytest.param("3d", 3, marks=SLOW), pytest.param("3d", 4, marks=SLOW),
+         pytest.param("3d-walls", 2, marks=SLOW), pytest.param("3d-walls", 4, marks=SLOW)]
+"""Every bed on 1–4 ranks; the default suite takes a spread of them (on 2 cores 4 ranks oversubscribe)."""
 
 
 @pytest.mark.parametrize("bed,ranks", CASES)
@@ -60,3 +62,13 @@ def test_checkpoint_of_two_ranks_continues_on_one_and_three(tmp_path):
         continued = np.load(out)
         for name in FIELDS:
             assert np.array_equal(continued[name], straight[name]), f"{ranks} ranks, {name}"
+
+
+def test_a_grain_crossing_two_sub_boxes_in_one_rebuild_stops_every_rank_with_its_name(tmp_path):
+    """On 4 ranks along x, a grain sent half the box (two sub-boxes) in its first step: the
+    rebuild after it finds the grain beyond its neighbours, and every rank stops with one message
+    naming it (none waits for the others)."""
+    failed = launch(4, SCRIPT, "2d", "100", str(tmp_path / "out.npz"), "--kick", check=False)
+    assert failed.returncode != 0
+    assert "crossed more than one sub-box between two neighbour-list rebuilds" in failed.stderr, failed.stderr[-2000:]
+    assert not (tmp_path / "out.npz").exists()

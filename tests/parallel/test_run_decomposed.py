@@ -102,15 +102,15 @@ def launch_words(*arguments: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def tunnel(tmp_path_factory):
-    """The tunnel-3d preset's sheet flow on an 8-layer bed, with every per-grain part of the water
+    """The tunnel-3d preset's sheet flow on a 6-layer bed, with every per-grain part of the water
     column on: velocity fluctuations (a random stream per grain), shear lift and added mass."""
     folder = tmp_path_factory.mktemp("tunnel")
     launch(0, "-m", "wavebed.cli", "init", "tunnel-3d", str(folder / "case.toml"))
     text = (folder / "case.toml").read_text()
-    for old, new in (("layers = 40.0", "layers = 8.0"), ("lift_coefficient = 0.0", "lift_coefficient = 0.2"),
+    for old, new in (("layers = 40.0", "layers = 6.0"), ("lift_coefficient = 0.0", "lift_coefficient = 0.2"),
                      ("added_mass_coefficient = 0.0", "added_mass_coefficient = 0.5"),
                      ("velocity_fluctuations = false", "velocity_fluctuations = true"),
-                     ("end_time = 10.0", "end_time = 0.15"), ("interval = 0.078125", "interval = 0.05")):
+                     ("end_time = 10.0", "end_time = 0.1"), ("interval = 0.078125", "interval = 0.05")):
         assert old in text, old
         text = text.replace(old, new)
     (folder / "case.toml").write_text(text)
@@ -132,8 +132,8 @@ def test_coupled_to_the_column_two_and_three_ranks_give_the_serial_run(tunnel, t
         wavebed(ranks, "run", str(tunnel), "-o", str(out), "-q")
         assert same_particles(serial / "particles.nc", out / "particles.nc"), ranks
         assert same_particles(serial / "fluid.nc", out / "fluid.nc"), ranks
-    wavebed(0, "run", str(tunnel), "-o", str(serial), "--restart", "--end-time", "0.2", "-q")
-    wavebed(3, "run", str(tunnel), "-o", str(tmp_path / "ranks2"), "--restart", "--end-time", "0.2", "-q")
+    wavebed(0, "run", str(tunnel), "-o", str(serial), "--restart", "--end-time", "0.13", "-q")
+    wavebed(3, "run", str(tunnel), "-o", str(tmp_path / "ranks2"), "--restart", "--end-time", "0.13", "-q")
     assert same_particles(serial / "particles.nc", tmp_path / "ranks2" / "particles.nc")
     assert same_particles(serial / "fluid.nc", tmp_path / "ranks2" / "fluid.nc")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wavebed.fluid.interface import FluidDiscretisation
+from wavebed.fluid.interface import DecomposedFluid, FluidDiscretisation
 
 
 class CoupledModel:
@@ -50,13 +50,19 @@ class CoupledModel:
         model, again at every rebuild, and sums its deposits over the ranks."""
         return hasattr(self.granular, "companions")
 
+    @property
+    def _ranked_fluid(self) -> DecomposedFluid:
+        if not isinstance(self.fluid, DecomposedFluid):
+            raise TypeError(f"{type(self.fluid).__name__} cannot couple to grains spread over ranks")
+        return self.fluid
+
     def _record(self) -> None:
         if self._decomposed:
-            g = self.granular
-            self.fluid.reduce = g.sum_over_ranks
-            if self.fluid not in g.companions:
-                g.companions.append(self.fluid)
-            self.fluid.attach(g.local)
+            g, fluid = self.granular, self._ranked_fluid
+            fluid.reduce = g.sum_over_ranks
+            if fluid not in g.companions:
+                g.companions.append(fluid)
+            fluid.attach(g.local)
         else:
             self.fluid.attach(self.granular)
 
@@ -133,7 +139,7 @@ class CoupledModel:
     def _fluid_state(self) -> dict[str, np.ndarray]:
         state = self.fluid.state_dict()
         if self._decomposed:
-            for name in self.fluid.grain_arrays():
+            for name in self._ranked_fluid.grain_arrays():
                 if name in state:
                     state[name] = self.granular.gather(state[name])
         return state
@@ -154,7 +160,7 @@ class CoupledModel:
         self._started = True
         fluid = {k.removeprefix("fluid/"): v for k, v in state.items() if k.startswith("fluid/")}
         if self._decomposed:
-            for name in self.fluid.grain_arrays():
+            for name in self._ranked_fluid.grain_arrays():
                 if name in fluid:
                     fluid[name] = self.granular.local_part(fluid[name])
         self.fluid.load_state_dict(fluid)

@@ -9,11 +9,14 @@ puts the grain's drag back (its :class:`~wavebed.fluid.exchange.Sampling`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 if TYPE_CHECKING:  # the grain model is only named here; importing it would load Warp's DEM kernels
+    import warp as wp
+
     from wavebed.dem.model import GranularModel
 
 
@@ -77,3 +80,15 @@ class FluidDiscretisation(Protocol):
 
     def fields(self) -> dict[str, np.ndarray]:
         """The output's (nz, nx) fields, keyed as in ``FIELDS``."""
+
+
+@runtime_checkable
+class DecomposedFluid(FluidDiscretisation, Protocol):
+    """A fluid that couples to grains spread over MPI ranks (``wavebed.parallel``): every rank holds
+    it whole, deposits its own grains into it and has the deposits summed over the ranks."""
+
+    reduce: Callable[[Sequence[wp.array]], None] | None
+    """What sums the deposits over the ranks, in place (None on one rank)."""
+
+    def grain_arrays(self) -> dict[str, wp.array]:
+        """The fluid's state of each attached grain, which moves with the grain to another rank."""

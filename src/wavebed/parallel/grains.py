@@ -115,6 +115,7 @@ class DecomposedGranularModel(HealthChecks):
         """Fluids attached to the rank's local model: ``attach(local)`` again at every rebuild, and
         their ``grain_arrays()`` move with the grains."""
         self._coupling = None
+        self._recorded = None
         self.coupled_steps = wp.zeros(1, dtype=wp.int64, device="cpu")
         self.run_mean_radius = float(np.mean(0.5 * self.diameter)) if self.count else 0.0
         self._flag = np.zeros(1, np.int32)
@@ -163,6 +164,7 @@ class DecomposedGranularModel(HealthChecks):
                 target[:owned] = grains[name]
                 getattr(local, name).assign(target.reshape(-1, 3))
         sorter = np.argsort(gid)
+        missing = None
         for key, rolling in (("spring", False), ("rolling", True)):
             if rolling and not self.rolling_springs:
                 continue
@@ -174,10 +176,12 @@ class DecomposedGranularModel(HealthChecks):
             lj = sorter[np.minimum(lj_at, len(gid) - 1)]
             present = gid[lj] == j
             if not present.all():
-                raise InstabilityError(f"grain {int(i[~present][0])}'s contact partner {int(j[~present][0])} is not within "
-                                       "the ghost layer of its new rank: it moved more than half the skin between rebuilds",
-                                       time=math.nan, iteration=-1, quantity="migration", index=int(i[~present][0]))
+                k = int(np.flatnonzero(~present)[0])
+                missing = (f"grain {int(i[k])}'s contact partner {int(j[k])} is not within the ghost layer of its new rank: "
+                           "it moved more than half the skin between rebuilds", int(i[k]))
+                break
             local.set_own_contacts(li.astype(np.int32), lj.astype(np.int32), contacts[key], rolling=rolling)
+        self._fail_together(missing)
         if "body_force" not in grains:
             local.update_body_forces()
         local.run_mean_radius = self.run_mean_radius
@@ -195,6 +199,18 @@ class DecomposedGranularModel(HealthChecks):
         self.owned = owned
         self._plan_ghost_updates(local, sources, [len(g["gid"]) for g in ghosts])
 
+    def _fail_together(self, failure: tuple[str, int] | None) -> None:
+        """Raise on every rank what one found wrong ((message, grain) or None), so that none is left
+        waiting for the others in the next collective (the lowest failing rank's is told)."""
+        self._flag[0] = failure is not None
+        self.comm.Allreduce(self._flag, self._any_flag, op=self._mpi.MAX)
+        if not self._any_flag[0]:
+            return
+        found = [f for f in self.comm.allgather(failure) if f is not None]
+        if found:
+            message, grain = found[0]
+            raise InstabilityError(message, time=math.nan, iteration=-1, quantity="migration", index=grain)
+
     def _swap_ghosts(self, grains: dict[str, np.ndarray]) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray]]:
         """Send each neighbour the owned grains it sees; return what they send (in neighbour
         order) and the indices sent to each."""
@@ -210,42 +226,56 @@ class DecomposedGranularModel(HealthChecks):
         return incoming
 
     def _plan_ghost_updates(self, local: GranularModel, sources: list[np.ndarray], received: list[int]) -> None:
+        """Record, for this list's lifetime, the packing of what each neighbour sees and the
+        unpacking of what each sends (recorded launches: a few µs a step, not a launch's tens)."""
         d = local.device
-        self._send = []
+        self._host = d.is_cpu
+        self._send, self._receive = [], []
         for index in sources:
             buffer = wp.zeros(3 * max(len(index), 1), dtype=vec3, device=d)
-            self._send.append((len(index), wp.array(index, dtype=wp.int32, device=d), buffer))
-        self._receive = []
+            pack = None
+            if len(index):
+                pack = wp.launch(pack_ghosts, dim=len(index), inputs=[local.x, local.v, local.omega,
+                                 wp.array(index, dtype=wp.int32, device=d)], outputs=[buffer], device=d, record_cmd=True)
+            self._send.append((len(index), pack, buffer, buffer.numpy() if self._host else None))
         first = self.owned
         for count in received:
             buffer = wp.zeros(3 * max(count, 1), dtype=vec3, device=d)
-            self._receive.append((count, first, buffer))
+            unpack = None
+            if count:
+                unpack = wp.launch(unpack_ghosts, dim=count, inputs=[buffer, first], outputs=[local.x, local.v, local.omega],
+                                   device=d, record_cmd=True)
+            self._receive.append((count, unpack, buffer, buffer.numpy() if self._host else np.empty((3 * max(count, 1), 3))))
             first += count
-        self._host = d.is_cpu
+
+    def ghost_bytes_per_step(self) -> int:
+        """Bytes this rank sends its neighbours every step (72 a ghost: x, v, ω)."""
+        return sum(count for count, _, _, _ in self._send) * 9 * 8
 
     def _update_ghosts(self) -> None:
-        """The step's ghost positions and velocities from their owners."""
-        local, MPI = self.local, self._mpi
-        requests = []
-        for (count, _, buffer), r in zip(self._receive, self.neighbours):
-            requests.append(self.comm.Irecv([buffer.numpy(), MPI.DOUBLE], source=r, tag=12) if self._host else None)
-        staged = []
-        for (count, index, buffer), r in zip(self._send, self.neighbours):
-            if count:
-                wp.launch(pack_ghosts, dim=count, inputs=[local.x, local.v, local.omega, index], outputs=[buffer], device=local.device)
-            data = buffer.numpy()
-            staged.append(data)
-            requests.append(self.comm.Isend([data, MPI.DOUBLE], dest=r, tag=12))
+        """The ghosts' positions and velocities from their owners, now (outside the step graphs)."""
+        for _, pack, _, _ in self._send:
+            if pack is not None:
+                pack.launch()
+        self._exchange_ghosts()
+        for _, unpack, _, _ in self._receive:
+            if unpack is not None:
+                unpack.launch()
+
+    def _exchange_ghosts(self) -> None:
+        """Send the packed ghosts to each neighbour and receive theirs (through host memory on a GPU)."""
+        MPI = self._mpi
         if not self._host:
-            received = [np.empty((3 * max(c, 1), 3)) for c, _, _ in self._receive]
-            for data, r in zip(received, self.neighbours):
-                self.comm.Recv([data, MPI.DOUBLE], source=r, tag=12)
-        MPI.Request.Waitall([q for q in requests if q is not None])
-        for k, (count, first, buffer) in enumerate(self._receive):
-            if count:
-                if not self._host:
-                    buffer.assign(received[k])
-                wp.launch(unpack_ghosts, dim=count, inputs=[buffer, first], outputs=[local.x, local.v, local.omega], device=local.device)
+            wp.synchronize_device(self.local.device)
+        requests = [self.comm.Irecv([data, MPI.DOUBLE], source=r, tag=12) for (_, _, _, data), r in zip(self._receive, self.neighbours)]
+        staged = []  # a GPU's buffers copied to the host, alive until sent
+        for (count, pack, buffer, data), r in zip(self._send, self.neighbours):
+            staged.append(data if self._host else buffer.numpy())
+            requests.append(self.comm.Isend([staged[-1], MPI.DOUBLE], dest=r, tag=12))
+        MPI.Request.Waitall(requests)
+        if not self._host:
+            for _, _, buffer, data in self._receive:
+                buffer.assign(data)
 
     # --- stepping --------------------------------------------------------------------------------
 
@@ -255,26 +285,52 @@ class DecomposedGranularModel(HealthChecks):
         self._update_ghosts()
 
     def step(self, dt: float, steps: int = 1) -> None:
-        """Advance ``steps`` velocity-Verlet steps of size ``dt`` [s] on every rank together."""
+        """Advance ``steps`` velocity-Verlet steps of size ``dt`` [s] on every rank together: per
+        step a recorded graph of the drift and the ghosts' packing, the exchange with the
+        neighbours, and a graph of their unpacking and the forces."""
         if self._half_step_dt is None:
             self.compute_forces(dt)
-        local = self.local
-        if local._recorded_dt != dt:
-            local._record(dt)
-            self._half_step_dt = local._half_step_dt
         for _ in range(steps):
-            local._kick_drift_launch.launch()
-            self._flag[0] = local._read_counters()[0]
+            before, after = self._graphs(dt)
+            wp.capture_launch(before)
+            self._flag[0] = self.local._read_counters()[0]
             self.comm.Allreduce(self._flag, self._any_flag, op=self._mpi.MAX)
             if self._any_flag[0]:
                 self._redistribute()
-                local = self.local
-                local._record(dt)
+                self._graphs(dt)
+                self.local._force_launch.launch()
             else:
-                self._update_ghosts()
-            local._force_launch.launch()
+                self._exchange_ghosts()
+                wp.capture_launch(after)
             if self._coupling is not None:
                 self._count_coupled_step(dt)
+
+    def _graphs(self, dt: float):
+        """(drift and pack, unpack and forces) of the local model, recorded once per list and dt."""
+        local = self.local
+        if local._recorded_dt != dt or self._recorded is None or self._recorded[0] != (id(local), dt):
+            if local._recorded_dt != dt:
+                local._record(dt)
+                self._half_step_dt = local._half_step_dt
+            d = local.device
+            wp.capture_begin(device=d)
+            try:
+                local._kick_drift_launch.launch()
+                for _, pack, _, _ in self._send:
+                    if pack is not None:
+                        pack.launch()
+            finally:
+                before = wp.capture_end(device=d)
+            wp.capture_begin(device=d)
+            try:
+                for _, unpack, _, _ in self._receive:
+                    if unpack is not None:
+                        unpack.launch()
+                local._force_launch.launch()
+            finally:
+                after = wp.capture_end(device=d)
+            self._recorded = ((id(local), dt), before, after)
+        return self._recorded[1], self._recorded[2]
 
     def couple(self, fluid_step, every: int, clock) -> None:
         """Run ``fluid_step()`` after every ``every``-th step's force evaluation, with ``clock[0]``
@@ -313,13 +369,13 @@ class DecomposedGranularModel(HealthChecks):
         grains, contacts = self._owned_state()
         owner = self.grid.owners(grains["x"])
         strays = ~np.isin(owner, [self.rank] + self.neighbours)
+        stray = None
         if strays.any():
             k = int(np.flatnonzero(strays)[0])
-            raise InstabilityError(
-                f"grain {int(grains['gid'][k])} at x = {grains['x'][k, 0]:.6g} m crossed more than one sub-box "
-                f"between two neighbour-list rebuilds (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
-                "faster than the list allows", time=math.nan, iteration=-1, quantity="migration", index=int(grains["gid"][k]),
-            )
+            stray = (f"grain {int(grains['gid'][k])} at x = {grains['x'][k, 0]:.6g} m crossed more than one sub-box "
+                     f"between two neighbour-list rebuilds (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
+                     "faster than the list allows", int(grains["gid"][k]))
+        self._fail_together(stray)
         leaving = [owner == r for r in self.neighbours]
         outgoing = []
         for goes in leaving:
