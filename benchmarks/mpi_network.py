@@ -131,8 +131,9 @@ def main() -> None:
         # the compute of a step of 10^5 grains a rank, from this run's (its ghost exchange included, a slight overestimate)
         compute = step_time * grains / max(owned)
         # a bed of fixed depth cut in x and y: 8 neighbours, the ghosts a strip along the sub-box's
-        # edges, so they grow as the square root of the grains a rank holds
-        ghost_bytes = per_grain * max(owned) * (grains / max(owned)) ** 0.5
+        # four edges (two here, on 2 ranks along x), so twice these, growing as the square root of
+        # the grains a rank holds
+        ghost_bytes = 2 * per_grain * max(owned) * (grains / max(owned)) ** 0.5
         neighbours = 8
         print(f"projection, 10^5 grains a rank (compute {compute * 1e3:.2f} ms a step, {ghost_bytes / 1e3:.0f} kB of ghosts to "
               f"{neighbours} neighbours, latency {link_latency * 1e6:.1f} us, bandwidth {link_bandwidth / 1e9:.1f} GB/s):")

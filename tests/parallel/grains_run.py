@@ -39,7 +39,8 @@ def main() -> None:
     parser.add_argument("--save-state", help="where to save the final state_dict")
     parser.add_argument("--kick", action="store_true", help="send the highest grain two sub-boxes along x in its first step")
     args = parser.parse_args()
-    case = case_from_dict({"coupling": {"mode": "none"}, **BEDS[args.bed]}, "mpi-test")
+    # the serial run sums in the order a decomposed one does (time.ordered_sums)
+    case = case_from_dict({"coupling": {"mode": "none"}, "time": {"ordered_sums": True}, **BEDS[args.bed]}, "mpi-test")
     communicator = world()
     particles = initial_grains(case)
     if args.kick:

@@ -27,6 +27,7 @@ def case(tmp_path_factory):
     launch(0, "-m", "wavebed.cli", "init", "oda1995-a-3d", str(folder / "case.toml"))
     text = (folder / "case.toml").read_text()
     text = text.replace('mode = "two_way"', 'mode = "none"').replace("end_time = 2.0", "end_time = 0.02")
+    text = text.replace("ordered_sums = false", "ordered_sums = true")  # the serial run sums as the ranks do
     text = text.replace("length = 0.02", "length = 0.01").replace("width = 0.02", "width = 0.01")
     (folder / "case.toml").write_text(text)
     launch(0, "-m", "wavebed.cli", "bed", str(folder / "case.toml"), "-q")
@@ -110,7 +111,8 @@ def tunnel(tmp_path_factory):
     for old, new in (("layers = 40.0", "layers = 6.0"), ("lift_coefficient = 0.0", "lift_coefficient = 0.2"),
                      ("added_mass_coefficient = 0.0", "added_mass_coefficient = 0.5"),
                      ("velocity_fluctuations = false", "velocity_fluctuations = true"),
-                     ("end_time = 10.0", "end_time = 0.1"), ("interval = 0.078125", "interval = 0.05")):
+                     ("end_time = 10.0", "end_time = 0.1"), ("interval = 0.078125", "interval = 0.05"),
+                     ("ordered_sums = false", "ordered_sums = true")):
         assert old in text, old
         text = text.replace(old, new)
     (folder / "case.toml").write_text(text)
@@ -148,3 +150,25 @@ def test_a_fluid_that_runs_on_one_rank_is_refused_in_one_line(tunnel, tmp_path):
     failed = wavebed(2, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
     assert failed.returncode == 2 and failed.stderr.count("error:") == 1, failed.stderr
     assert "coupling.fluid = 'grid' runs on one rank" in failed.stderr
+
+
+def test_a_rank_that_dies_takes_the_job_down_and_the_checkpoints_stay_restartable(case, tmp_path):
+    """SIGKILL to one rank (as the kernel's OOM killer sends): mpiexec ends the job with an error,
+    and the run continues from its last checkpoint, on another number of ranks."""
+    out = tmp_path / "out"
+    command = [mpiexec(), "-n", "2", *launch_words("run", str(case), "-o", str(out), "--end-time", "5", "-q")]
+    job = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list((out / "checkpoints").glob("*.npz"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    ranks = subprocess.run(["pgrep", "-f", f"wavebed.cli run {case} -o {out}"], capture_output=True, text=True).stdout.split()
+    victim = max(int(pid) for pid in ranks if int(pid) != job.pid)
+    subprocess.run(["kill", "-KILL", str(victim)])
+    _, stderr = job.communicate(timeout=120)
+    assert job.returncode != 0
+    assert not list((out / "checkpoints").glob("*.tmp"))
+    kept = sorted((out / "checkpoints").glob("*.npz"))[-1]
+    header = read_header(kept)
+    later = header["iteration"] * header["dt"] + 0.01
+    wavebed(3, "run", str(case), "-o", str(out), "--restart", "--end-time", f"{later:.6f}", "-q")
+    assert sorted((out / "checkpoints").glob("*.npz"))[-1] != kept

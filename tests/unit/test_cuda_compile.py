@@ -33,20 +33,22 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
     contact_laws(),
 )
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
-    kernel = force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6))
-    compile_for_cuda(kernel.module, tmp_path)
+    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6)):
+        compile_for_cuda(kernel.module, tmp_path)
 
 
 @pytest.mark.parametrize("motion", motions.names())
 def test_force_and_integration_kernels_of_every_motion_compile_for_cuda(tmp_path, motion):
-    compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5), motion).module, tmp_path)
+    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5), motion):
+        compile_for_cuda(kernel.module, tmp_path)
     compile_for_cuda(kick_drift_kernel(motion).module, tmp_path)
 
 
 @pytest.mark.parametrize("motion", motions.names())
 @pytest.mark.parametrize("rolling", rolling_models.names())
 def test_force_kernel_of_every_rolling_model_compiles_for_cuda(tmp_path, motion, rolling):
-    compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, rolling_friction=0.1, rolling=rolling), motion).module, tmp_path)
+    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, rolling_friction=0.1, rolling=rolling), motion):
+        compile_for_cuda(kernel.module, tmp_path)
 
 
 def test_in_bed_kernels_and_pressure_solvers_compile_for_cuda(tmp_path):
@@ -103,3 +105,11 @@ def test_the_shared_porosity_deposit_compiles_for_cuda(tmp_path):
 @pytest.mark.parametrize("name", drag_laws.names())
 def test_the_exchange_of_every_drag_law_on_every_discretisation_compiles_for_cuda(tmp_path, name, sampling):
     compile_for_cuda(exchange_kernel(name, samplings[sampling]).module, tmp_path)
+
+
+def test_exact_sums_and_the_ghost_exchange_compile_for_cuda(tmp_path):
+    from wavebed.fluid import exact_sums, slabs
+    from wavebed.parallel import grains
+
+    for module in (exact_sums.resolve_scalars.module, slabs.deposit_solid.module, grains.pack_ghosts.module):
+        compile_for_cuda(module, tmp_path)

@@ -404,6 +404,8 @@ class TimeConfig(Section):
     """Steps between checks for NaN, runaway overlap and grains outrunning the skin (at most 10000: checks cannot be switched off)."""
     max_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.25
     """Runaway overlap, in units of the smaller diameter of the pair."""
+    ordered_sums: bool = False
+    """Each grain sums its contact forces in its partners' id order, as a run on several MPI ranks always does: a one-rank run then gives the decomposed run's numbers to the bit (docs/parallel.md), at about 1.5–2× the cost of a step in a dense bed; false: the faster one-rank order, whose last bits depend on the grains' numbering."""
 
 
 class CheckpointConfig(Section):

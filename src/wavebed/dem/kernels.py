@@ -10,9 +10,10 @@ where Warp runs threads one after another and a thread's set-up costs as much as
 
 Conventions: the neighbour list is full: each grain lists every partner, sorted by the partners'
 global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
-A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
-are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
-other's negative. The force on a grain is then a function of its partners' states alone, not of
+A pair is evaluated once, by its lower global id (a grain's pairs with ghosts by the grain), which
+writes both sides' forces and springs into their slots; the contact laws are odd in (n, v_rel, ξ),
+so the two forces are exact negatives (Newton's third law to the bit), and the side that evaluates
+a pair gets the same numbers as the other side would. The force on a grain is then a function of its partners' states alone, not of
 how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
 the serial run's numbers to the bit (:mod:`wavebed.parallel`). Only the first ``owned`` grains are
 stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
@@ -217,12 +218,61 @@ def combine_body_forces(
         set_body_force(bodies, i, external_force[i], drag_coefficient[i], fluid_velocity[i])
 
 
+@wp.kernel
+def clear_forces(force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
+    """Zero the accumulators the unordered force kernel adds into."""
+    i = wp.tid()
+    force[i] = vec3(f64(0.0))
+    torque[i] = vec3(f64(0.0))
+
+
+@wp.kernel
+def find_mirrors(
+    count: wp.array(dtype=wp.int32),
+    neighbors: wp.array(dtype=wp.int32),
+    capacity: wp.int32,
+    owned: wp.int32,
+    mirror: wp.array(dtype=wp.int32),
+    per_thread: wp.int32,
+):
+    """For each slot (i, j) of an owned j, the slot of (j, i) in j's list, where the pair's
+    computing side writes j's share; −1 where j is a ghost (its owner computes j's side)."""
+    first = wp.tid() * per_thread
+    for i in range(first, wp.min(first + per_thread, owned)):
+        for k in range(capacity):
+            slot = i * capacity + k
+            mirror[slot] = -1
+            if k < count[i]:
+                j = neighbors[slot]
+                if j < owned:
+                    for m in range(count[j]):
+                        if neighbors[j * capacity + m] == i:
+                            mirror[slot] = j * capacity + m
+
+
+@wp.func
+def computes_pair(i: wp.int32, j: wp.int32, owned: wp.int32):
+    """Whether i's thread evaluates the pair (i, j): the lower global id does (the owned grains
+    are stored in global-id order, so the lower index), and a grain always does its pairs with
+    ghosts (the ghost's own side is evaluated on its owner's rank)."""
+    return i < j or j >= owned
+
+
 def make_force_kernel(contact_law, normal_law, rolling_model, motion):
     """Force and torque on every grain from its contacts, the walls and the body forces, computed
     in the local types of ``motion`` (a :class:`wavebed.dem.motion.Motion`); ``normal_law`` gives
     the normal spring's secant k_n = F_el/δ and ``rolling_model`` (a registered
     :data:`wavebed.physics.contact.rolling_models` entry) the rolling resistance, whose spring,
-    if it keeps one, lives in ``rolling_history`` beside the tangential one."""
+    if it keeps one, lives in ``rolling_history`` beside the tangential one.
+
+    Two kernels: ``pairs`` evaluates each pair once, by the side :func:`computes_pair` names, into
+    that side's slot: the force on it, its torque and the other side's (``pair_force``,
+    ``pair_torque``, ``pair_torque_other``) and its spring; ``sums`` adds each grain's pairs in its
+    slots' order, its partners' global ids, taking a pair its partner evaluated from the partner's
+    slot (``mirror``) as −f (the laws are odd: exactly what it would have computed), with the walls
+    and the body forces. Every slot is written by one thread, so neither needs atomics, and a
+    grain's force does not depend on where its partners are stored. A slot's spring is kept by
+    the side that evaluates the pair (the other side's is its negative: ``state.SavedState``)."""
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
     spin_cross, moment = motion.spin_cross, motion.moment
@@ -231,21 +281,90 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
     rolling_spring = rolling_model.history
 
     @wp.func
-    def roll(springs: wp.array(dtype=vec3), slot: wp.int32, w_rel: Any, f: Any, n: Any, delta: f64, r_eff: f64, inertia_eff: f64,
-             p: ContactParameters, dt: f64):
-        """The rolling torque on i of one contact (grain or wall), its spring read from and kept in
-        ``springs[slot]`` where the model keeps one; k_n is the normal spring's secant F_el/δ."""
+    def roll(spring_stored: vec3, w_rel: Any, f: Any, n: Any, delta: f64, r_eff: f64, inertia_eff: f64, p: ContactParameters, dt: f64):
+        """(the rolling torque on i of one contact (grain or wall), its new spring, stored) from the
+        spring kept where the model keeps one; k_n is the normal spring's secant F_el/δ."""
         spring = zero_spin()
         if wp.static(rolling_spring):
-            spring = local_spin(springs[slot])
+            spring = local_spin(spring_stored)
         k_n = wp.static(normal_law)(delta, p, r_eff) / delta
         torque, spring = rolling(w_rel, spring, wp.dot(f, n), k_n, r_eff, inertia_eff, p, dt)
-        if wp.static(rolling_spring):
-            springs[slot] = stored_spin(spring)
-        return torque
+        return torque, stored_spin(spring)
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def compute_forces(
+    def pairs(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        omega: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        inverse_mass: wp.array(dtype=f64),
+        inverse_inertia: wp.array(dtype=f64),
+        count: wp.array(dtype=wp.int32),
+        neighbors: wp.array(dtype=wp.int32),
+        history: wp.array(dtype=vec3),
+        rolling_history: wp.array(dtype=vec3),
+        capacity: wp.int32,
+        grain_contact: ContactParameters,
+        domain: Domain,
+        dt: f64,
+        owned: wp.int32,
+        pair_force: wp.array(dtype=vec3),
+        pair_torque: wp.array(dtype=vec3),
+        pair_torque_other: wp.array(dtype=vec3),
+        per_thread: wp.int32,
+    ):
+        first = wp.tid() * per_thread
+        for i in range(first, wp.min(first + per_thread, owned)):
+            ri = radius[i]
+            vi = local(v[i])
+            wi = local_spin(omega[i])
+            for k in range(count[i]):
+                slot = i * capacity + k
+                j = neighbors[slot]
+                if not computes_pair(i, j, owned):
+                    continue
+                rj = radius[j]
+                dx = local(minimum_image(x[j] - x[i], domain))
+                distance = wp.length(dx)
+                delta = ri + rj - distance
+                if delta <= f64(0.0) and wp.length_sq(history[slot]) == f64(0.0) and wp.length_sq(rolling_history[slot * wp.where(rolling_history.shape[0] > 1, 1, 0)]) == f64(0.0):
+                    if wp.length_sq(pair_force[slot]) == f64(0.0) and wp.length_sq(pair_torque[slot]) == f64(0.0) and wp.length_sq(pair_torque_other[slot]) == f64(0.0):
+                        continue  # apart, with no spring and no force held: the slot holds zeros already
+                f_stored = vec3(f64(0.0))
+                ti_stored = vec3(f64(0.0))
+                tj_stored = vec3(f64(0.0))
+                xi_stored = vec3(f64(0.0))
+                spring_stored = vec3(f64(0.0))
+                if delta > f64(0.0):
+                    n = dx * (f64(1.0) / distance)
+                    # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
+                    v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
+                    # the pair's R* and m* (a fixed partner has no inverse mass)
+                    r_eff = ri * rj / (ri + rj)
+                    m_eff = f64(1.0) / (inverse_mass[i] + inverse_mass[j])
+                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
+                    f_stored = stored(f)
+                    xi_stored = stored(xi_new)
+                    # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
+                    arm = moment(n, f)
+                    ti = ri * arm
+                    tj = rj * arm
+                    if grain_contact.rolling_friction > f64(0.0):
+                        inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
+                        rolled, spring_stored = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
+                        ti = ti + rolled
+                        tj = tj - rolled
+                    ti_stored = stored_spin(ti)
+                    tj_stored = stored_spin(tj)
+                pair_force[slot] = f_stored
+                pair_torque[slot] = ti_stored
+                pair_torque_other[slot] = tj_stored
+                history[slot] = xi_stored
+                if wp.static(rolling_spring):
+                    rolling_history[slot] = spring_stored
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def sums(
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
@@ -257,17 +376,17 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         spin_drag: wp.array(dtype=f64),
         count: wp.array(dtype=wp.int32),
         neighbors: wp.array(dtype=wp.int32),
-        history: wp.array(dtype=vec3),
+        mirror: wp.array(dtype=wp.int32),
         capacity: wp.int32,
+        pair_force: wp.array(dtype=vec3),
+        pair_torque: wp.array(dtype=vec3),
+        pair_torque_other: wp.array(dtype=vec3),
         near_walls: wp.array(dtype=wp.int32),
         wall_point: wp.array(dtype=vec3),
         wall_normal: wp.array(dtype=vec3),
         wall_history: wp.array(dtype=vec3),
-        rolling_history: wp.array(dtype=vec3),
         wall_rolling_history: wp.array(dtype=vec3),
-        grain_contact: ContactParameters,
         wall_contact: ContactParameters,
-        domain: Domain,
         dt: f64,
         owned: wp.int32,
         force: wp.array(dtype=vec3),
@@ -286,25 +405,112 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
             ti = zero_spin() - spin_drag[i] * wi
             for k in range(count[i]):
                 slot = i * capacity + k
+                if computes_pair(i, neighbors[slot], owned):
+                    fi += local(pair_force[slot])
+                    ti += local_spin(pair_torque[slot])
+                else:
+                    # the partner evaluated the pair: its force on this grain is −f, its torque here its other share
+                    other = mirror[slot]
+                    fi -= local(pair_force[other])
+                    ti += local_spin(pair_torque_other[other])
+            near = near_walls[i]
+            if near != 0:
+                for w in range(wall_point.shape[0]):
+                    if (near >> w) & 1 != 0:
+                        slot = i * wall_point.shape[0] + w
+                        wn = local(wall_normal[w])
+                        delta = ri - wp.dot(xi - local(wall_point[w]), wn)
+                        if delta > f64(0.0):
+                            n = -wn
+                            v_rel = vi + spin_cross(ri * wi, n)
+                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, ri, f64(1.0) / mi_inverse, dt)
+                            wall_history[slot] = stored(xi_new)
+                            fi += f
+                            ti += ri * moment(n, f)
+                            if wall_contact.rolling_friction > f64(0.0):
+                                rolled, spring = roll(wall_rolling_history[slot], wi, f, n, delta, ri, f64(1.0) / inverse_inertia[i], wall_contact, dt)
+                                ti += rolled
+                                if wp.static(rolling_spring):
+                                    wall_rolling_history[slot] = spring
+                        else:
+                            wall_history[slot] = vec3(f64(0.0))
+                            if wp.static(rolling_spring):
+                                wall_rolling_history[slot] = vec3(f64(0.0))
+            force[i] = stored(fi)
+            torque[i] = stored_spin(ti)
+
+    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
+    def unordered(
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        omega: wp.array(dtype=vec3),
+        radius: wp.array(dtype=f64),
+        inverse_mass: wp.array(dtype=f64),
+        inverse_inertia: wp.array(dtype=f64),
+        body_force: wp.array(dtype=vec3),
+        linear_drag: wp.array(dtype=f64),
+        spin_drag: wp.array(dtype=f64),
+        count: wp.array(dtype=wp.int32),
+        neighbors: wp.array(dtype=wp.int32),
+        history: wp.array(dtype=vec3),
+        rolling_history: wp.array(dtype=vec3),
+        capacity: wp.int32,
+        near_walls: wp.array(dtype=wp.int32),
+        wall_point: wp.array(dtype=vec3),
+        wall_normal: wp.array(dtype=vec3),
+        wall_history: wp.array(dtype=vec3),
+        wall_rolling_history: wp.array(dtype=vec3),
+        grain_contact: ContactParameters,
+        wall_contact: ContactParameters,
+        domain: Domain,
+        dt: f64,
+        owned: wp.int32,
+        force: wp.array(dtype=vec3),
+        torque: wp.array(dtype=vec3),
+        per_thread: wp.int32,
+    ):
+        """The one-rank alternative to ``pairs`` and ``sums`` (``GranularModel(ordered_sums=False)``):
+        each pair evaluated once by the same side, into the same slot's spring, its reaction added
+        to the partner with atomics (force and torque zeroed first). About half the cost in a dense
+        bed; the sums then follow the order the threads run in, so the last bits depend on the
+        grains' numbering and, on a GPU, on the schedule."""
+        first = wp.tid() * per_thread
+        for i in range(first, wp.min(first + per_thread, owned)):
+            xi = local(x[i])
+            ri = radius[i]
+            mi_inverse = inverse_mass[i]
+            vi = local(v[i])
+            wi = local_spin(omega[i])
+            fi = local(body_force[i]) - linear_drag[i] * vi
+            ti = zero_spin() - spin_drag[i] * wi
+            for k in range(count[i]):
+                slot = i * capacity + k
                 j = neighbors[slot]
+                if not computes_pair(i, j, owned):
+                    continue
                 rj = radius[j]
                 dx = local(minimum_image(x[j] - x[i], domain))
                 distance = wp.length(dx)
                 delta = ri + rj - distance
                 if delta > f64(0.0):
                     n = dx * (f64(1.0) / distance)
-                    # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
                     v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
-                    # the pair's R* and m* (a fixed partner has no inverse mass)
                     r_eff = ri * rj / (ri + rj)
                     m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
                     f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
                     fi += f
-                    ti += ri * moment(n, f)
+                    arm = moment(n, f)
+                    ti += ri * arm
+                    wp.atomic_sub(force, j, stored(f))
+                    wp.atomic_add(torque, j, stored_spin(rj * arm))
                     if grain_contact.rolling_friction > f64(0.0):
                         inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
-                        ti += roll(rolling_history, slot, wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
+                        rolled, spring = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
+                        if wp.static(rolling_spring):
+                            rolling_history[slot] = spring
+                        ti += rolled
+                        wp.atomic_sub(torque, j, stored_spin(rolled))
                 else:
                     history[slot] = vec3(f64(0.0))
                     if wp.static(rolling_spring):
@@ -324,15 +530,18 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
                             fi += f
                             ti += ri * moment(n, f)
                             if wall_contact.rolling_friction > f64(0.0):
-                                ti += roll(wall_rolling_history, slot, wi, f, n, delta, ri, f64(1.0) / inverse_inertia[i], wall_contact, dt)
+                                rolled, spring = roll(wall_rolling_history[slot], wi, f, n, delta, ri, f64(1.0) / inverse_inertia[i], wall_contact, dt)
+                                ti += rolled
+                                if wp.static(rolling_spring):
+                                    wall_rolling_history[slot] = spring
                         else:
                             wall_history[slot] = vec3(f64(0.0))
                             if wp.static(rolling_spring):
                                 wall_rolling_history[slot] = vec3(f64(0.0))
-            force[i] = stored(fi)
-            torque[i] = stored_spin(ti)
+            wp.atomic_add(force, i, stored(fi))
+            wp.atomic_add(torque, i, stored_spin(ti))
 
-    return compute_forces
+    return pairs, sums, unordered
 
 
 def make_kick_drift_kernel(motion):

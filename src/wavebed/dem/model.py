@@ -76,6 +76,10 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         and how many of the grains, the first ones, this model steps (default all); the rest are
         ghosts, whose state the rank's owner writes. ``check=False`` skips the checks of the
         initial state, which that owner has made.
+    ordered_sums : each grain sums its contacts in its partners' global-id order (as a rank of a
+        decomposed run does, whose numbers are then the serial run's to the bit), at about 1.5–2×
+        the force evaluation's cost in a dense bed; ``False``: each pair's reaction is added with
+        atomics, in the order the threads run.
 
     The non-contact forces are read from ``external_force``, ``drag_coefficient`` and
     ``fluid_velocity`` (set by a fluid); after writing them call :meth:`update_body_forces`, or
@@ -102,6 +106,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         global_ids: np.ndarray | None = None,
         owned: int | None = None,
         check: bool = True,
+        ordered_sums: bool = False,
     ):
         wall_contact = wall_contact or contact
         if (wall_contact.normal, wall_contact.damping, wall_contact.tangential, wall_contact.rolling) != (
@@ -135,6 +140,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
             self._check_initial_state(particles, initial_overlap_tolerance)
             self._check_motion(particles, gravity)
         self.owned = self.count if owned is None else int(owned)
+        self.ordered_sums = bool(ordered_sums)
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2

@@ -32,6 +32,29 @@ class NeighborLists:
         self.neighbor_count, self.neighbors, self.history, self.rolling_history = self._new_lists(capacity)
         self._spare_lists = self._new_lists(capacity)
         self._build_launch = None
+        self._allocate_pair_slots(capacity)
+
+    def _new_slots(self) -> None:
+        """After a build: each slot's other side, and no pair force held from the old list's slots
+        (the force kernel skips a pair apart now whose slots hold zeros)."""
+        self._mirror_launch.launch()
+        self.pair_force.zero_()
+        self.pair_torque.zero_()
+        self.pair_torque_other.zero_()
+
+    def _allocate_pair_slots(self, capacity: int) -> None:
+        """What the force evaluation keeps per slot: each side's force and torque of the pair, and
+        the slot of the other side (kernels.find_mirrors)."""
+        d = self.device
+        self.pair_force = wp.zeros(self.count * capacity, dtype=vec3, device=d)
+        self.pair_torque = wp.zeros(self.count * capacity, dtype=vec3, device=d)
+        self.pair_torque_other = wp.zeros(self.count * capacity, dtype=vec3, device=d)
+        self.mirror = wp.full(self.count * capacity, -1, dtype=wp.int32, device=d)
+        self._mirror_launch = wp.launch(
+            kernels.find_mirrors, dim=self.threads,
+            inputs=[self.neighbor_count, self.neighbors, capacity, self.owned], outputs=[self.mirror, self.per_thread],
+            device=d, record_cmd=True,
+        )
 
     def _list_build(self, capacity: int, target):
         """The recorded launch that builds the list from the current one into ``target``."""
@@ -72,11 +95,14 @@ class NeighborLists:
         if capacity == self.capacity:
             for current, built in zip(self._lists(), spare):
                 wp.copy(current, built)
+            self._new_slots()
             return
         self.capacity = capacity
         self.neighbor_count, self.neighbors, self.history, self.rolling_history = spare
         self._spare_lists = self._new_lists(capacity)
         self._build_launch = None
+        self._allocate_pair_slots(capacity)
+        self._new_slots()
         if self._recorded_dt is not None:
             # the recorded launches point at the old lists: record them again, mid-call too
             self._record(self._recorded_dt)

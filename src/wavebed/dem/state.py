@@ -23,7 +23,7 @@ class SavedState:
         "epsd" rolling model). ``both_sides``: each owned grain's own springs, (j, i) too."""
         count = self.neighbor_count.numpy()[: self.owned]
         neighbors = self.neighbors.numpy().reshape(-1, self.capacity)[: self.owned]
-        history = (self.rolling_history if rolling else self.history).numpy().reshape(-1, self.capacity, 3)[: self.owned]
+        history = self.own_side_springs(rolling)[: self.owned]
         slot = np.arange(self.capacity)[None, :] < count[:, None]
         live = slot & np.any(history != 0.0, axis=2)
         i, k = np.nonzero(live)
@@ -32,6 +32,22 @@ class SavedState:
             lower = self.global_ids[i] < self.global_ids[j]
             i, k, j = i[lower], k[lower], j[lower]
         return i.astype(np.int32), j.astype(np.int32), history[i, k]
+
+    def own_side_springs(self, rolling: bool = False) -> np.ndarray:
+        """Every grain's springs in its own slots, (count, capacity, 3): the force kernel keeps a
+        pair's spring in the slot of the side that evaluates it (kernels.computes_pair), and the
+        other side's is its negative."""
+        capacity = self.capacity
+        stored = (self.rolling_history if rolling else self.history).numpy().reshape(-1, capacity, 3)
+        springs = stored.copy()
+        if not (rolling and not self.rolling_springs):
+            owned = self.owned
+            neighbors = self.neighbors.numpy().reshape(-1, capacity)[:owned]
+            listed = np.arange(capacity)[None, :] < self.neighbor_count.numpy()[:owned, None]
+            partner_evaluates = listed & (neighbors < owned) & (neighbors < np.arange(owned)[:, None])
+            mirror = self.mirror.numpy().reshape(-1, capacity)[:owned]
+            springs[:owned][partner_evaluates] = -stored.reshape(-1, 3)[mirror[partner_evaluates]]
+        return springs
 
     def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
         """Load tangential (or ``rolling``) springs saved by :meth:`contacts` into the current list:
@@ -71,8 +87,10 @@ class SavedState:
     def state_dict(self) -> dict[str, np.ndarray]:
         """Everything a bit-for-bit restart needs, as host arrays."""
         state = {name: getattr(self, name).numpy().copy() for name in self._STATE}
+        state["history"] = self.own_side_springs().reshape(-1, 3)
         if self.rolling_springs:
             state.update({name: getattr(self, name).numpy().copy() for name in self._ROLLING_STATE})
+            state["rolling_history"] = self.own_side_springs(rolling=True).reshape(-1, 3)
         state["capacity"] = np.array(self.capacity)
         state["full_neighbor_list"] = np.array(1)
         state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
@@ -96,6 +114,7 @@ class SavedState:
         for name in names:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+        self._new_slots()
         if "full_neighbor_list" not in state:
             self._complete_half_list()
         self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]), float(state.get("spin_damping", 0.0)))

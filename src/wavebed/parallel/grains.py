@@ -151,7 +151,7 @@ class DecomposedGranularModel(HealthChecks):
             particles, self.contact, self.box, wall_contact=self.wall_contact, gravity=self.gravity,
             background_damping=self.background_damping, spin_damping=self.spin_damping, skin=self.skin,
             motion=self.motion_name, device=self.device_name, capture=False, neighbor_capacity=self.capacity,
-            global_ids=gid, owned=owned, check=False,
+            global_ids=gid, owned=owned, check=False, ordered_sums=True,
         )
         for name in GRAIN_STATE[3:]:
             if name in grains:
@@ -195,6 +195,7 @@ class DecomposedGranularModel(HealthChecks):
                     target.assign(values)
         local._half_step_dt = self._half_step_dt
         self.local = local
+        self._recorded = None  # the graphs of the model replaced
         self.capacity = local.capacity
         self.owned = owned
         self._plan_ghost_updates(local, sources, [len(g["gid"]) for g in ghosts])
@@ -308,7 +309,7 @@ class DecomposedGranularModel(HealthChecks):
     def _graphs(self, dt: float):
         """(drift and pack, unpack and forces) of the local model, recorded once per list and dt."""
         local = self.local
-        if local._recorded_dt != dt or self._recorded is None or self._recorded[0] != (id(local), dt):
+        if local._recorded_dt != dt or self._recorded is None or self._recorded[0] is not local or self._recorded[1] != dt:
             if local._recorded_dt != dt:
                 local._record(dt)
                 self._half_step_dt = local._half_step_dt
@@ -329,8 +330,8 @@ class DecomposedGranularModel(HealthChecks):
                 local._force_launch.launch()
             finally:
                 after = wp.capture_end(device=d)
-            self._recorded = ((id(local), dt), before, after)
-        return self._recorded[1], self._recorded[2]
+            self._recorded = (local, dt, before, after)
+        return self._recorded[2], self._recorded[3]
 
     def couple(self, fluid_step, every: int, clock) -> None:
         """Run ``fluid_step()`` after every ``every``-th step's force evaluation, with ``clock[0]``
@@ -524,16 +525,21 @@ class DecomposedGranularModel(HealthChecks):
             values[:, : local.capacity] = array.numpy().reshape((local.count, local.capacity) + width)
             return values
 
+        def widened(springs):
+            values = np.zeros((local.count, capacity, 3))
+            values[:, : local.capacity] = springs
+            return values
+
         partners = slots(local.neighbors, np.int32, ())
         partners[:owned] = local.global_ids[partners[:owned]]
         count = state["neighbor_count"]
         state["neighbors"] = np.where(np.arange(capacity)[None, :] < count[:, None], self._gather(partners), 0).reshape(-1)
-        state["history"] = self._gather(slots(local.history, np.float64, (3,))).reshape(-1, 3)
+        state["history"] = self._gather(widened(local.own_side_springs())).reshape(-1, 3)
         walls = max(self.walls, 1)
         wall_history = local.wall_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
         state["wall_history"] = self._gather(wall_history).reshape(-1, 3)
         if self.rolling_springs:
-            state["rolling_history"] = self._gather(slots(local.rolling_history, np.float64, (3,))).reshape(-1, 3)
+            state["rolling_history"] = self._gather(widened(local.own_side_springs(rolling=True))).reshape(-1, 3)
             wall_rolling = local.wall_rolling_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
             state["wall_rolling_history"] = self._gather(wall_rolling).reshape(-1, 3)
         state["capacity"] = np.array(capacity)
