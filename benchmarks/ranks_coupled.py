@@ -44,6 +44,7 @@ def main() -> None:
     args = parser.parse_args()
     presets = ["tunnel-3d"] if args.short else args.presets
     end_time = 0.02 if args.short else args.end_time
+    repeats = 1 if args.short else args.repeats
     print(f"{'preset':>10s} {'grains':>7s} {'steps':>6s} {'1 rank [s]':>11s} {'2 ranks [s]':>12s} {'speed-up':>9s} (target 1.7; ratio = 1 rank / 2 ranks)")
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
@@ -54,7 +55,7 @@ def main() -> None:
                 case.write_text(case.read_text().replace("layers = 40.0", "layers = 10.0"))
             wavebed("bed", str(case), "-q")
             one = two = float("inf")
-            for _ in range(args.repeats):
+            for _ in range(repeats):
                 seconds, steps = stepping_seconds(case, folder / "one", 1, end_time)
                 one = min(one, seconds)
                 seconds, _ = stepping_seconds(case, folder / "two", 2, end_time)

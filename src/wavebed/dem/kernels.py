@@ -10,10 +10,9 @@ where Warp runs threads one after another and a thread's set-up costs as much as
 
 Conventions: the neighbour list is full: each grain lists every partner, sorted by the partners'
 global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
-A pair is evaluated once, by its lower global id (a grain's pairs with ghosts by the grain), which
-writes both sides' forces and springs into their slots; the contact laws are odd in (n, v_rel, ξ),
-so the two forces are exact negatives (Newton's third law to the bit), and the side that evaluates
-a pair gets the same numbers as the other side would. The force on a grain is then a function of its partners' states alone, not of
+A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
+are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
+other's negative. (The faster ``unordered`` kernel evaluates each pair once, with atomics.) The force on a grain is then a function of its partners' states alone, not of
 how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
 the serial run's numbers to the bit (:mod:`wavebed.parallel`). Only the first ``owned`` grains are
 stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
@@ -265,14 +264,12 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
     :data:`wavebed.physics.contact.rolling_models` entry) the rolling resistance, whose spring,
     if it keeps one, lives in ``rolling_history`` beside the tangential one.
 
-    Two kernels: ``pairs`` evaluates each pair once, by the side :func:`computes_pair` names, into
-    that side's slot: the force on it, its torque and the other side's (``pair_force``,
-    ``pair_torque``, ``pair_torque_other``) and its spring; ``sums`` adds each grain's pairs in its
-    slots' order, its partners' global ids, taking a pair its partner evaluated from the partner's
-    slot (``mirror``) as −f (the laws are odd: exactly what it would have computed), with the walls
-    and the body forces. Every slot is written by one thread, so neither needs atomics, and a
-    grain's force does not depend on where its partners are stored. A slot's spring is kept by
-    the side that evaluates the pair (the other side's is its negative: ``state.SavedState``)."""
+    Two kernels, on the same full list and springs: ``ordered`` has each grain evaluate every
+    pair of its own and sum them in its slots' order, its partners' global ids, without atomics
+    (each pair is evaluated from both sides; the laws are odd, so the two are exact negatives,
+    and each side keeps its own spring), so that a grain's force does not depend on where its
+    partners are stored; ``unordered`` evaluates each pair once and adds the reaction with
+    atomics."""
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
     spin_cross, moment = motion.spin_cross, motion.moment
@@ -292,79 +289,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         return torque, stored_spin(spring)
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def pairs(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        omega: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        inverse_mass: wp.array(dtype=f64),
-        inverse_inertia: wp.array(dtype=f64),
-        count: wp.array(dtype=wp.int32),
-        neighbors: wp.array(dtype=wp.int32),
-        history: wp.array(dtype=vec3),
-        rolling_history: wp.array(dtype=vec3),
-        capacity: wp.int32,
-        grain_contact: ContactParameters,
-        domain: Domain,
-        dt: f64,
-        owned: wp.int32,
-        pair_force: wp.array(dtype=vec3),
-        pair_torque: wp.array(dtype=vec3),
-        pair_torque_other: wp.array(dtype=vec3),
-        per_thread: wp.int32,
-    ):
-        first = wp.tid() * per_thread
-        for i in range(first, wp.min(first + per_thread, owned)):
-            ri = radius[i]
-            vi = local(v[i])
-            wi = local_spin(omega[i])
-            for k in range(count[i]):
-                slot = i * capacity + k
-                j = neighbors[slot]
-                if not computes_pair(i, j, owned):
-                    continue
-                rj = radius[j]
-                dx = local(minimum_image(x[j] - x[i], domain))
-                distance = wp.length(dx)
-                delta = ri + rj - distance
-                if delta <= f64(0.0) and wp.length_sq(history[slot]) == f64(0.0) and wp.length_sq(rolling_history[slot * wp.where(rolling_history.shape[0] > 1, 1, 0)]) == f64(0.0):
-                    if wp.length_sq(pair_force[slot]) == f64(0.0) and wp.length_sq(pair_torque[slot]) == f64(0.0) and wp.length_sq(pair_torque_other[slot]) == f64(0.0):
-                        continue  # apart, with no spring and no force held: the slot holds zeros already
-                f_stored = vec3(f64(0.0))
-                ti_stored = vec3(f64(0.0))
-                tj_stored = vec3(f64(0.0))
-                xi_stored = vec3(f64(0.0))
-                spring_stored = vec3(f64(0.0))
-                if delta > f64(0.0):
-                    n = dx * (f64(1.0) / distance)
-                    # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
-                    v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
-                    # the pair's R* and m* (a fixed partner has no inverse mass)
-                    r_eff = ri * rj / (ri + rj)
-                    m_eff = f64(1.0) / (inverse_mass[i] + inverse_mass[j])
-                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
-                    f_stored = stored(f)
-                    xi_stored = stored(xi_new)
-                    # torques R_i n × f on i and (−R_j n) × (−f) on j share n × f
-                    arm = moment(n, f)
-                    ti = ri * arm
-                    tj = rj * arm
-                    if grain_contact.rolling_friction > f64(0.0):
-                        inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
-                        rolled, spring_stored = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
-                        ti = ti + rolled
-                        tj = tj - rolled
-                    ti_stored = stored_spin(ti)
-                    tj_stored = stored_spin(tj)
-                pair_force[slot] = f_stored
-                pair_torque[slot] = ti_stored
-                pair_torque_other[slot] = tj_stored
-                history[slot] = xi_stored
-                if wp.static(rolling_spring):
-                    rolling_history[slot] = spring_stored
-
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def sums(
+    def ordered(
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
@@ -376,17 +301,17 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         spin_drag: wp.array(dtype=f64),
         count: wp.array(dtype=wp.int32),
         neighbors: wp.array(dtype=wp.int32),
-        mirror: wp.array(dtype=wp.int32),
+        history: wp.array(dtype=vec3),
         capacity: wp.int32,
-        pair_force: wp.array(dtype=vec3),
-        pair_torque: wp.array(dtype=vec3),
-        pair_torque_other: wp.array(dtype=vec3),
         near_walls: wp.array(dtype=wp.int32),
         wall_point: wp.array(dtype=vec3),
         wall_normal: wp.array(dtype=vec3),
         wall_history: wp.array(dtype=vec3),
+        rolling_history: wp.array(dtype=vec3),
         wall_rolling_history: wp.array(dtype=vec3),
+        grain_contact: ContactParameters,
         wall_contact: ContactParameters,
+        domain: Domain,
         dt: f64,
         owned: wp.int32,
         force: wp.array(dtype=vec3),
@@ -405,14 +330,32 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
             ti = zero_spin() - spin_drag[i] * wi
             for k in range(count[i]):
                 slot = i * capacity + k
-                if computes_pair(i, neighbors[slot], owned):
-                    fi += local(pair_force[slot])
-                    ti += local_spin(pair_torque[slot])
+                j = neighbors[slot]
+                rj = radius[j]
+                dx = local(minimum_image(x[j] - x[i], domain))
+                distance = wp.length(dx)
+                delta = ri + rj - distance
+                if delta > f64(0.0):
+                    n = dx * (f64(1.0) / distance)
+                    # contact-point velocity of i relative to j: v_i − v_j + (R_i ω_i + R_j ω_j) × n
+                    v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
+                    # the pair's R* and m* (a fixed partner has no inverse mass)
+                    r_eff = ri * rj / (ri + rj)
+                    m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
+                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
+                    history[slot] = stored(xi_new)
+                    fi += f
+                    ti += ri * moment(n, f)
+                    if grain_contact.rolling_friction > f64(0.0):
+                        inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
+                        rolled, spring = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
+                        ti += rolled
+                        if wp.static(rolling_spring):
+                            rolling_history[slot] = spring
                 else:
-                    # the partner evaluated the pair: its force on this grain is −f, its torque here its other share
-                    other = mirror[slot]
-                    fi -= local(pair_force[other])
-                    ti += local_spin(pair_torque_other[other])
+                    history[slot] = vec3(f64(0.0))
+                    if wp.static(rolling_spring):
+                        rolling_history[slot] = vec3(f64(0.0))
             near = near_walls[i]
             if near != 0:
                 for w in range(wall_point.shape[0]):
@@ -469,11 +412,13 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         torque: wp.array(dtype=vec3),
         per_thread: wp.int32,
     ):
-        """The one-rank alternative to ``pairs`` and ``sums`` (``GranularModel(ordered_sums=False)``):
-        each pair evaluated once by the same side, into the same slot's spring, its reaction added
-        to the partner with atomics (force and torque zeroed first). About half the cost in a dense
-        bed; the sums then follow the order the threads run in, so the last bits depend on the
-        grains' numbering and, on a GPU, on the schedule."""
+        """The one-rank alternative to ``ordered`` (``GranularModel(ordered_sums=False)``): each
+        pair evaluated once, by its lower index (:func:`computes_pair`), which keeps the pair's
+        spring in its slot (the other side's slot is left as it is: ``state.own_side_springs``
+        makes it from the mirror), its reaction added to the partner with atomics (force and
+        torque zeroed first). About half the cost in a dense bed; the sums then follow the order
+        the threads run in, so the last bits depend on the grains' numbering and, on a GPU, on the
+        schedule."""
         first = wp.tid() * per_thread
         for i in range(first, wp.min(first + per_thread, owned)):
             xi = local(x[i])
@@ -541,7 +486,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
             wp.atomic_add(force, i, stored(fi))
             wp.atomic_add(torque, i, stored_spin(ti))
 
-    return pairs, sums, unordered
+    return ordered, unordered
 
 
 def make_kick_drift_kernel(motion):

@@ -35,20 +35,13 @@ class NeighborLists:
         self._allocate_pair_slots(capacity)
 
     def _new_slots(self) -> None:
-        """After a build: each slot's other side, and no pair force held from the old list's slots
-        (the force kernel skips a pair apart now whose slots hold zeros)."""
+        """After a build: each slot's other side (kernels.find_mirrors)."""
         self._mirror_launch.launch()
-        self.pair_force.zero_()
-        self.pair_torque.zero_()
-        self.pair_torque_other.zero_()
 
     def _allocate_pair_slots(self, capacity: int) -> None:
-        """What the force evaluation keeps per slot: each side's force and torque of the pair, and
-        the slot of the other side (kernels.find_mirrors)."""
+        """Each slot's other side, where the unordered force kernel leaves the pair's spring to the
+        side that evaluates it (``own_side_springs``)."""
         d = self.device
-        self.pair_force = wp.zeros(self.count * capacity, dtype=vec3, device=d)
-        self.pair_torque = wp.zeros(self.count * capacity, dtype=vec3, device=d)
-        self.pair_torque_other = wp.zeros(self.count * capacity, dtype=vec3, device=d)
         self.mirror = wp.full(self.count * capacity, -1, dtype=wp.int32, device=d)
         self._mirror_launch = wp.launch(
             kernels.find_mirrors, dim=self.threads,

@@ -34,13 +34,13 @@ class SavedState:
         return i.astype(np.int32), j.astype(np.int32), history[i, k]
 
     def own_side_springs(self, rolling: bool = False) -> np.ndarray:
-        """Every grain's springs in its own slots, (count, capacity, 3): the force kernel keeps a
-        pair's spring in the slot of the side that evaluates it (kernels.computes_pair), and the
-        other side's is its negative."""
+        """Every grain's springs in its own slots, (count, capacity, 3): the unordered force kernel
+        keeps a pair's spring in the slot of the side that evaluates it (kernels.computes_pair),
+        and the other side's is its negative; the ordered one keeps both."""
         capacity = self.capacity
         stored = (self.rolling_history if rolling else self.history).numpy().reshape(-1, capacity, 3)
         springs = stored.copy()
-        if not (rolling and not self.rolling_springs):
+        if not self.ordered_sums and not (rolling and not self.rolling_springs):
             owned = self.owned
             neighbors = self.neighbors.numpy().reshape(-1, capacity)[:owned]
             listed = np.arange(capacity)[None, :] < self.neighbor_count.numpy()[:owned, None]

@@ -77,9 +77,23 @@ class RecordedSteps:
             device=d,
             record_cmd=True,
         )
-        pairs, sums, unordered = self._force_kernel
+        ordered, unordered = self._force_kernel
         if self.ordered_sums:
-            self._force_launch = self._ordered_force_launches(pairs, sums, dt)
+            self._force_launch = RecordedLaunches((wp.launch(
+                ordered,
+                dim=self.threads,
+                inputs=[
+                    self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
+                    self.body_force, self.linear_drag, self.spin_drag,
+                    self.neighbor_count, self.neighbors, self.history, self.capacity,
+                    self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
+                    self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
+                    self.owned,
+                ],
+                outputs=[self.force, self.torque, self.per_thread],
+                device=d,
+                record_cmd=True,
+            ),))
         else:
             self._force_launch = RecordedLaunches((
                 wp.launch(kernels.clear_forces, dim=self.count, inputs=[self.force, self.torque], device=d, record_cmd=True),
@@ -118,37 +132,6 @@ class RecordedSteps:
                 # a driver without graph support must not stop a run: launch step by step
                 warnings.warn(f"recording the step loop on {d} failed ({error}); launching kernel by kernel", stacklevel=3)
                 self.capture = False
-
-    def _ordered_force_launches(self, pairs, sums, dt: float) -> "RecordedLaunches":
-        """The two launches of the ordered force evaluation (kernels.make_force_kernel)."""
-        d = self.device
-        return RecordedLaunches((
-            wp.launch(
-                pairs,
-                dim=self.threads,
-                inputs=[
-                    self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
-                    self.neighbor_count, self.neighbors, self.history, self.rolling_history, self.capacity,
-                    self.contact.parameters(), self.domain, dt, self.owned,
-                ],
-                outputs=[self.pair_force, self.pair_torque, self.pair_torque_other, self.per_thread],
-                device=d,
-                record_cmd=True,
-            ),
-            wp.launch(
-                sums,
-                dim=self.threads,
-                inputs=[
-                    self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
-                    self.body_force, self.linear_drag, self.spin_drag, self.neighbor_count, self.neighbors, self.mirror,
-                    self.capacity, self.pair_force, self.pair_torque, self.pair_torque_other, self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
-                    self.wall_rolling_history, self.wall_contact.parameters(), dt, self.owned,
-                ],
-                outputs=[self.force, self.torque, self.per_thread],
-                device=d,
-                record_cmd=True,
-            ),
-        ))
 
     def _capture_steps(self):
         """Record the step loop: while steps are left, drift, and evaluate the forces unless the
