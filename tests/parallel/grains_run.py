@@ -37,10 +37,11 @@ def main() -> None:
     parser.add_argument("output")
     parser.add_argument("--restart-from", help="a state saved by --save-state, to continue from")
     parser.add_argument("--save-state", help="where to save the final state_dict")
+    parser.add_argument("--unordered", action="store_true", help="time.ordered_sums = false: the faster sums")
     parser.add_argument("--kick", action="store_true", help="send the highest grain two sub-boxes along x in its first step")
     args = parser.parse_args()
     # the serial run sums in the order a decomposed one does (time.ordered_sums)
-    case = case_from_dict({"coupling": {"mode": "none"}, "time": {"ordered_sums": True}, **BEDS[args.bed]}, "mpi-test")
+    case = case_from_dict({"coupling": {"mode": "none"}, "time": {"ordered_sums": not args.unordered}, **BEDS[args.bed]}, "mpi-test")
     communicator = world()
     particles = initial_grains(case)
     if args.kick:

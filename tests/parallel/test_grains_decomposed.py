@@ -72,3 +72,14 @@ def test_a_grain_crossing_two_sub_boxes_in_one_rebuild_stops_every_rank_with_its
     assert failed.returncode != 0
     assert "crossed more than one sub-box between two neighbour-list rebuilds" in failed.stderr, failed.stderr[-2000:]
     assert not (tmp_path / "out.npz").exists()
+
+
+def test_unordered_sums_on_two_ranks_agree_with_serial_to_round_off(tmp_path):
+    """time.ordered_sums = false: each rank adds its pairs' reactions in its own order, so the
+    numbers differ from the serial run's in the last bits, which 500 steps of a flowing bed grow
+    to far below a grain's size (expected: the serial run of the same bed; tolerance 1e-9 m,
+    a millionth of a diameter)."""
+    launch(0, SCRIPT, "2d", "500", str(tmp_path / "serial.npz"), "--unordered")
+    launch(2, SCRIPT, "2d", "500", str(tmp_path / "two.npz"), "--unordered")
+    serial, two = np.load(tmp_path / "serial.npz"), np.load(tmp_path / "two.npz")
+    assert np.abs(serial["x"] - two["x"]).max() < 1e-9

@@ -56,7 +56,8 @@ def granular_model(
         motion=motion(case.domain),
         device=case.device,
         initial_overlap_tolerance=case.time.max_overlap if settled else INITIAL_OVERLAP_TOLERANCE,
-        **({"communicator": communicator} if decomposed else {"ordered_sums": case.time.ordered_sums}),
+        ordered_sums=case.time.ordered_sums,
+        **({"communicator": communicator} if decomposed else {}),
     )
     model.check_time_step(case.time.dt, case.time.steps_per_contact)
     return model

@@ -405,7 +405,7 @@ class TimeConfig(Section):
     max_overlap: Annotated[float, Field(gt=0, lt=1)] = 0.25
     """Runaway overlap, in units of the smaller diameter of the pair."""
     ordered_sums: bool = False
-    """Each grain sums its contact forces in its partners' id order, as a run on several MPI ranks always does: a one-rank run then gives the decomposed run's numbers to the bit (docs/parallel.md), at about 1.5–2× the cost of a step in a dense bed; false: the faster one-rank order, whose last bits depend on the grains' numbering."""
+    """Each grain sums its contact forces in its partners' id order: the run's numbers are then the same to the bit on 1, 2 or any number of MPI ranks (docs/parallel.md), at about twice the cost of a step in a dense bed, a pair being evaluated from both sides; false: each pair once, the reactions added in the order the threads run, whose last bits depend on the grains' numbering and the rank count."""
 
 
 class CheckpointConfig(Section):

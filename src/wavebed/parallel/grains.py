@@ -72,13 +72,17 @@ class DecomposedGranularModel(HealthChecks):
 
     Every rank is given the whole ``particles`` (from the bed file) and keeps the grains it owns.
     ``ranks_x`` fixes how many ranks go across x (default: the grid with the least ghost traffic);
-    the other keywords are :class:`GranularModel`'s. A rank count that cannot tile the box is
+    the other keywords are :class:`GranularModel`'s. With ``ordered_sums`` (the default here) the
+    run is the ordered serial run to the bit on any number of ranks; without, each rank evaluates
+    its pairs once with atomics (a pair with a ghost on both ranks), about twice as fast in a dense
+    bed, its last bits depending on the rank count. A rank count that cannot tile the box is
     refused before anything runs."""
 
     def __init__(self, particles: ParticleSet, contact: ContactLaw, box: Box, *, communicator, ranks_x: int | None = None,
                  wall_contact: ContactLaw | None = None, gravity=(0.0, 0.0, -9.81), background_damping: float = 0.0,
                  spin_damping: float = 0.0, skin: float, motion: str = "plane", device: str = "cpu",
-                 neighbor_capacity: int = 8, initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE, capture: bool = True):
+                 neighbor_capacity: int = 8, initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE, capture: bool = True,
+                 ordered_sums: bool = True):
         from mpi4py import MPI
 
         self._mpi = MPI
@@ -106,6 +110,7 @@ class DecomposedGranularModel(HealthChecks):
         self.gravity = tuple(float(g) for g in gravity)
         self.background_damping, self.spin_damping = float(background_damping), float(spin_damping)
         self.capacity = int(neighbor_capacity)
+        self.ordered_sums = bool(ordered_sums)
         self.neighbours = self.grid.neighbours(self.rank)
         self._half_step_dt: float | None = None
         self.rebuilds = 0
@@ -151,7 +156,7 @@ class DecomposedGranularModel(HealthChecks):
             particles, self.contact, self.box, wall_contact=self.wall_contact, gravity=self.gravity,
             background_damping=self.background_damping, spin_damping=self.spin_damping, skin=self.skin,
             motion=self.motion_name, device=self.device_name, capture=False, neighbor_capacity=self.capacity,
-            global_ids=gid, owned=owned, check=False, ordered_sums=True,
+            global_ids=gid, owned=owned, check=False, ordered_sums=self.ordered_sums,
         )
         for name in GRAIN_STATE[3:]:
             if name in grains:
