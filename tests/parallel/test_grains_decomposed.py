@@ -30,8 +30,8 @@ def serial(tmp_path_factory):
 
 
 SLOW = pytest.mark.slow
-CASES = [("2d", 2), ("2d", 3), ("2d", 4), ("3d", 2), ("3d-walls", 3),
-         pytest.param("2d", 1, marks=SLOW), pytest.param("3d", 3, marks=SLOW), pytest.param("3d", 4, marks=SLOW),
+CASES = [("2d", 2), ("2d", 4), ("3d", 2), ("3d-walls", 3),
+         pytest.param("2d", 1, marks=SLOW), pytest.param("2d", 3, marks=SLOW), pytest.param("3d", 3, marks=SLOW), pytest.param("3d", 4, marks=SLOW),
          pytest.param("3d-walls", 2, marks=SLOW), pytest.param("3d-walls", 4, marks=SLOW)]
 """Every bed on 1–4 ranks; the default suite takes a spread of them (on 2 cores 4 ranks oversubscribe)."""
 

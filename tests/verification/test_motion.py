@@ -45,9 +45,12 @@ def loose_bed(periodic=True, rolling=None, **kwargs):
     return model, case.time.dt
 
 
-def assert_same_state(a, b):
-    for name in STATE:
-        assert np.array_equal(getattr(a, name).numpy(), getattr(b, name).numpy()), name
+def assert_same_state(a, b, names=STATE):
+    """The states a checkpoint holds agree to the bit (each grain's own springs: the force kernel
+    keeps a pair's spring in one of its two slots, the other one's is made from it)."""
+    one, other = a.state_dict(), b.state_dict()
+    for name in names:
+        assert np.array_equal(one[name], other[name]), name
 
 
 @pytest.mark.parametrize("periodic", [True, False], ids=["periodic", "side walls"])
@@ -144,8 +147,7 @@ def test_rolling_springs_survive_list_rebuilds_growth_and_restarts_to_the_bit():
     assert recorded.rebuilds > 3 and recorded.capacity > 2
     assert np.abs(recorded.rolling_history.numpy()).max() > 0.0  # springs were loaded
     for other in (launched, space, restarted):
-        for name in STATE + ("rolling_history", "wall_rolling_history"):
-            assert np.array_equal(getattr(recorded, name).numpy(), getattr(other, name).numpy()), name
+        assert_same_state(recorded, other, STATE + ("rolling_history", "wall_rolling_history"))
     with pytest.raises(InitialStateError, match="rolling_history"):
         loose_bed(rolling="epsd")[0].load_state_dict({k: v for k, v in saved.items() if k != "rolling_history"})
 
