@@ -33,22 +33,23 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
     contact_laws(),
 )
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
-    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6)):
-        compile_for_cuda(kernel.module, tmp_path)
+    for ordered in (False, True):
+        law = ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6)
+        compile_for_cuda(force_kernel(law, ordered=ordered).module, tmp_path)
 
 
 @pytest.mark.parametrize("motion", motions.names())
 def test_force_and_integration_kernels_of_every_motion_compile_for_cuda(tmp_path, motion):
-    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5), motion):
-        compile_for_cuda(kernel.module, tmp_path)
+    for ordered in (False, True):
+        compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5), motion, ordered).module, tmp_path)
     compile_for_cuda(kick_drift_kernel(motion).module, tmp_path)
 
 
 @pytest.mark.parametrize("motion", motions.names())
 @pytest.mark.parametrize("rolling", rolling_models.names())
 def test_force_kernel_of_every_rolling_model_compiles_for_cuda(tmp_path, motion, rolling):
-    for kernel in force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, rolling_friction=0.1, rolling=rolling), motion):
-        compile_for_cuda(kernel.module, tmp_path)
+    for ordered in (False, True):
+        compile_for_cuda(force_kernel(ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, rolling_friction=0.1, rolling=rolling), motion, ordered).module, tmp_path)
 
 
 def test_in_bed_kernels_and_pressure_solvers_compile_for_cuda(tmp_path):

@@ -12,7 +12,7 @@ Conventions: the neighbour list is full: each grain lists every partner, sorted 
 global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
 A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
 are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
-other's negative. (The faster ``unordered`` kernel evaluates each pair once, with atomics.) The force on a grain is then a function of its partners' states alone, not of
+other's negative. (The faster unordered kernel evaluates each pair once, with atomics.) The force on a grain is then a function of its partners' states alone, not of
 how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
 the serial run's numbers to the bit (:mod:`wavebed.parallel`). Only the first ``owned`` grains are
 stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
@@ -219,7 +219,7 @@ def combine_body_forces(
 
 @wp.kernel
 def clear_forces(force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
-    """Zero the accumulators the unordered force kernel adds into."""
+    """Zero the accumulators the unordered force kernel (``make_force_kernel(ordered=False)``) adds into."""
     i = wp.tid()
     force[i] = vec3(f64(0.0))
     torque[i] = vec3(f64(0.0))
@@ -257,19 +257,22 @@ def computes_pair(i: wp.int32, j: wp.int32, owned: wp.int32):
     return i < j or j >= owned
 
 
-def make_force_kernel(contact_law, normal_law, rolling_model, motion):
+def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: bool):
     """Force and torque on every grain from its contacts, the walls and the body forces, computed
     in the local types of ``motion`` (a :class:`wavebed.dem.motion.Motion`); ``normal_law`` gives
     the normal spring's secant k_n = F_el/δ and ``rolling_model`` (a registered
     :data:`wavebed.physics.contact.rolling_models` entry) the rolling resistance, whose spring,
     if it keeps one, lives in ``rolling_history`` beside the tangential one.
 
-    Two kernels, on the same full list and springs: ``ordered`` has each grain evaluate every
-    pair of its own and sum them in its slots' order, its partners' global ids, without atomics
-    (each pair is evaluated from both sides; the laws are odd, so the two are exact negatives,
-    and each side keeps its own spring), so that a grain's force does not depend on where its
-    partners are stored; ``unordered`` evaluates each pair once and adds the reaction with
-    atomics."""
+    ``ordered`` (``GranularModel(ordered_sums=True)``): each grain evaluates every pair of its own
+    and sums them in its slots' order, its partners' global ids, without atomics (each pair is
+    evaluated from both sides; the laws are odd, so the two are exact negatives, and each side
+    keeps its own spring), so that a grain's force does not depend on where its partners are
+    stored. Otherwise each pair is evaluated once, by its lower index (:func:`computes_pair`),
+    which keeps the pair's spring in its slot (the other side's is left as it is:
+    ``state.own_side_springs`` makes it from the mirror), and its reaction is added to the partner
+    with atomics (the accumulators zeroed first: :func:`clear_forces`): about half the cost in a
+    dense bed, the last bits then depending on the order the threads run in."""
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
     spin_cross, moment = motion.spin_cross, motion.moment
@@ -289,7 +292,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
         return torque, stored_spin(spring)
 
     @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def ordered(
+    def compute_forces(
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         omega: wp.array(dtype=vec3),
@@ -331,6 +334,9 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
             for k in range(count[i]):
                 slot = i * capacity + k
                 j = neighbors[slot]
+                if wp.static(not ordered):
+                    if not computes_pair(i, j, owned):
+                        continue
                 rj = radius[j]
                 dx = local(minimum_image(x[j] - x[i], domain))
                 distance = wp.length(dx)
@@ -345,117 +351,19 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
                     f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
                     fi += f
-                    ti += ri * moment(n, f)
-                    if grain_contact.rolling_friction > f64(0.0):
-                        inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
-                        rolled, spring = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
-                        ti += rolled
-                        if wp.static(rolling_spring):
-                            rolling_history[slot] = spring
-                else:
-                    history[slot] = vec3(f64(0.0))
-                    if wp.static(rolling_spring):
-                        rolling_history[slot] = vec3(f64(0.0))
-            near = near_walls[i]
-            if near != 0:
-                for w in range(wall_point.shape[0]):
-                    if (near >> w) & 1 != 0:
-                        slot = i * wall_point.shape[0] + w
-                        wn = local(wall_normal[w])
-                        delta = ri - wp.dot(xi - local(wall_point[w]), wn)
-                        if delta > f64(0.0):
-                            n = -wn
-                            v_rel = vi + spin_cross(ri * wi, n)
-                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, ri, f64(1.0) / mi_inverse, dt)
-                            wall_history[slot] = stored(xi_new)
-                            fi += f
-                            ti += ri * moment(n, f)
-                            if wall_contact.rolling_friction > f64(0.0):
-                                rolled, spring = roll(wall_rolling_history[slot], wi, f, n, delta, ri, f64(1.0) / inverse_inertia[i], wall_contact, dt)
-                                ti += rolled
-                                if wp.static(rolling_spring):
-                                    wall_rolling_history[slot] = spring
-                        else:
-                            wall_history[slot] = vec3(f64(0.0))
-                            if wp.static(rolling_spring):
-                                wall_rolling_history[slot] = vec3(f64(0.0))
-            force[i] = stored(fi)
-            torque[i] = stored_spin(ti)
-
-    @wp.kernel(module="unique", module_options=MODULE_OPTIONS)
-    def unordered(
-        x: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        omega: wp.array(dtype=vec3),
-        radius: wp.array(dtype=f64),
-        inverse_mass: wp.array(dtype=f64),
-        inverse_inertia: wp.array(dtype=f64),
-        body_force: wp.array(dtype=vec3),
-        linear_drag: wp.array(dtype=f64),
-        spin_drag: wp.array(dtype=f64),
-        count: wp.array(dtype=wp.int32),
-        neighbors: wp.array(dtype=wp.int32),
-        history: wp.array(dtype=vec3),
-        rolling_history: wp.array(dtype=vec3),
-        capacity: wp.int32,
-        near_walls: wp.array(dtype=wp.int32),
-        wall_point: wp.array(dtype=vec3),
-        wall_normal: wp.array(dtype=vec3),
-        wall_history: wp.array(dtype=vec3),
-        wall_rolling_history: wp.array(dtype=vec3),
-        grain_contact: ContactParameters,
-        wall_contact: ContactParameters,
-        domain: Domain,
-        dt: f64,
-        owned: wp.int32,
-        force: wp.array(dtype=vec3),
-        torque: wp.array(dtype=vec3),
-        per_thread: wp.int32,
-    ):
-        """The one-rank alternative to ``ordered`` (``GranularModel(ordered_sums=False)``): each
-        pair evaluated once, by its lower index (:func:`computes_pair`), which keeps the pair's
-        spring in its slot (the other side's slot is left as it is: ``state.own_side_springs``
-        makes it from the mirror), its reaction added to the partner with atomics (force and
-        torque zeroed first). About half the cost in a dense bed; the sums then follow the order
-        the threads run in, so the last bits depend on the grains' numbering and, on a GPU, on the
-        schedule."""
-        first = wp.tid() * per_thread
-        for i in range(first, wp.min(first + per_thread, owned)):
-            xi = local(x[i])
-            ri = radius[i]
-            mi_inverse = inverse_mass[i]
-            vi = local(v[i])
-            wi = local_spin(omega[i])
-            fi = local(body_force[i]) - linear_drag[i] * vi
-            ti = zero_spin() - spin_drag[i] * wi
-            for k in range(count[i]):
-                slot = i * capacity + k
-                j = neighbors[slot]
-                if not computes_pair(i, j, owned):
-                    continue
-                rj = radius[j]
-                dx = local(minimum_image(x[j] - x[i], domain))
-                distance = wp.length(dx)
-                delta = ri + rj - distance
-                if delta > f64(0.0):
-                    n = dx * (f64(1.0) / distance)
-                    v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
-                    r_eff = ri * rj / (ri + rj)
-                    m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
-                    f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
-                    history[slot] = stored(xi_new)
-                    fi += f
                     arm = moment(n, f)
                     ti += ri * arm
-                    wp.atomic_sub(force, j, stored(f))
-                    wp.atomic_add(torque, j, stored_spin(rj * arm))
+                    if wp.static(not ordered):
+                        wp.atomic_sub(force, j, stored(f))
+                        wp.atomic_add(torque, j, stored_spin(rj * arm))
                     if grain_contact.rolling_friction > f64(0.0):
                         inertia_eff = f64(1.0) / (inverse_inertia[i] + inverse_inertia[j])
                         rolled, spring = roll(rolling_history[slot], wi - local_spin(omega[j]), f, n, delta, r_eff, inertia_eff, grain_contact, dt)
+                        ti += rolled
+                        if wp.static(not ordered):
+                            wp.atomic_sub(torque, j, stored_spin(rolled))
                         if wp.static(rolling_spring):
                             rolling_history[slot] = spring
-                        ti += rolled
-                        wp.atomic_sub(torque, j, stored_spin(rolled))
                 else:
                     history[slot] = vec3(f64(0.0))
                     if wp.static(rolling_spring):
@@ -483,10 +391,14 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion):
                             wall_history[slot] = vec3(f64(0.0))
                             if wp.static(rolling_spring):
                                 wall_rolling_history[slot] = vec3(f64(0.0))
-            wp.atomic_add(force, i, stored(fi))
-            wp.atomic_add(torque, i, stored_spin(ti))
+            if wp.static(ordered):
+                force[i] = stored(fi)
+                torque[i] = stored_spin(ti)
+            else:
+                wp.atomic_add(force, i, stored(fi))
+                wp.atomic_add(torque, i, stored_spin(ti))
 
-    return ordered, unordered
+    return compute_forces
 
 
 def make_kick_drift_kernel(motion):

@@ -224,7 +224,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
         cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.length_y > 0 else 1
         self._grid = wp.HashGrid(cells, cells_y, cells, device=d, dtype=wp.float64)
-        self._force_kernel = force_kernel(contact, motion)
+        self._force_kernel = force_kernel(contact, motion, self.ordered_sums)
         self._kick_drift_kernel = kick_drift_kernel(motion)
         self._recorded_dt: float | None = None
         # what a fluid's exchange writes the body forces through (kernels.set_body_force)

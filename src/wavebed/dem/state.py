@@ -14,6 +14,30 @@ from wavebed.errors import InitialStateError
 vec3 = wp.vec3d
 
 
+SLOT_STATE = ("neighbors", "history", "wall_history")
+"""The arrays of a state that are per neighbour or wall slot, not per grain."""
+
+
+def scalar_state(model, capacity: int) -> dict[str, np.ndarray]:
+    """The parts of a grain model's state that are not per grain: the list's capacity and layout,
+    the half-step dt, the body force's constants."""
+    return {
+        "capacity": np.array(capacity),
+        "full_neighbor_list": np.array(1),
+        "half_step_dt": np.array(np.nan if model._half_step_dt is None else model._half_step_dt),
+        "gravity": np.array(model.gravity),
+        "background_damping": np.array(model.background_damping),
+        "spin_damping": np.array(model.spin_damping),
+    }
+
+
+def read_scalar_state(state: dict[str, np.ndarray]) -> tuple[float | None, tuple[float, ...], float, float]:
+    """(half-step dt or None, gravity, settling rate, spin settling rate) of a saved state."""
+    half_step_dt = float(state["half_step_dt"])
+    return (None if math.isnan(half_step_dt) else half_step_dt, tuple(float(g) for g in state["gravity"]),
+            float(state["background_damping"]), float(state.get("spin_damping", 0.0)))
+
+
 class SavedState:
     """The state of :class:`~wavebed.dem.model.GranularModel` as arrays on the host."""
 
@@ -91,12 +115,7 @@ class SavedState:
         if self.rolling_springs:
             state.update({name: getattr(self, name).numpy().copy() for name in self._ROLLING_STATE})
             state["rolling_history"] = self.own_side_springs(rolling=True).reshape(-1, 3)
-        state["capacity"] = np.array(self.capacity)
-        state["full_neighbor_list"] = np.array(1)
-        state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
-        state["gravity"] = np.array(self.gravity)
-        state["background_damping"] = np.array(self.background_damping)
-        state["spin_damping"] = np.array(self.spin_damping)
+        state.update(scalar_state(self, self.capacity))
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -117,9 +136,9 @@ class SavedState:
         self._new_slots()
         if "full_neighbor_list" not in state:
             self._complete_half_list()
-        self.set_body_force(tuple(state["gravity"]), float(state["background_damping"]), float(state.get("spin_damping", 0.0)))
-        half_step_dt = float(state["half_step_dt"])
-        self._half_step_dt = None if math.isnan(half_step_dt) else half_step_dt
+        half_step_dt, gravity, background_damping, spin_damping = read_scalar_state(state)
+        self.set_body_force(gravity, background_damping, spin_damping)
+        self._half_step_dt = half_step_dt
 
     def _complete_half_list(self) -> None:
         """A checkpoint of an earlier wavebed holds a half list (partners j > i, the pair's spring

@@ -29,12 +29,12 @@ MAX_STEPS_PER_REPLAY = 2**30
 """Steps one replay of the recorded loop may take (its counter is an int32 on the device)."""
 
 
-def force_kernel(law: ContactLaw, motion: str = "plane"):
-    """The compiled force kernel of a contact law and a motion (one per combination)."""
-    key = (law.normal, law.damping, law.tangential, law.rolling, motion)
+def force_kernel(law: ContactLaw, motion: str = "plane", ordered: bool = False):
+    """The compiled force kernel of a contact law, a motion and an order of the sums (one per combination)."""
+    key = (law.normal, law.damping, law.tangential, law.rolling, motion, ordered)
     if key not in _FORCE_KERNELS:
         _FORCE_KERNELS[key] = kernels.make_force_kernel(
-            make_contact_law(*key[:3]), normal_models[law.normal].function, rolling_models[law.rolling], motions[motion]
+            make_contact_law(*key[:3]), normal_models[law.normal].function, rolling_models[law.rolling], motions[motion], ordered
         )
     return _FORCE_KERNELS[key]
 
@@ -77,40 +77,25 @@ class RecordedSteps:
             device=d,
             record_cmd=True,
         )
-        ordered, unordered = self._force_kernel
-        if self.ordered_sums:
-            self._force_launch = RecordedLaunches((wp.launch(
-                ordered,
-                dim=self.threads,
-                inputs=[
-                    self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
-                    self.body_force, self.linear_drag, self.spin_drag,
-                    self.neighbor_count, self.neighbors, self.history, self.capacity,
-                    self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
-                    self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
-                    self.owned,
-                ],
-                outputs=[self.force, self.torque, self.per_thread],
-                device=d,
-                record_cmd=True,
-            ),))
-        else:
-            self._force_launch = RecordedLaunches((
-                wp.launch(kernels.clear_forces, dim=self.count, inputs=[self.force, self.torque], device=d, record_cmd=True),
-                wp.launch(
-                    unordered,
-                    dim=self.threads,
-                    inputs=[
-                        self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
-                        self.body_force, self.linear_drag, self.spin_drag, self.neighbor_count, self.neighbors, self.history,
-                        self.rolling_history, self.capacity, self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
-                        self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt, self.owned,
-                    ],
-                    outputs=[self.force, self.torque, self.per_thread],
-                    device=d,
-                    record_cmd=True,
-                ),
-            ))
+        forces = wp.launch(
+            self._force_kernel,
+            dim=self.threads,
+            inputs=[
+                self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.contact_inverse_inertia,
+                self.body_force, self.linear_drag, self.spin_drag,
+                self.neighbor_count, self.neighbors, self.history, self.capacity,
+                self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
+                self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
+                self.owned,
+            ],
+            outputs=[self.force, self.torque, self.per_thread],
+            device=d,
+            record_cmd=True,
+        )
+        # the unordered kernel adds into the accumulators, the ordered one writes them
+        clear = () if self.ordered_sums else (
+            wp.launch(kernels.clear_forces, dim=self.count, inputs=[self.force, self.torque], device=d, record_cmd=True),)
+        self._force_launch = RecordedLaunches((*clear, forces))
         if self._coupling is not None:
             _, every, clock = self._coupling
 

@@ -3,12 +3,37 @@ with any fluid discretisation (:class:`wavebed.fluid.interface.FluidDiscretisati
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from wavebed.fluid.interface import DecomposedFluid, FluidDiscretisation
 
 
-class CoupledModel:
+class GrainsOfARun:
+    """What output writers read of a coupled run, from its grains (``self.granular``)."""
+
+    granular: Any
+
+    count = property(lambda self: self.granular.count)
+    mobile = property(lambda self: self.granular.mobile)
+    diameter = property(lambda self: self.granular.diameter)
+    box = property(lambda self: self.granular.box)
+
+    def positions(self):
+        return self.granular.positions()
+
+    def images(self):
+        return self.granular.images()
+
+    def velocities(self):
+        return self.granular.velocities()
+
+    def angular_velocities(self):
+        return self.granular.angular_velocities()
+
+
+class CoupledModel(GrainsOfARun):
     """Grains and a fluid stepped together (MODEL.md §3–§4): the in-bed grid (``FluidModel``) or
     the water column (:class:`wavebed.fluid.column.ColumnModel`), which share this interface:
     ``attach(granular)``, ``update_porosity(keep_old=)``, ``set_time``, ``prepare``/``advance(dt)``,
@@ -38,11 +63,6 @@ class CoupledModel:
     def time(self) -> float:
         return self.iteration * self.dt
 
-    # what output writers read of a model, from the grains
-    count = property(lambda self: self.granular.count)
-    mobile = property(lambda self: self.granular.mobile)
-    diameter = property(lambda self: self.granular.diameter)
-    box = property(lambda self: self.granular.box)
 
     @property
     def _decomposed(self) -> bool:
@@ -117,18 +137,6 @@ class CoupledModel:
     def kinetic_energy(self) -> float:
         return self.granular.kinetic_energy()
 
-    def positions(self):
-        return self.granular.positions()
-
-    def images(self):
-        return self.granular.images()
-
-    def velocities(self):
-        return self.granular.velocities()
-
-    def angular_velocities(self):
-        return self.granular.angular_velocities()
-
     def snapshot(self, *, state: bool = False):
         """What writers read (see :meth:`wavebed.parallel.grains.DecomposedGranularModel.snapshot`):
         the grains gathered from the ranks beside the fluid, which every rank holds whole."""
@@ -169,24 +177,11 @@ class CoupledModel:
         self.dt = float(state["coupling/dt"])
 
 
-class CoupledSnapshot:
+class CoupledSnapshot(GrainsOfARun):
     """A decomposed coupled run as its writers read it: the gathered grains and the fluid."""
 
     def __init__(self, grains, fluid, state):
-        self.grains, self.fluid, self._state = grains, fluid, state
-        self.count, self.mobile, self.diameter, self.box = grains.count, grains.mobile, grains.diameter, grains.box
-
-    def positions(self):
-        return self.grains.positions()
-
-    def images(self):
-        return self.grains.images()
-
-    def velocities(self):
-        return self.grains.velocities()
-
-    def angular_velocities(self):
-        return self.grains.angular_velocities()
+        self.granular, self.fluid, self._state = grains, fluid, state
 
     def state_dict(self) -> dict[str, np.ndarray]:
         if self._state is None:

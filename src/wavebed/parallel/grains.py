@@ -25,6 +25,7 @@ import warp as wp
 from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet
 from wavebed.dem.health import HealthChecks
 from wavebed.dem.model import GranularModel
+from wavebed.dem.state import SLOT_STATE, SavedState, read_scalar_state, scalar_state
 from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError, InstabilityError
 from wavebed.parallel.decomposition import ProcessGrid, choose_grid
@@ -64,6 +65,22 @@ def unpack_ghosts(buffer: wp.array(dtype=vec3), first: wp.int32,
     x[first + t] = buffer[3 * t]
     v[first + t] = buffer[3 * t + 1]
     omega[first + t] = buffer[3 * t + 2]
+
+
+def local_index(global_ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """The local slot of each wanted global id in a model holding ``global_ids``, −1 where absent."""
+    if len(global_ids) == 0:
+        return np.full(len(wanted), -1)
+    sorter = np.argsort(global_ids)
+    found = sorter[np.minimum(np.searchsorted(global_ids, wanted, sorter=sorter), len(global_ids) - 1)]
+    return np.where(global_ids[found] == wanted, found, -1)
+
+
+def fill_owned(target: wp.array, values: np.ndarray, owned: int) -> None:
+    """The first ``owned`` grains' entries of a per-grain array (per grain and wall: (owned, walls, 3))."""
+    array = target.numpy().reshape((-1,) + np.shape(values)[1:])
+    array[:owned] = values
+    target.assign(array.reshape(target.numpy().shape))
 
 
 class DecomposedGranularModel(HealthChecks):
@@ -158,17 +175,9 @@ class DecomposedGranularModel(HealthChecks):
             motion=self.motion_name, device=self.device_name, capture=False, neighbor_capacity=self.capacity,
             global_ids=gid, owned=owned, check=False, ordered_sums=self.ordered_sums,
         )
-        for name in GRAIN_STATE[3:]:
-            if name in grains:
-                target = getattr(local, name).numpy()
-                target[:owned] = grains[name]
-                getattr(local, name).assign(target)
-        for name in ("wall_history", "wall_rolling_history"):
-            if name in grains:
-                target = getattr(local, name).numpy().reshape(-1, self.walls, 3)
-                target[:owned] = grains[name]
-                getattr(local, name).assign(target.reshape(-1, 3))
-        sorter = np.argsort(gid)
+        for name in GRAIN_STATE + ("wall_history", "wall_rolling_history"):
+            if name in grains and name not in ("x", "v", "omega"):  # the local model starts from those
+                fill_owned(getattr(local, name), grains[name], owned)
         missing = None
         for key, rolling in (("spring", False), ("rolling", True)):
             if rolling and not self.rolling_springs:
@@ -176,10 +185,8 @@ class DecomposedGranularModel(HealthChecks):
             i, j = contacts["i"], contacts["j"]
             if len(i) == 0:
                 continue
-            li = sorter[np.searchsorted(gid, i, sorter=sorter)]
-            lj_at = np.searchsorted(gid, j, sorter=sorter)
-            lj = sorter[np.minimum(lj_at, len(gid) - 1)]
-            present = gid[lj] == j
+            li, lj = local_index(gid, i), local_index(gid, j)
+            present = lj >= 0
             if not present.all():
                 k = int(np.flatnonzero(~present)[0])
                 missing = (f"grain {int(i[k])}'s contact partner {int(j[k])} is not within the ghost layer of its new rank: "
@@ -195,9 +202,7 @@ class DecomposedGranularModel(HealthChecks):
             for name, target in companion.grain_arrays().items():
                 carried = grains.get(f"companion{k}/{name}")
                 if carried is not None:
-                    values = target.numpy()
-                    values[:owned] = carried
-                    target.assign(values)
+                    fill_owned(target, carried, owned)
         local._half_step_dt = self._half_step_dt
         self.local = local
         self._recorded = None  # the graphs of the model replaced
@@ -365,10 +370,6 @@ class DecomposedGranularModel(HealthChecks):
         """A per-grain array of the run, by global id, as the rank's local model holds it."""
         return np.asarray(values)[self.local.global_ids]
 
-    def gather(self, values: np.ndarray) -> np.ndarray:
-        """A per-grain array of the local model, by global id over the run (every rank takes part)."""
-        return self._gather(values)
-
     def _redistribute(self) -> None:
         """Move the grains that left their sub-box to their new owners, with their springs, and
         choose the ghosts again (a neighbour-list rebuild)."""
@@ -444,7 +445,7 @@ class DecomposedGranularModel(HealthChecks):
 
     # --- what writers read, by global id -----------------------------------------------------------
 
-    def _gather(self, values: np.ndarray) -> np.ndarray:
+    def gather(self, values: np.ndarray) -> np.ndarray:
         """An array over the owned grains of every rank, in global-id order, on every rank."""
         parts = self.comm.allgather((self.local.global_ids[: self.owned], values[: self.owned]))
         gathered = np.empty((self.count,) + values.shape[1:], values.dtype)
@@ -453,22 +454,22 @@ class DecomposedGranularModel(HealthChecks):
         return gathered
 
     def positions(self) -> np.ndarray:
-        return self._gather(self.local.x.numpy())
+        return self.gather(self.local.x.numpy())
 
     def images(self) -> np.ndarray:
-        return self._gather(self.local.image.numpy())
+        return self.gather(self.local.image.numpy())
 
     def velocities(self) -> np.ndarray:
-        return self._gather(self.local._full_step_velocities()[0].numpy())
+        return self.gather(self.local._full_step_velocities()[0].numpy())
 
     def angular_velocities(self) -> np.ndarray:
-        return self._gather(self.local._full_step_velocities()[1].numpy())
+        return self.gather(self.local._full_step_velocities()[1].numpy())
 
     def overlaps(self) -> np.ndarray:
-        return self._gather(self.local.overlaps())
+        return self.gather(self.local.overlaps())
 
     def _health_arrays(self):
-        return self._gather(self.local.x.numpy()), self._gather(self.local.v.numpy()), self.overlaps()
+        return self.gather(self.local.x.numpy()), self.gather(self.local.v.numpy()), self.overlaps()
 
     def kinetic_energy(self) -> float:
         v, w = self.velocities(), self.angular_velocities()
@@ -487,19 +488,11 @@ class DecomposedGranularModel(HealthChecks):
 
     # --- a bed's springs -------------------------------------------------------------------------
 
-    def _local_indices(self, gids: np.ndarray) -> np.ndarray:
-        """The local slot of each global id, −1 where this rank holds no such grain."""
-        gid = self.local.global_ids
-        sorter = np.argsort(gid)
-        at = np.minimum(np.searchsorted(gid, gids, sorter=sorter), len(gid) - 1)
-        found = sorter[at]
-        return np.where(gid[found] == gids, found, -1) if len(gid) else np.full(len(gids), -1)
-
     def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
         """A bed's springs (pairs by global id, i's spring ξ, j's −ξ): each rank loads its owned grains' side."""
         i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
         history = np.asarray(history, np.float64).reshape(-1, 3)
-        li, lj = self._local_indices(i), self._local_indices(j)
+        li, lj = local_index(self.local.global_ids, i), local_index(self.local.global_ids, j)
         for a, b, spring in ((li, lj, history), (lj, li, -history)):
             mine = (a >= 0) & (a < self.owned)
             if (b[mine] < 0).any():
@@ -520,9 +513,7 @@ class DecomposedGranularModel(HealthChecks):
         global-id order (its neighbour list with partners by global id): a checkpoint restarts on
         any number of ranks."""
         local, owned = self.local, self.owned
-        state = {name: self._gather(getattr(local, name).numpy()) for name in
-                 ("x", "v", "omega", "force", "torque", "x_reference", "neighbor_count", "near_walls", "external_force",
-                  "drag_coefficient", "fluid_velocity", "image")}
+        state = {name: self.gather(getattr(local, name).numpy()) for name in SavedState._STATE if name not in SLOT_STATE}
         capacity = self.comm.allreduce(local.capacity, op=self._mpi.MAX)
 
         def slots(array, dtype, width):
@@ -538,21 +529,16 @@ class DecomposedGranularModel(HealthChecks):
         partners = slots(local.neighbors, np.int32, ())
         partners[:owned] = local.global_ids[partners[:owned]]
         count = state["neighbor_count"]
-        state["neighbors"] = np.where(np.arange(capacity)[None, :] < count[:, None], self._gather(partners), 0).reshape(-1)
-        state["history"] = self._gather(widened(local.own_side_springs())).reshape(-1, 3)
+        state["neighbors"] = np.where(np.arange(capacity)[None, :] < count[:, None], self.gather(partners), 0).reshape(-1)
+        state["history"] = self.gather(widened(local.own_side_springs())).reshape(-1, 3)
         walls = max(self.walls, 1)
         wall_history = local.wall_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
-        state["wall_history"] = self._gather(wall_history).reshape(-1, 3)
+        state["wall_history"] = self.gather(wall_history).reshape(-1, 3)
         if self.rolling_springs:
-            state["rolling_history"] = self._gather(widened(local.own_side_springs(rolling=True))).reshape(-1, 3)
+            state["rolling_history"] = self.gather(widened(local.own_side_springs(rolling=True))).reshape(-1, 3)
             wall_rolling = local.wall_rolling_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
-            state["wall_rolling_history"] = self._gather(wall_rolling).reshape(-1, 3)
-        state["capacity"] = np.array(capacity)
-        state["full_neighbor_list"] = np.array(1)
-        state["half_step_dt"] = np.array(np.nan if self._half_step_dt is None else self._half_step_dt)
-        state["gravity"] = np.array(self.gravity)
-        state["background_damping"] = np.array(self.background_damping)
-        state["spin_damping"] = np.array(self.spin_damping)
+            state["wall_rolling_history"] = self.gather(wall_rolling).reshape(-1, 3)
+        state.update(scalar_state(self, capacity))
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -563,7 +549,7 @@ class DecomposedGranularModel(HealthChecks):
         missing = [name for name in ("rolling_history", "wall_rolling_history") if self.rolling_springs and name not in state]
         if missing:
             raise InitialStateError(f"checkpoint lacks {', '.join(missing)}: it was written with another rolling model")
-        inverse_mass = self._gather(self.local.inverse_mass.numpy())
+        inverse_mass = self.gather(self.local.inverse_mass.numpy())
         mine = np.flatnonzero(self.grid.owners(state["x"]) == self.rank).astype(np.int32)
         grains = {name: np.asarray(state[name])[mine] for name in
                   ("x", "v", "omega", "force", "torque", "image", "external_force", "drag_coefficient", "fluid_velocity")}
@@ -586,11 +572,7 @@ class DecomposedGranularModel(HealthChecks):
             spring, rolling = np.concatenate([spring, -spring]), np.concatenate([rolling, -rolling])
         live = np.isin(i, mine) & (np.any(spring != 0, axis=1) | np.any(rolling != 0, axis=1))
         contacts = {"i": i[live].astype(np.int32), "j": j[live].astype(np.int32), "spring": spring[live], "rolling": rolling[live]}
-        half_step_dt = float(state["half_step_dt"])
-        self._half_step_dt = None if np.isnan(half_step_dt) else half_step_dt
-        self.gravity = tuple(float(g) for g in state["gravity"])
-        self.background_damping = float(state["background_damping"])
-        self.spin_damping = float(state.get("spin_damping", 0.0))
+        self._half_step_dt, self.gravity, self.background_damping, self.spin_damping = read_scalar_state(state)
         self.capacity = max(self.capacity, capacity)
         self._install(grains, contacts)
 
