@@ -107,10 +107,64 @@ FLOORS = {
 """bed.roughness: the fixed grains' centres of a floor of length × width (None: a plane bed)."""
 
 
+def _sub_sites(diameter: np.ndarray, pitch: np.ndarray, spacing_factor: float) -> np.ndarray:
+    """How many sub-sites k a lattice site of ``pitch`` [m] (one per axis) holds along each axis
+    for each grain: as many as leave each sub-site ``spacing_factor`` × d wide, at least one. An
+    axis of pitch 0 (a 2D bed's y) is not divided."""
+    return np.maximum(np.floor(pitch[None, :] / (spacing_factor * diameter[:, None])), 1.0).astype(np.int64)
+
+
+def _lattice_slots(diameter: np.ndarray, sites: np.ndarray, pitch: np.ndarray, spacing_factor: float, ordered: bool):
+    """Each grain's site and offset from the site's centre [m], packing grains that fit a site
+    twice or more along an axis several to a site: grains of the same sub-site counts
+    k = (k_x, k_y, k_z) fill the k_x k_y k_z sub-sites of their own sites, in turn.
+
+    ``sites`` holds as many distinct sites as the groups need, in random order; a group takes the
+    next ones. With ``ordered`` the slots are numbered in lattice order (site, then sub-site), so
+    neighbours sit close in memory. Returns the grain order (which diameter goes to each slot),
+    the slots' sites, offsets and sub-site counts."""
+    counts = _sub_sites(diameter, pitch, spacing_factor)
+    groups, group_of = np.unique(counts, axis=0, return_inverse=True)
+    group_of = group_of.ravel()
+    per_site = np.prod(groups, axis=1)
+    slot_site, slot_sub, slot_group = [], [], []
+    taken = 0
+    for index, size in enumerate(per_site):
+        members = int(np.count_nonzero(group_of == index))
+        needed = -(-members // int(size))
+        slot = np.arange(members)
+        slot_site.append(sites[taken + slot // size])
+        slot_sub.append(slot % size)
+        slot_group.append(np.full(members, index))
+        taken += needed
+    slot_site, slot_sub, slot_group = (np.concatenate(a) for a in (slot_site, slot_sub, slot_group))
+    order = np.lexsort((slot_sub, slot_site)) if ordered else np.arange(len(slot_site))
+    slot_site, slot_sub, slot_group = slot_site[order], slot_sub[order], slot_group[order]
+    # the grains of each group, in the order drawn, take that group's slots in slot order
+    grain = np.empty(len(diameter), np.int64)
+    for index in range(len(groups)):
+        grain[slot_group == index] = np.flatnonzero(group_of == index)
+    k = groups[slot_group]
+    digits = np.stack([slot_sub % k[:, 0], (slot_sub // k[:, 0]) % k[:, 1], slot_sub // (k[:, 0] * k[:, 1])], axis=1)
+    offset = ((digits + 0.5) / k - 0.5) * pitch
+    return grain, slot_site, offset, k
+
+
+def lattice_sites_needed(diameter: np.ndarray, pitch: np.ndarray, spacing_factor: float) -> int:
+    """Lattice sites that ``diameter``'s grains fill when those that fit a site twice share it."""
+    groups, members = np.unique(_sub_sites(diameter, pitch, spacing_factor), axis=0, return_counts=True)
+    return int(np.sum(-(-members // np.prod(groups, axis=1))))
+
+
 def initial_grains(case: Case) -> ParticleSet:
     """Mobile grains on a randomly filled, randomly jittered lattice above the roughness (no two
     overlap by construction), plus the fixed roughness grains first in the list. A 3D bed
-    (``domain.width``) fills a lattice in x, y and z."""
+    (``domain.width``) fills a lattice in x, y and z.
+
+    A site is ``bed.placement_spacing`` × the largest diameter wide. Grains that fit a site twice
+    or more along an axis share it, k along that axis (each sub-site still ``placement_spacing``
+    × d wide), so the levels of a broad size distribution are packed rather than each small grain
+    taking a site of the largest; grains of one size fill the plain lattice."""
     rng = np.random.default_rng(case.bed.seed)
     g, length, width = case.grains, case.domain.length, case.domain.width
     count = g.number(length, width)
@@ -121,28 +175,34 @@ def initial_grains(case: Case) -> ParticleSet:
     rows_y = int(math.floor(width / spacing)) if width else 1
     if columns < 1 or rows_y < 1:
         raise InitialStateError(f"domain length {length} m or width {width} m is shorter than one placement spacing ({spacing} m)")
+    # a 2D bed's grains all lie in y = 0: its pitch 0 keeps them from sharing a site along y
+    pitch = np.array([length / columns, width / rows_y if width else 0.0, spacing])
+    needed = lattice_sites_needed(diameter, pitch, case.bed.placement_spacing)
     fill = 0.8
     per_level = columns * rows_y
-    rows = int(math.ceil(count / (fill * per_level)))
+    rows = int(math.ceil(needed / (fill * per_level)))
     bottom = (g.diameter if case.bed.roughness != "flat" else 0.5 * d_max) + 0.5 * spacing
     top = bottom + (rows - 1) * spacing + 0.5 * d_max
     if top > case.domain.height:
         raise InitialStateError(
-            f"{count} grains placed {per_level} per level need {rows} levels up to z = {top:.4g} m, above "
+            f"{count} grains fill {needed} lattice sites, {per_level} per level: {rows} levels up to z = {top:.4g} m, above "
             f"domain.height = {case.domain.height} m: raise the height or lower bed.placement_spacing"
         )
-    sites = rng.choice(per_level * rows, size=count, replace=False)
-    if width:
-        # grains numbered in lattice order, so neighbours sit close in memory: at 10^5 grains a
-        # step costs a third less than in random order (the cache); the slice keeps its order
-        sites = np.sort(sites)
+    sites = rng.choice(per_level * rows, size=needed, replace=False)
+    # grains numbered in lattice order in 3D, so neighbours sit close in memory: at 10^5 grains a
+    # step costs a third less than in random order (the cache); the slice keeps its order
+    grain, sites, offset, k = _lattice_slots(diameter, sites, pitch, case.bed.placement_spacing, ordered=bool(width))
+    diameter = diameter[grain]
+    alone = np.all(k == 1, axis=1)
+    narrowest = np.min(np.where(pitch > 0, pitch, np.inf)[None, :] / k, axis=1)
+    # a grain alone in its site keeps the gap of the largest grain; sharing ones the sub-site's
+    jitter = np.where(alone, 0.45 * (spacing - d_max), 0.45 * narrowest * (1.0 - 1.0 / case.bed.placement_spacing))
     column, row = sites % columns, sites // per_level
-    jitter = 0.45 * (spacing - d_max)
-    x = (column + 0.5) * (length / columns) + rng.uniform(-jitter, jitter, count)
-    z = bottom + row * spacing + rng.uniform(-jitter, jitter, count)
+    x = (column + 0.5) * (length / columns) + offset[:, 0] + rng.uniform(-jitter, jitter, count)
+    z = bottom + row * spacing + offset[:, 2] + rng.uniform(-jitter, jitter, count)
     if width:
         lane = (sites // columns) % rows_y
-        y = np.mod((lane + 0.5) * (width / rows_y) + rng.uniform(-jitter, jitter, count), width)
+        y = np.mod((lane + 0.5) * (width / rows_y) + offset[:, 1] + rng.uniform(-jitter, jitter, count), width)
     else:
         y = np.zeros(count)
     mobile = np.stack([np.mod(x, length), y, z], axis=1)

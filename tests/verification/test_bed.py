@@ -31,6 +31,40 @@ def test_initial_placement_does_not_overlap_and_is_reproducible(tmp_path):
     assert mobile.sum() == 60 and a.fixed.sum() == 20
 
 
+def _tutorial_sieve_case():
+    """docs/tutorial-3d.md's sieve recipe on its preset: 0.5–4 mm by mass, 40 layers, dt 2 µs."""
+    from wavebed.config import case_from_dict
+    from wavebed.presets import preset_case
+
+    data = preset_case("tunnel-3d").model_dump(mode="json", exclude_none=True)
+    data["grains"].pop("diameter")
+    data["grains"].update(distribution="sieve", sieve_curve=[[0.5e-3, 0], [1.0e-3, 20], [2.0e-3, 60], [4.0e-3, 100]], layers=40)
+    data["time"]["dt"] = 2.0e-6
+    return case_from_dict(data, "tutorial-3d's sieve recipe")
+
+
+def test_a_broad_sieve_curve_packs_its_levels_within_the_preset_s_height():
+    """Small grains share the sites of a lattice sized for the largest (k per axis where k of them
+    fit, each still placement_spacing × d wide): the tutorial's 0.5–4 mm sand, 2,800 grains,
+    starts below a quarter of the 0.5 m tunnel, where one grain a site needed 6 m; none overlap."""
+    from wavebed.bed import lattice_sites_needed
+
+    case = _tutorial_sieve_case()
+    particles = initial_grains(case)
+    mobile = ~particles.fixed
+    assert mobile.sum() == case.grains.number(case.domain.length, case.domain.width)
+    assert particles.position[mobile, 2].max() < 0.25 * case.domain.height
+    pairs = close_pairs(particles.position, 0.5 * particles.diameter, _box(case), 0.0)
+    assert not any(mobile[i] or mobile[j] for i, j in pairs)
+    # the sizes drawn are the curve's, only reordered onto the lattice
+    drawn = case.grains.sample(int(mobile.sum()), np.random.default_rng(case.bed.seed))
+    assert np.array_equal(np.sort(particles.diameter[mobile]), np.sort(drawn))
+    # grains of one size are each alone in a site: the plain lattice
+    one_size = np.full(500, 2e-3)
+    assert lattice_sites_needed(one_size, np.array([2.7e-3, 2.9e-3, 2.6e-3]), 1.3) == 500
+    assert lattice_sites_needed(np.full(8, 1e-3), np.array([2.7e-3, 2.9e-3, 2.65e-3]), 1.3) == 1  # 2 × 2 × 2 in one site
+
+
 def _box(case):
     from wavebed.build import box
 

@@ -48,55 +48,129 @@ def _pyplot():
     return plt
 
 
-def _snapshot_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
-    """Grains as discs (fixed ones grey) with velocity arrows, in cm; a key to each."""
-    from matplotlib.collections import EllipseCollection
+def _is_3d(ds) -> bool:
+    """A 3D bed's grains spread over y; a quasi-2D slice's all sit at y = 0."""
+    return "y" in ds and bool(np.any(ds.y.values != 0.0))
 
-    x, z = ds.x.values[time_index] * 100, ds.z.values[time_index] * 100
-    u, w = ds.u.values[time_index], ds.w.values[time_index]
-    fixed = ds.fixed.values == 1
-    sizes = ds.diameter.values * 100
-    colours = np.where(fixed, "0.6", "tab:orange")
-    axes.add_collection(EllipseCollection(sizes, sizes, 0, units="xy", offsets=np.column_stack([x, z]),
-                                          transOffset=axes.transData, facecolors=colours, edgecolors="0.2", linewidths=0.2))
-    moving = ~fixed
-    # an arrow of 1 cm per `scale` m/s: quiver draws u / scale data units (cm)
-    arrows = axes.quiver(x[moving], z[moving], u[moving], w[moving], angles="xy", scale_units="xy", scale=scale,
-                         width=0.002, color="tab:blue")
-    # the keys, right of the panel: which grains are fixed, and the arrow scale
+
+def _grain_keys(axes, arrows, scale: float) -> None:
+    """Right of a panel: which grains are fixed, and the arrow scale."""
     from matplotlib.patches import Patch
 
     axes.legend(handles=[Patch(facecolor="tab:orange", edgecolor="0.2", label="mobile grain"),
                          Patch(facecolor="0.6", edgecolor="0.2", label="fixed (roughness)")],
                 loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
     axes.quiverkey(arrows, 1.06, 0.2, scale, f"{scale:g} m/s", labelpos="E", coordinates="axes", fontproperties={"size": 7})
+
+
+def _discs(axes, centres, sizes, colours):
+    from matplotlib.collections import EllipseCollection
+
+    axes.add_collection(EllipseCollection(sizes, sizes, 0, units="xy", offsets=centres, transOffset=axes.transData,
+                                          facecolors=colours, edgecolors="0.2", linewidths=0.2))
+
+
+def _side_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
+    """Grains as discs in x–z (fixed ones grey) with velocity arrows (u, w), in cm; a key to each.
+    A 3D bed shows the slab of grains whose centres lie within the largest diameter of mid-width."""
+    x, z = ds.x.values[time_index] * 100, ds.z.values[time_index] * 100
+    u, w = ds.u.values[time_index], ds.w.values[time_index]
+    fixed = ds.fixed.values == 1
+    sizes = ds.diameter.values * 100
+    shown = np.ones(len(x), bool)
+    axes.set_xlabel("x [cm]")
+    if _is_3d(ds):
+        y = ds.y.values[time_index] * 100
+        middle = 0.5 * (y.max() + y.min())
+        shown = np.abs(y - middle) < sizes.max()
+        axes.set_xlabel(f"x [cm]; the slab |y − {middle:.2g} cm| < {sizes.max():.2g} cm")
+    _discs(axes, np.column_stack([x, z])[shown], sizes[shown], np.where(fixed, "0.6", "tab:orange")[shown])
+    moving = shown & ~fixed
+    # an arrow of 1 cm per `scale` m/s: quiver draws u / scale data units (cm)
+    arrows = axes.quiver(x[moving], z[moving], u[moving], w[moving], angles="xy", scale_units="xy", scale=scale,
+                         width=0.002, color="tab:blue")
+    _grain_keys(axes, arrows, scale)
     axes.set_aspect("equal")
     axes.set_xlim(0, x.max() + sizes.max())
-    axes.set_ylim(-0.2, max(3.0, z.max() + 2 * sizes.max()))
-    axes.set_title(title, fontsize=9)
-    axes.set_xlabel("x [cm]")
+    axes.set_ylim(-0.2, _drawn_height(ds))
+    axes.set_title(title, fontsize=9, loc="left")
     axes.set_ylabel("z [cm]")
 
 
-def snapshot_size(ds, panels: int, panel_height: float = 1.7) -> tuple[float, float]:
+def _top_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
+    """A 3D bed from above: every grain as a disc in x–y coloured by its height (the highest drawn
+    last, so the surface shows), with the horizontal velocity (u, v) of the grains within one
+    diameter of the highest, in cm, at the side view's arrow scale."""
+    x, y, z = (ds[name].values[time_index] * 100 for name in ("x", "y", "z"))
+    u, v = ds.u.values[time_index], ds.v.values[time_index]
+    sizes = ds.diameter.values * 100
+    from matplotlib.collections import EllipseCollection
+
+    order = np.argsort(z)
+    discs = EllipseCollection(sizes[order], sizes[order], 0, units="xy", offsets=np.column_stack([x, y])[order],
+                              transOffset=axes.transData, cmap="viridis", edgecolors="0.15", linewidths=0.15)
+    discs.set_array(z[order])
+    axes.add_collection(discs)
+    colourbar = axes.figure.colorbar(discs, ax=axes, fraction=0.04, pad=0.02)
+    colourbar.set_label("grain centre z [cm]", fontsize=7)
+    colourbar.ax.tick_params(labelsize=7)
+    surface = (z >= z.max() - sizes.max()) & (ds.fixed.values == 0)
+    axes.quiver(x[surface], y[surface], u[surface], v[surface], angles="xy", scale_units="xy", scale=scale,
+                width=0.003, color="white")
+    axes.set_aspect("equal")
+    axes.set_xlim(0, x.max() + sizes.max())
+    axes.set_ylim(0, y.max() + 0.5 * sizes.max())
+    axes.set_title(f"{title}  top view".strip(), fontsize=9, loc="left")
+    axes.set_xlabel("x [cm]; arrows: (u, v) of the top grains", fontsize=8)
+    axes.set_ylabel("y [cm]")
+
+
+def _drawn_height(ds) -> float:
+    """The side view's top [cm]: the highest grain and two diameters, at least 3 cm."""
+    d = float(ds.diameter.values.max()) * 100
+    return max(3.0, float(ds.z.values.max()) * 100 + 2 * d)
+
+
+def snapshot_layout(ds, panels: int, panel_height: float = 1.7) -> tuple[tuple[float, float], list[float]]:
     """A canvas [in] whose panels have the bed's aspect (its length over the height drawn), with
-    room for the keys on the right, between 4 and 12 inches wide."""
+    room for the keys on the right, between 4 and 12 inches wide; and the width ratios of each
+    row's panels: the side view alone, or a 3D bed's side view and top view."""
     d = float(ds.diameter.values.max()) * 100
     length = float(ds.x.values.max()) * 100 + d
-    height = max(3.0, float(ds.z.values.max()) * 100 + 2 * d) + 0.2
-    width = min(12.0, max(4.0, panel_height * length / height + 2.3))
-    return width, panel_height * panels + 0.5
+    height = _drawn_height(ds) + 0.2
+    ratios = [length / height]
+    if _is_3d(ds):
+        ratios.append(length / (float(ds.y.values.max()) * 100 + 0.5 * d))
+    keys = 2.3 * len(ratios)
+    # a tall 3D bed's row gets the height that keeps its top view readable
+    row = panel_height if len(ratios) == 1 else max(panel_height, 2.4)
+    width = min(12.0, max(4.0, row * sum(ratios) + keys))
+    return (width, row * panels + 0.5 + (0.4 * panels if len(ratios) > 1 else 0.0)), ratios
+
+
+def _snapshot_rows(ds, panels: int):
+    """A figure with a row per snapshot: a side view, and a 3D bed's top view beside it."""
+    plt = _pyplot()
+    size, ratios = snapshot_layout(ds, panels)
+    figure, axes = plt.subplots(panels, len(ratios), figsize=size, constrained_layout=True, squeeze=False,
+                                gridspec_kw={"width_ratios": ratios})
+    return plt, figure, axes
+
+
+def _draw_snapshot(row, ds, index: int, title: str) -> None:
+    _side_view_axes(row[0], ds, index, title)
+    if len(row) > 1:
+        _top_view_axes(row[1], ds, index, "")
 
 
 def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = None):
-    """Grain positions with velocity vectors at the given times [s] (the paper's Figs. 4 and 5).
-    Arrows: 1 cm of arrow per 0.5 m/s."""
-    plt = _pyplot()
-    figure, axes = plt.subplots(len(times), 1, figsize=snapshot_size(ds, len(times)), constrained_layout=True, squeeze=False)
-    for ax, t in zip(axes[:, 0], times):
+    """Grain positions with velocity vectors at the given times [s] (the paper's Figs. 4 and 5);
+    a 3D bed as a side view of a slab and a top view. Arrows: 1 cm of arrow per 0.5 m/s."""
+    plt, figure, axes = _snapshot_rows(ds, len(times))
+    for row, t in zip(axes, times):
         index = int(np.argmin(np.abs(ds.time.values - t)))
         label = f"t = {ds.time.values[index]:.3f} s" + (f" = {ds.time.values[index] / period:.2f} T" if period else "")
-        _snapshot_axes(ax, ds, index, f"{title}  {label}".strip())
+        _draw_snapshot(row, ds, index, f"{title}  {label}".strip())
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return Path(path)
@@ -104,12 +178,10 @@ def snapshot_figure(path, ds, times, *, title: str = "", period: float | None = 
 
 def runs_snapshot_figure(path, runs: dict[str, object], phase: float, period: float):
     """Several runs side by side at one phase t = phase × T (the paper's Fig. 5)."""
-    plt = _pyplot()
-    figure, axes = plt.subplots(len(runs), 1, figsize=snapshot_size(next(iter(runs.values())), len(runs)), constrained_layout=True,
-                                squeeze=False)
-    for ax, (label, ds) in zip(axes[:, 0], runs.items()):
+    plt, figure, axes = _snapshot_rows(next(iter(runs.values())), len(runs))
+    for row, (label, ds) in zip(axes, runs.items()):
         index = int(np.argmin(np.abs(ds.time.values - phase * period)))
-        _snapshot_axes(ax, ds, index, f"{label}, t = {ds.time.values[index] / period:.2f} T")
+        _draw_snapshot(row, ds, index, f"{label}, t = {ds.time.values[index] / period:.2f} T")
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return Path(path)
@@ -155,15 +227,17 @@ def profile_figure(path, runs: dict[str, object], *, phase: float | None = None,
 
 
 def animation(path, ds, *, fps: int = 10, title: str = ""):
-    """An animated GIF of a run's grains and velocity vectors."""
-    plt = _pyplot()
+    """An animated GIF of a run's grains and velocity vectors, on the snapshots' canvas."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    figure, axes = plt.subplots(figsize=(7.5, 2.4), constrained_layout=True)
+    plt = _pyplot()
+    size, ratios = snapshot_layout(ds, 1)
+    figure = plt.figure(figsize=size, constrained_layout=True)
 
     def draw(index):
-        axes.clear()
-        _snapshot_axes(axes, ds, index, f"{title}  t = {ds.time.values[index]:.3f} s".strip())
+        figure.clear()  # the panels and a 3D bed's colour bar, drawn anew each frame
+        row = figure.subplots(1, len(ratios), squeeze=False, gridspec_kw={"width_ratios": ratios})[0]
+        _draw_snapshot(row, ds, index, f"{title}  t = {ds.time.values[index]:.3f} s".strip())
 
     movie = FuncAnimation(figure, draw, frames=ds.sizes["time"])
     movie.save(path, writer=PillowWriter(fps=fps))
@@ -263,16 +337,19 @@ def flume_figure(path, flume: dict) -> None:
     plt.close(fig)
 
 
+def _log_limits(values, factor: float = 1.6) -> tuple[float, float]:
+    """Log-axis limits a ``factor`` beyond the values, so one value or a narrow range is not
+    lost on a default decade span."""
+    values = np.asarray([v for v in values if np.isfinite(v) and v > 0])
+    return float(values.min() / factor), float(values.max() * factor)
+
+
 def sheet_flow_figure(path, sheet: list[dict]) -> None:
     """Half-cycle transport and sheet-layer thickness against θ_max: the simulated runs of each grain
     model beside the formulas (Ribberink 1998, Nielsen 1992, Meyer-Peter–Müller) and
-    Dohmen-Janssen's 13 θ d."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    Dohmen-Janssen's 13 θ d. The legends sit below the panels, where they hide no point."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5.2), constrained_layout=True)
     grain_models = list(dict.fromkeys(r["grains"] for r in sheet))
     for grains, colour in zip(grain_models, ("k", "tab:brown", "tab:purple")):
         rows = sorted((r for r in sheet if r["grains"] == grains), key=lambda r: r["theta_max"])
@@ -283,18 +360,31 @@ def sheet_flow_figure(path, sheet: list[dict]) -> None:
     # the formulas depend on the free stream alone, the same for every grain model
     rows = sorted((r for r in sheet if r["grains"] == grain_models[0]), key=lambda r: r["theta_max"])
     theta = [r["theta_max"] for r in rows]
-    for key, label in (("ribberink1998_m2_s", "Ribberink (1998)"), ("nielsen1992_m2_s", "Nielsen (1992)"), ("meyer_peter_muller_m2_s", "Meyer-Peter–Müller")):
-        axes[0].plot(theta, [r[key] for r in rows], "-", marker=".", label=label)
+    formulas = (("ribberink1998_m2_s", "Ribberink (1998)"), ("nielsen1992_m2_s", "Nielsen (1992)"), ("meyer_peter_muller_m2_s", "Meyer-Peter–Müller"))
+    for (key, label), marker in zip(formulas, ("^", "v", "D")):
+        axes[0].plot(theta, [r[key] for r in rows], "-", marker=marker, ms=5, label=label)
     axes[0].set_xlabel("θ_max (Swart's f_w, k_s = 2.5 d)")
     axes[0].set_ylabel("half-cycle mean transport q [m²/s]")
     axes[0].set_xscale("log")
     axes[0].set_yscale("log")
+    axes[0].set_xlim(*_log_limits(theta))
+    transports = [abs(r[k]) for r in sheet for k in ("transport_positive_m2_s", "transport_negative_m2_s", *(f for f, _ in formulas))]
+    axes[0].set_ylim(*_log_limits(transports, 2.0))
     axes[1].plot(theta, [r["dohmen_janssen_d"] for r in rows], "-", marker=".", label="Dohmen-Janssen et al. (2001): 13 θ")
     axes[1].set_xlabel("θ_max")
     axes[1].set_ylabel("sheet-layer thickness δ_s / d")
+    # a thickness starts from zero: one run or equal values would otherwise span ±4 %
+    thickness = [r[k] for r in sheet for k in ("sheet_layer_d", "dohmen_janssen_d") if np.isfinite(r[k])]
+    axes[1].set_ylim(0.0, 1.15 * max(thickness + [1.0]))
+    axes[1].set_xscale("log")
+    axes[1].set_xlim(*_log_limits(theta))
+    from matplotlib.ticker import FormatStrFormatter
+
     for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        # θ spans less than a decade: its values, not only the powers of ten
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(FormatStrFormatter("%g"))
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)

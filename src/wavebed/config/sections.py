@@ -159,7 +159,7 @@ class BedConfig(Section):
     seed: int = Field(default=1, ge=0, lt=2**63)
     """Seed of the random placement: the same seed gives the same bed."""
     placement_spacing: Annotated[float, Field(gt=1.0, le=3.0)] = 1.3
-    """Grains start on a randomly jittered, randomly filled lattice of this spacing × the largest diameter."""
+    """Grains start on a randomly jittered, randomly filled lattice of this spacing × the largest diameter; smaller grains share its sites, k along an axis where k fit at this spacing × their own diameter."""
     buoyancy: bool = True
     """Settle under the buoyant weight, gravity × (1 − ρ_f/ρ_s), as in still water."""
     settling_damping: Rate = 20.0
