@@ -168,6 +168,19 @@ def initial_grains(case: Case) -> ParticleSet:
     rng = np.random.default_rng(case.bed.seed)
     g, length, width = case.grains, case.domain.length, case.domain.width
     count = g.number(length, width)
+    # clear water (grains.count = 0): the floor alone
+    mobile, diameter = _lattice_placement(case, count, rng) if count else (np.zeros((0, 3)), np.zeros(0))
+    fixed = FLOORS[case.bed.roughness](length, g.diameter, width, rng)
+    position = np.concatenate([fixed, mobile])
+    diameters = np.concatenate([np.full(len(fixed), g.diameter), diameter])
+    is_fixed = np.concatenate([np.ones(len(fixed), bool), np.zeros(count, bool)])
+    return ParticleSet(position=position, diameter=diameters, density=g.density, fixed=is_fixed)
+
+
+def _lattice_placement(case: Case, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` mobile grains' centres [m] and diameters [m] on the jittered lattice of
+    :func:`initial_grains`."""
+    g, length, width = case.grains, case.domain.length, case.domain.width
     diameter = g.sample(count, rng)
     d_max = g.largest()
     spacing = case.bed.placement_spacing * d_max
@@ -205,12 +218,7 @@ def initial_grains(case: Case) -> ParticleSet:
         y = np.mod((lane + 0.5) * (width / rows_y) + offset[:, 1] + rng.uniform(-jitter, jitter, count), width)
     else:
         y = np.zeros(count)
-    mobile = np.stack([np.mod(x, length), y, z], axis=1)
-    fixed = FLOORS[case.bed.roughness](length, g.diameter, width, rng)
-    position = np.concatenate([fixed, mobile])
-    diameters = np.concatenate([np.full(len(fixed), g.diameter), diameter])
-    is_fixed = np.concatenate([np.ones(len(fixed), bool), np.zeros(count, bool)])
-    return ParticleSet(position=position, diameter=diameters, density=g.density, fixed=is_fixed)
+    return np.stack([np.mod(x, length), y, z], axis=1), diameter
 
 
 @dataclass
@@ -236,6 +244,8 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     model = granular_model(settling, particles, gravity=gravity, background_damping=case.bed.settling_damping, spin_damping=spin)
     dt = case.time.dt
     mobile = ~particles.fixed
+    if not mobile.any():
+        return SettlingResult(model, 0.0, 0.0)  # clear water: the fixed floor is at rest as placed
     scale = float(np.sum(particles.mass[mobile]) * gravity * case.grains.diameter)
     threshold = case.bed.kinetic_energy_tolerance * scale
     chunk = max(1, int(round(case.bed.check_interval / dt)))
@@ -281,7 +291,12 @@ def _creep_hint(case: Case) -> str:
 
 def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, width: float | None = None) -> float:
     """Mean over grain-wide bins (along x; x–y cells for a 3D bed of ``width``) of the highest
-    grain top z + d/2 [m]: the bed surface."""
+    grain top z + d/2 [m]: the bed surface. With no mobile grain (clear water) the floor's: its
+    fixed grains' tops, or 0 over a plane floor."""
+    if not mobile.any():
+        if not len(diameter):
+            return 0.0
+        mobile = np.ones(len(diameter), bool)
     d = float(np.median(diameter[mobile]))
     bins = max(1, int(length // d))
     index = np.clip((position[mobile, 0] / length * bins).astype(int), 0, bins - 1)

@@ -83,7 +83,11 @@ def cmd_check(args) -> int:
     case = _load(args)
     m, r = case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
     law = ContactLaw.of(case.contact)
-    for label, mass, radius in (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
+    clear_water = case.grains.number(case.domain.length, case.domain.width) == 0
+    if clear_water:
+        print(f"clear water (grains.count = 0): no grain contact for time.dt = {case.time.dt:g} s to resolve; "
+              f"the fluid steps every {case.coupling.fluid_every * case.time.dt:g} s")
+    for label, mass, radius in () if clear_water else (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
         t_c = law.duration(mass, radius)
         e = law.normal_restitution(mass)
         at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
@@ -114,6 +118,9 @@ def cmd_bed(args) -> int:
     width = case.domain.width
     surface = bed_surface_height(m.positions(), m.diameter, m.mobile, m.box.length_x, width)
     d = case.grains.diameter
+    if not m.mobile.any():
+        print(f"wrote {path}: clear water (grains.count = 0) over the {case.bed.roughness} floor, its top at z = {surface * 1e3:.2f} mm")
+        return 0
     phi = solid_fraction(m.positions(), m.diameter, m.mobile, m.box.length_x, 1.5 * d, surface - 1.5 * d, width)
     kind = "volume" if width else "area"
     print(
@@ -316,6 +323,8 @@ def cmd_analyze(args) -> int:
     folder = Path(args.output)
     with open_particles(folder) as ds:
         ds = ds.load()
+    if not (ds.fixed.values == 0).any():
+        return _analyze_clear_water(folder, ds)
     print("\n".join(describe_summary(summarize(ds))))
     plots = folder / "figures"
     plots.mkdir(exist_ok=True)
@@ -327,6 +336,25 @@ def cmd_analyze(args) -> int:
     figures.profile_figure(plots / "profile.png", {label: ds})
     if args.animation:
         figures.animation(plots / "animation.gif", ds, title=folder.name)
+    print(f"figures in {plots}")
+    return 0
+
+
+def _analyze_clear_water(folder: Path, particles) -> int:
+    """A run without grains: its boundary layer against Stokes', and a figure of its profiles."""
+    from wavebed.analysis import figures
+    from wavebed.analysis.flow import clear_water_flow, describe_clear_water
+    from wavebed.analysis.runs import bed_surface
+    from wavebed.output.netcdf import open_fluid
+
+    with open_fluid(folder) as fluid:
+        fluid = fluid.load()
+    level = bed_surface(particles)
+    flow = clear_water_flow(fluid, level)
+    print("\n".join(describe_clear_water(flow)))
+    plots = folder / "figures"
+    plots.mkdir(exist_ok=True)
+    figures.boundary_layer_figure(plots / "boundary_layer.png", fluid, flow, level)
     print(f"figures in {plots}")
     return 0
 

@@ -34,3 +34,18 @@ def rank_device(name: str, local_rank: int) -> str:
     if name != "cuda" or not wp.is_cuda_available():
         return name
     return f"cuda:{local_rank % wp.get_cuda_device_count()}"
+
+
+class _NoThreads:
+    """The replay of a launch over no threads: Warp records none (``wp.launch`` returns None), and
+    running it would have done nothing."""
+
+    def launch(self) -> None:
+        pass
+
+
+def record_launch(kernel, dim, **arguments):
+    """``wp.launch(kernel, dim, …, record_cmd=True)``: a launch recorded once and replayed each
+    step, also over no threads (clear water, ``grains.count = 0`` over a plane floor, has no grain)."""
+    launch = wp.launch(kernel, dim=dim, record_cmd=True, **arguments)
+    return _NoThreads() if launch is None else launch

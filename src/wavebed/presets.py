@@ -57,6 +57,26 @@ presets.register("tunnel")(
     }
 )
 
+presets.register("tunnel-clear-water")(
+    {
+        "name": "tunnel-clear-water",
+        "description": (
+            "The tunnel's water without its sand (grains.count = 0): U1 = 0.5 m/s, T = 5 s over a smooth plane floor, "
+            "the laminar closure on cells of 0.05 mm (delta/25), ten periods: Stokes' second problem, which "
+            "`wavebed analyze` compares it with. Set column.closure = \"mixing_length\" for the turbulent layer."
+        ),
+        "domain": {"length": 0.04, "height": 0.1},
+        "grains": {"count": 0},
+        "bed": {"roughness": "flat"},
+        "coupling": {"fluid": "column", "fluid_every": 1},
+        "forcing": {"kind": "tunnel", "free_stream": "sine", "velocity_amplitude": 0.5, "period": 5.0},
+        "column": {"closure": "laminar", "floor_roughness": 0.0, "cell_size": 5.0e-5, "uniform_height": 5.0e-3},
+        # no contact to resolve: the step is the fluid's, 5000 a period
+        "time": {"dt": 1.0e-3, "end_time": 50.0},
+        "output": {"interval": 0.1},
+    }
+)
+
 presets.register("tunnel-3d")(
     {
         "name": "tunnel-3d",
@@ -243,7 +263,13 @@ def describe_forcing(case: Case) -> str:
     if forcing.steady_acceleration(case.fluid.gravity):
         text += f"; steady current driven at G = {forcing.steady_acceleration(case.fluid.gravity):.4g} m/s^2"
     u1, period = forcing.peak_velocity, forcing.period  # the forced case's free stream: free_stream_amplitude's, built once
-    if math.isfinite(period) and u1 > 0:
+    clear_water = case.grains.number(case.domain.length, case.domain.width) == 0
+    if math.isfinite(period) and u1 > 0 and clear_water:
+        omega = 2.0 * math.pi / period
+        text += (f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {thresholds.orbital_amplitude(u1, period):.4g} m, "
+                 f"Re = U1 a / nu = {u1 * u1 / omega / case.fluid.kinematic_viscosity:.3g}, Stokes' layer delta = sqrt(2 nu / omega) = "
+                 f"{math.sqrt(2.0 * case.fluid.kinematic_viscosity / omega) * 1e3:.3g} mm; clear water (grains.count = 0)")
+    elif math.isfinite(period) and u1 > 0:
         d, s = case.grains.diameter, case.grains.density / case.fluid.density
         shields = swart_shields(case, u1, period)
         critical = thresholds.soulsby_whitehouse_critical_shields(d, s, case.fluid.kinematic_viscosity, case.fluid.gravity)

@@ -157,7 +157,6 @@ def test_validation_figures(tmp_path, drawn):
 def test_one_theta_of_sheet_flow_sits_mid_axis(tmp_path, drawn):
     """The quick validation's single θ: the log axis spans it (not 0.1–10 by default), the
     thickness axis starts at zero (not ±4 % of one value)."""
-    import matplotlib.pyplot as plt
 
     sheet = [{"grains": "plane", "theta_max": 1.0, "transport_positive_m2_s": 2e-5, "transport_negative_m2_s": -1.8e-5,
               "sheet_layer_d": 12.0, "dohmen_janssen_d": 12.0, "ribberink1998_m2_s": 1.5e-5, "nielsen1992_m2_s": 1.7e-5,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from typing import TYPE_CHECKING
 
 from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet, Wall
@@ -52,7 +54,8 @@ def granular_model(
         gravity=(0.0, 0.0, -gravity),
         background_damping=background_damping,
         spin_damping=spin_damping,
-        skin=case.time.neighbor_skin * float(particles.diameter.max()),
+        # clear water over a plane floor holds no grain at all
+        skin=case.time.neighbor_skin * float(np.max(particles.diameter, initial=case.grains.diameter)),
         motion=motion(case.domain),
         device=case.device,
         initial_overlap_tolerance=case.time.max_overlap if settled else INITIAL_OVERLAP_TOLERANCE,

@@ -116,6 +116,8 @@ class Case(Section):
         d_min = curve.smallest if curve is not None else g.diameter * (1.0 - g.polydispersity)
         lightest = g.density * math.pi * d_min**3 / 6.0
         law = ContactLaw.of(self.contact)
+        if count == 0:
+            return  # clear water: no contact to resolve, the fluid's step is the time step's only reader
         # the lightest pair of grains has the smallest effective mass, m/2, so the most damping
         problem = law.problem(0.5 * lightest)
         if problem:
@@ -176,9 +178,13 @@ class Case(Section):
             if extent <= least:
                 why = "twice the neighbour list's reach, 2 (1 + time.neighbor_skin) × the largest grain" if periodic else "the largest grain"
                 raise ValueError(f"{key} = {extent:g} m is not longer than {why}, {least:.4g} m; allowed: more than {least:.4g} m")
-        if count < 1:
-            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain")
         column_fluid = self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced
+        if count < 1 and g.count is None:
+            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain "
+                             "(grains.count = 0 runs clear water)")
+        if count < 1 and not column_fluid:
+            raise ValueError(f"grains.count = 0 (clear water) needs a fluid to run: coupling.mode = 'two_way' with coupling.fluid = "
+                             f"'column' or 'grid' (now {self.coupling.mode!r}, {self.coupling.fluid!r})")
         if column_fluid:
             if c.floor_roughness is not None and c.floor_roughness > 10.0 * largest:
                 raise ValueError(f"column.floor_roughness = {c.floor_roughness:g} m under grains of at most {largest:.4g} m; "

@@ -86,8 +86,8 @@ class GrainsConfig(Section):
     """Grain diameter d (the mean one when polydisperse)."""
     density: Density = 2650.0
     """Grain density ρ_s (quartz: 2650)."""
-    count: int | None = Field(default=None, gt=0, le=MAX_GRAINS)
-    """Number of mobile grains; give this or `layers`."""
+    count: int | None = Field(default=None, ge=0, le=MAX_GRAINS)
+    """Number of mobile grains; give this or `layers`. 0: clear water over the fixed floor (`bed.roughness`), a column or grid case only."""
     layers: float | None = Field(default=None, gt=0, le=10000)
     """Number of grain layers instead of `count`: count = layers × length / diameter (a 3D bed: layers × length × width / diameter²)."""
     distribution: Annotated[str, registered(size_distributions), size_distributions] = "uniform"

@@ -87,6 +87,8 @@ def pair_distance(position: np.ndarray, i: np.ndarray, j: np.ndarray, box: Box) 
 def close_pairs(position: np.ndarray, radius: np.ndarray, box: Box, gap: float) -> np.ndarray:
     """Host-side pairs (i < j) whose surfaces are closer than ``gap``, by sorting into cells in x,
     y and z (one cell in y for the slice); used once at set-up, not in the time loop."""
+    if not len(radius):
+        return np.zeros((0, 2), np.int64)
     cell = 2.0 * radius.max() + gap
     keys = np.floor(position / cell).astype(np.int64)
     wrap = [max(1, int(box.length_x // cell)) if box.periodic_x else None, max(1, int(box.length_y // cell)) if box.periodic_y else None, None]

@@ -47,7 +47,7 @@ class HealthChecks:
                     f"initial grains {a} at {position[a]} and {b} at {position[b]} overlap by "
                     f"{-gap[worst]:.3e} m ({-gap[worst] / (2 * min(radius[a], radius[b])):.2%} of d)"
                 )
-        for w in self.box.walls:
+        for w in self.box.walls if self.mobile.any() else ():
             normal = np.asarray(w.normal) / np.linalg.norm(w.normal)
             depth = radius - (position - np.asarray(w.point)) @ normal
             depth[~self.mobile] = -np.inf
@@ -88,6 +88,8 @@ class HealthChecks:
 
     def check_time_step(self, dt: float, steps_per_contact: float = 20.0) -> None:
         """Refuse a dt that resolves the shortest contact in fewer than ``steps_per_contact`` steps."""
+        if not self.mobile.any():
+            return  # clear water: fixed grains never touch
         t_c = self.critical_contact_time()
         if dt * steps_per_contact > t_c:
             raise TimeStepError(
@@ -99,6 +101,8 @@ class HealthChecks:
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         """Stop on NaN, on an overlap beyond ``max_overlap`` × d, on a grain above the domain, or
         on grains moving more than half the skin in one step (the list could then miss contacts)."""
+        if not self.mobile.any():
+            return  # clear water: fixed grains cannot go astray
         x, v, overlap = self._health_arrays()
         finite = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
         if not finite.all():

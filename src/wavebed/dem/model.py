@@ -35,7 +35,7 @@ from wavebed.dem.health import HealthChecks
 from wavebed.dem.neighbors import NeighborLists
 from wavebed.dem.state import SavedState
 from wavebed.dem.stepping import RecordedSteps, force_kernel, kick_drift_kernel
-from wavebed.devices import resolve_device
+from wavebed.devices import record_launch, resolve_device
 
 vec3 = wp.vec3d
 
@@ -127,7 +127,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.mobile = ~particles.fixed
         self.diameter = particles.diameter.copy()
         self.mass = particles.mass
-        self.search_radius = float(particles.diameter.max() + self.skin)
+        self.search_radius = float(np.max(particles.diameter, initial=0.0) + self.skin)
         for axis, periodic, length in (("x", box.periodic_x, box.length_x), ("y", box.periodic_y, box.length_y)):
             if periodic and length <= 2.0 * self.search_radius:
                 raise InitialStateError(
@@ -235,12 +235,11 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.body_forces.background_damping = self._background_damping
         self.body_forces.body_force = self.body_force
         self.body_forces.linear_drag = self.linear_drag
-        self._body_force_launch = wp.launch(
+        self._body_force_launch = record_launch(
             kernels.combine_body_forces,
             dim=self.threads,
             inputs=[self.body_forces, self.external_force, self.drag_coefficient, self.fluid_velocity, self.per_thread],
             device=d,
-            record_cmd=True,
         )
         self.spin_drag = wp.zeros(self.count, dtype=wp.float64, device=d)
         self._inertia = np.where(self.mobile, inertia, 0.0)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import warp as wp
 
 from wavebed.dem import kernels
+from wavebed.devices import record_launch
 
 vec3 = wp.vec3d
 
@@ -43,15 +44,15 @@ class NeighborLists:
         side that evaluates it (``own_side_springs``)."""
         d = self.device
         self.mirror = wp.full(self.count * capacity, -1, dtype=wp.int32, device=d)
-        self._mirror_launch = wp.launch(
+        self._mirror_launch = record_launch(
             kernels.find_mirrors, dim=self.threads,
             inputs=[self.neighbor_count, self.neighbors, capacity, self.owned], outputs=[self.mirror, self.per_thread],
-            device=d, record_cmd=True,
+            device=d,
         )
 
     def _list_build(self, capacity: int, target):
         """The recorded launch that builds the list from the current one into ``target``."""
-        return wp.launch(
+        return record_launch(
             kernels.build_neighbor_list,
             dim=self.threads,
             inputs=[
@@ -61,7 +62,6 @@ class NeighborLists:
             ],
             outputs=[*target, self.near_walls, self.x_reference, self._most_neighbors, self.per_thread],
             device=self.device,
-            record_cmd=True,
         )
 
     def build_neighbor_list(self) -> None:

@@ -9,6 +9,7 @@ import warp as wp
 
 from wavebed.dem import kernels
 from wavebed.dem.motion import motions
+from wavebed.devices import record_launch
 from wavebed.physics.contact import (
     ContactLaw,
     make_contact_law,
@@ -66,7 +67,7 @@ class RecordedSteps:
             self._shift_velocities(0.5 * self._half_step_dt, self.v, self.omega)
             self._shift_velocities(-0.5 * dt, self.v, self.omega)
             self._half_step_dt = dt
-        self._kick_drift_launch = wp.launch(
+        self._kick_drift_launch = record_launch(
             self._kick_drift_kernel,
             dim=self.threads,
             inputs=[
@@ -75,9 +76,8 @@ class RecordedSteps:
             ],
             outputs=[self._counters, self.image, self.per_thread],
             device=d,
-            record_cmd=True,
         )
-        forces = wp.launch(
+        forces = record_launch(
             self._force_kernel,
             dim=self.threads,
             inputs=[
@@ -90,18 +90,17 @@ class RecordedSteps:
             ],
             outputs=[self.force, self.torque, self.per_thread],
             device=d,
-            record_cmd=True,
         )
         # the unordered kernel adds into the accumulators, the ordered one writes them
         clear = () if self.ordered_sums else (
-            wp.launch(kernels.clear_forces, dim=self.count, inputs=[self.force, self.torque], device=d, record_cmd=True),)
+            record_launch(kernels.clear_forces, dim=self.count, inputs=[self.force, self.torque], device=d),)
         self._force_launch = RecordedLaunches((*clear, forces))
         if self._coupling is not None:
             _, every, clock = self._coupling
 
             def count_coupled(valid):
-                return wp.launch(kernels.count_coupled_step, dim=1, inputs=[valid, every, dt],
-                                 outputs=[self.coupled_steps, clock, self._fluid_due], device=d, record_cmd=True)
+                return record_launch(kernels.count_coupled_step, dim=1, inputs=[valid, every, dt],
+                                 outputs=[self.coupled_steps, clock, self._fluid_due], device=d)
 
             # in the loop a step counts once its force is evaluated; on the host it always is
             self._count_in_loop = count_coupled(self._list_valid)
@@ -122,10 +121,9 @@ class RecordedSteps:
         """Record the step loop: while steps are left, drift, and evaluate the forces unless the
         list must first be rebuilt, which ends the loop (the host rebuilds and goes on)."""
         d = self.device
-        start = wp.launch(kernels.start_steps, dim=1, inputs=[self._counters], outputs=[self._go], device=d, record_cmd=True)
-        count = wp.launch(
-            kernels.count_step, dim=1, inputs=[self._counters], outputs=[self._list_valid, self._go], device=d, record_cmd=True
-        )
+        start = record_launch(kernels.start_steps, dim=1, inputs=[self._counters], outputs=[self._go], device=d)
+        count = record_launch(
+            kernels.count_step, dim=1, inputs=[self._counters], outputs=[self._list_valid, self._go], device=d)
 
         def one_step():
             self._kick_drift_launch.launch()

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.devices import resolve_device
+from wavebed.devices import record_launch, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import column_kernels as kernels
 from wavebed.fluid import slabs
@@ -150,6 +150,7 @@ class ColumnModel(RecordedFluid):
         "porosity": ("1", "porosity (fluid volume fraction), horizontal average"),
         "eddy_viscosity": ("m2 s-1", "turbulent eddy viscosity"),
     }
+    FLOOR_FIELDS = {"floor_shear_stress": ("Pa", "fluid shear stress on the floor (z = 0, under any bed), x component")}
 
     def __init__(self, settings: ColumnSettings, forcing: Forcing, *, gravity: float = 9.81, device: str = "cpu"):
         faces = np.asarray(settings.faces, dtype=np.float64)
@@ -240,16 +241,16 @@ class ColumnModel(RecordedFluid):
     # --- stepping -------------------------------------------------------------------------------
 
     def _record(self, dt: float) -> None:
-        self._launches["step"] = wp.launch(
+        self._launches["step"] = record_launch(
             self._step, dim=1,
             inputs=[self.column, self.parameters, self.constants, self.table, self.clock, dt, self.source],
             outputs=[self.node_drag, self.node_source, self.node_vertical, self.fluid_acceleration, self.exchange_count],
-            device=self.device, record_cmd=True,
+            device=self.device,
         )
-        self._launches["spread"] = wp.launch(
+        self._launches["spread"] = record_launch(
             kernels.spread_drag, dim=self.nz,
             inputs=[self.column.z_face, self.constants, self.stencils, self.node_drag, self.node_source, self.node_vertical],
-            outputs=[self.column.drag, self.source, self.vertical_force_last], device=self.device, record_cmd=True,
+            outputs=[self.column.drag, self.source, self.vertical_force_last], device=self.device,
         )
 
     def run(self, dt: float, steps: int, start_time: float = 0.0, *, every: int = 0, callback=None) -> float:
@@ -270,7 +271,8 @@ class ColumnModel(RecordedFluid):
         g, d = granular, self.device
         self._grains = g
         # the grains this model steps (a rank's owned ones; its ghosts are deposited by their owners)
-        x, v, radius, fixed = (array[: g.owned] for array in (g.x, g.v, g.radius, g.fixed))
+        # (Warp cannot slice an empty array: clear water has none)
+        x, v, radius, fixed = (array if g.owned == array.shape[0] else array[: g.owned] for array in (g.x, g.v, g.radius, g.fixed))
         threads = -(-g.owned // g.per_thread)
         # the fixed grains never move: their volume is deposited once
         fixed_sums, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
@@ -281,18 +283,18 @@ class ColumnModel(RecordedFluid):
         )
         self._reduce(fixed_sums.sums)
         fixed_sums.resolve()
-        self._launches["deposit"] = wp.launch(
+        self._launches["deposit"] = record_launch(
             slabs.deposit_solid, dim=threads,
             inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
-            outputs=[self._solid_sums.sums, self._momentum_sums.sums], device=d, record_cmd=True,
+            outputs=[self._solid_sums.sums, self._momentum_sums.sums], device=d,
         )
-        self._launches["finish"] = wp.launch(
+        self._launches["finish"] = record_launch(
             kernels.finish_porosity, dim=self.nz,
             inputs=[self.solid, self.solid_momentum, self.fixed_solid, self.column.z_face, self.constants],
-            outputs=[self.column.eps, self.rise_velocity], device=d, record_cmd=True,
+            outputs=[self.column.eps, self.rise_velocity], device=d,
         )
-        self._launches["top"] = wp.launch(
-            kernels.highest_grain_cell, dim=1, inputs=[self.column.eps], outputs=[self.bed_top], device=d, record_cmd=True,
+        self._launches["top"] = record_launch(
+            kernels.highest_grain_cell, dim=1, inputs=[self.column.eps], outputs=[self.bed_top], device=d,
         )
         # each grain's velocity fluctuation and when it is renewed; the lift on it
         self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
@@ -305,11 +307,11 @@ class ColumnModel(RecordedFluid):
         if self.settings.added_mass_coefficient > 0.0:
             volume = 4.0 / 3.0 * np.pi * g.radius.numpy() ** 3
             g.set_added_mass(self.settings.added_mass_coefficient * self.settings.density * volume)
-        self._launches["smooth"] = wp.launch(
+        self._launches["smooth"] = record_launch(
             kernels.smooth_bed, dim=self.nz,
             inputs=[self.column.z_face, self.column.z_centre, self.column.eps, self.column.u, self.rise_velocity,
                     self.vertical_force_last, self.column.nu_t, self.constants, self.stencils, self.bed_top],
-            outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear], device=d, record_cmd=True,
+            outputs=[self.seen_eps, self.seen_flux, self.seen_force, self.seen_u, self.seen_shear], device=d,
         )
         view = kernels.ColumnView()
         view.z_face, view.z_centre, view.constants, view.forcing, view.clock = (
@@ -321,10 +323,10 @@ class ColumnModel(RecordedFluid):
         view.global_id = g.gid
         view.node_drag, view.node_source, view.node_vertical = (sums.sums for sums in self._node_sums)
         s = self.settings
-        self._launches["exchange"] = wp.launch(
+        self._launches["exchange"] = record_launch(
             self._exchange, dim=threads,
             inputs=[x, v, radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
-            device=d, record_cmd=True,
+            device=d,
         )
 
     def grain_arrays(self) -> dict[str, wp.array]:
@@ -433,6 +435,10 @@ class ColumnModel(RecordedFluid):
             "porosity": self.column.eps.numpy()[:, None].copy(),
             "eddy_viscosity": 0.5 * (nu_t[1:] + nu_t[:-1])[:, None],
         }
+
+    def floor_fields(self) -> dict[str, np.ndarray]:
+        """(1,) fields at the floor, keyed as in FLOOR_FIELDS: the clear-water run's bed shear."""
+        return {"floor_shear_stress": np.array([self.floor_shear_stress()])}
 
 
 def tabulate_stencils(z_face, z_centre, constants) -> kernels.Stencils:

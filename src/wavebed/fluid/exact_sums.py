@@ -17,6 +17,7 @@ import numpy as np
 import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
+from wavebed.devices import record_launch
 
 f64 = wp.float64
 vec3 = wp.vec3d
@@ -96,9 +97,9 @@ class ExactSum:
         self.vector = target.dtype == vec3
         self.elements = int(np.prod(target.shape))
         self.sums = wp.zeros((self.elements * (3 if self.vector else 1), LIMBS), dtype=wp.int64, device=target.device)
-        self._resolve = wp.launch(
+        self._resolve = record_launch(
             resolve_vectors if self.vector else resolve_scalars, dim=self.elements,
-            inputs=[self.sums], outputs=[target.flatten()], device=target.device, record_cmd=True,
+            inputs=[self.sums], outputs=[target.flatten()], device=target.device,
         )
 
     def resolve(self) -> None:

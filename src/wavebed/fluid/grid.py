@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.devices import resolve_device
+from wavebed.devices import record_launch, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import grid_kernels as kernels
 from wavebed.fluid import grid_pressure as pressure
@@ -62,6 +62,7 @@ class GridModel(RecordedFluid):
         "porosity": ("1", "porosity (fluid volume fraction), average over y"),
         "eddy_viscosity": ("m2 s-1", "turbulent eddy viscosity (average over y)"),
     }
+    FLOOR_FIELDS = {"floor_shear_stress": ("Pa", "fluid shear stress on the floor (z = 0, under any bed), x component (average over y)")}
 
     def __init__(self, settings: GridSettings, forcing: Forcing, *, gravity: float = 9.81, device: str = "cpu"):
         faces = np.asarray(settings.faces, dtype=np.float64)
@@ -184,7 +185,7 @@ class GridModel(RecordedFluid):
         launches = self._launches
 
         def record(name, kernel, dim, inputs):
-            launches[name] = wp.launch(kernel, dim=dim, inputs=inputs, device=d, record_cmd=True)
+            launches[name] = record_launch(kernel, dim=dim, inputs=inputs, device=d)
 
         record("spread", kernels.spread, cells, [self.z_face, shape, self.stencils, self.node_drag, self.node_source, self.drag, self.source])
         record("explicit", kernels.explicit_terms, cells, [
@@ -244,18 +245,18 @@ class GridModel(RecordedFluid):
             self.stencils = tabulate_stencils(self.z_face, self.z_centre, self.constants)
             self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
         launches = self._launches
-        launches["deposit"] = wp.launch(slabs.deposit_solid, dim=threads, inputs=[
+        launches["deposit"] = record_launch(slabs.deposit_solid, dim=threads, inputs=[
             g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self._solid_sums.sums,
-            self._momentum_sums.sums], device=d, record_cmd=True)
-        launches["finish"] = wp.launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
+            self._momentum_sums.sums], device=d)
+        launches["finish"] = record_launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
             self.solid, self.solid_momentum, self.fixed_solid, self.z_face, self.shape, self.settings.min_porosity, self.eps,
-            self.solid_flux, self.mobile_fraction, self.rise], device=d, record_cmd=True)
-        launches["bed"] = wp.launch(kernels.view_bed, dim=(self.columns, self.nz), inputs=[
+            self.solid_flux, self.mobile_fraction, self.rise], device=d)
+        launches["bed"] = record_launch(kernels.view_bed, dim=(self.columns, self.nz), inputs=[
             self.stencils, self.eps, self.rise, self.zero_profile, self.constants, self.seen_eps,
-            self.seen_rise], device=d, record_cmd=True)
-        launches["flow"] = wp.launch(kernels.view_flow, dim=(self.columns, self.nz), inputs=[
+            self.seen_rise], device=d)
+        launches["flow"] = record_launch(kernels.view_flow, dim=(self.columns, self.nz), inputs=[
             self.stencils, self.u_centre, self.v_centre, self.w_centre, self.eps, self.vertical_gradient,
-            self.zero_profile, self.constants, self.seen_velocity, self.seen_gradient], device=d, record_cmd=True)
+            self.zero_profile, self.constants, self.seen_velocity, self.seen_gradient], device=d)
         view = kernels.GridView()
         view.z_face, view.z_centre, view.shape, view.forcing, view.clock = self.z_face, self.z_centre, self.shape, self.table, self.clock
         view.density = self.settings.density
@@ -263,8 +264,8 @@ class GridModel(RecordedFluid):
             self.seen_eps, self.seen_velocity, self.pressure_gradient, self.seen_gradient)
         view.node_drag, view.node_source = self.node_drag, self.node_source
         s = self.settings
-        launches["exchange"] = wp.launch(self._exchange, dim=threads, inputs=[
-            g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread], device=d, record_cmd=True)
+        launches["exchange"] = record_launch(self._exchange, dim=threads, inputs=[
+            g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread], device=d)
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and the solid flux from the attached grains (the grid needs no previous ε)."""
@@ -392,6 +393,12 @@ class GridModel(RecordedFluid):
             "porosity": self._y_average(self.eps.numpy()),
             "eddy_viscosity": self._y_average(0.5 * (nu_t[:, 1:] + nu_t[:, :-1])),
         }
+
+    def floor_fields(self) -> dict[str, np.ndarray]:
+        """(nx,) fields at the floor, keyed as in FLOOR_FIELDS: each column's stress, the mean of
+        its two x faces', averaged over y."""
+        tau = self.x_faces.status.numpy()[:, :1].reshape(self.ny, self.nx, 1)
+        return {"floor_shear_stress": self._y_average((0.5 * (tau + np.roll(tau, -1, axis=1))).reshape(self.columns, 1))[0]}
 
 
 ATTACH_LAUNCHES = ("deposit", "finish", "bed", "flow", "exchange")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.devices import resolve_device
+from wavebed.devices import record_launch, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import in_bed_kernels as kernels
 from wavebed.fluid import in_bed_pressure as pressure
@@ -159,6 +159,7 @@ class FluidModel(RecordedFluid):
         "p": ("Pa", "dynamic pressure p' (less hydrostatic)"),
         "porosity": ("1", "porosity (fluid volume fraction)"),
     }
+    FLOOR_FIELDS: dict[str, tuple[str, str]] = {}  # its bottom is in the bed, not a floor the flow shears
 
     def __init__(self, settings: FluidSettings, wave: LinearWave | None, device: str = "cpu"):
         if settings.top not in TOPS or settings.bottom not in BOTTOMS or settings.sides not in ("open", "periodic"):
@@ -243,10 +244,10 @@ class FluidModel(RecordedFluid):
         view.grid, view.wave_shape, view.clock = self.grid, self.wave_shape, self.clock
         view.drag_u, view.source_u, view.drag_w, view.source_w = self.drag_u, self.source_u, self.drag_w, self.source_w
         s = self.settings
-        self._launches["exchange"] = wp.launch(
+        self._launches["exchange"] = record_launch(
             exchange_kernel(s.drag, kernels.in_bed_sampling), dim=-(-g.count // g.per_thread),
             inputs=[g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
-            device=self.device, record_cmd=True,
+            device=self.device,
         )
 
     def exchange(self) -> None:
@@ -261,14 +262,14 @@ class FluidModel(RecordedFluid):
         # fixed grains add nothing to the mobile sums (they are at rest): those stay as they are
         wp.launch(self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_FIXED],
                   outputs=[self.fixed_solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d)
-        self._launches["deposit"] = wp.launch(
+        self._launches["deposit"] = record_launch(
             self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_MOBILE],
-            outputs=[self.solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d, record_cmd=True,
+            outputs=[self.solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d,
         )
-        self._launches["finish"] = wp.launch(
+        self._launches["finish"] = record_launch(
             kernels.finish_porosity, dim=self.nx * self.nz,
             inputs=[self.solid, self.mobile_solid, self.solid_momentum, self.fixed_solid, self.cell_measure, self.grid, 1],
-            outputs=[self.eps_old, self.eps, self.mobile_fraction, self.grain_velocity], device=d, record_cmd=True,
+            outputs=[self.eps_old, self.eps, self.mobile_fraction, self.grain_velocity], device=d,
         )
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
@@ -284,29 +285,29 @@ class FluidModel(RecordedFluid):
     def _record(self, dt: float) -> None:
         d, grid = self.device, self.grid
         faces = (self.nx + 1) * self.nz + self.nx * (self.nz + 1)
-        self._launches["top"] = wp.launch(
-            kernels.wave_top_row, dim=self.nx + 3, inputs=[grid, self.wave_shape, self.clock, self.top_row], device=d, record_cmd=True,
+        self._launches["top"] = record_launch(
+            kernels.wave_top_row, dim=self.nx + 3, inputs=[grid, self.wave_shape, self.clock, self.top_row], device=d,
         )
-        self._launches["predict"] = wp.launch(
+        self._launches["predict"] = record_launch(
             kernels.predict, dim=faces,
             inputs=[self.u, self.w, self.eps_old, self.eps, self.mobile_fraction, self.drag_u, self.source_u,
                     self.drag_w, self.source_w, grid, self.top_row, dt],
             outputs=[self.u_star, self.w_star, self.mobility_u, self.mobility_w, self.coefficient_u, self.coefficient_w],
-            device=d, record_cmd=True,
+            device=d,
         )
         system = pressure.PressureSystem()
         for name in ("u_star", "w_star", "eps", "grain_velocity", "coefficient_u", "coefficient_w", "rhs", "inverse_diagonal"):
             setattr(system, name, getattr(self, name))
         system.weights, system.grid, system.top = self.pressure_weights, grid, self.top_row
         solver = self.pressure_solver
-        self._launches["pressure"] = wp.launch(
-            solver.kernel, dim=1, inputs=[system, *solver.arguments], outputs=[self.p, self.status], device=d, record_cmd=True,
+        self._launches["pressure"] = record_launch(
+            solver.kernel, dim=1, inputs=[system, *solver.arguments], outputs=[self.p, self.status], device=d,
         )
-        self._launches["project"] = wp.launch(
+        self._launches["project"] = record_launch(
             pressure.project, dim=faces,
             inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.top_row],
             outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w,
-                     self.gradient_u, self.gradient_w], device=d, record_cmd=True,
+                     self.gradient_u, self.gradient_w], device=d,
         )
 
     def drag_on_fluid(self) -> np.ndarray:
@@ -391,6 +392,9 @@ class FluidModel(RecordedFluid):
             "p": self.p.numpy().reshape(self.nz, self.nx).copy(),
             "porosity": self.eps.numpy().reshape(self.nz, self.nx).copy(),
         }
+
+    def floor_fields(self) -> dict[str, np.ndarray]:
+        return {}
 
 
 @functools.cache

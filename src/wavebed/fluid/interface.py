@@ -39,6 +39,10 @@ class FluidDiscretisation(Protocol):
         """The fields the output writes: name → (units, long name)."""
 
     @property
+    def FLOOR_FIELDS(self) -> dict[str, tuple[str, str]]:
+        """The fields along x at the floor the output writes: name → (units, long name)."""
+
+    @property
     def clock(self) -> object:
         """A one-element device array: the time the next step advances to (read by recorded launches)."""
 
@@ -80,6 +84,9 @@ class FluidDiscretisation(Protocol):
 
     def fields(self) -> dict[str, np.ndarray]:
         """The output's (nz, nx) fields, keyed as in ``FIELDS``."""
+
+    def floor_fields(self) -> dict[str, np.ndarray]:
+        """The output's (nx,) fields at the floor, keyed as in ``FLOOR_FIELDS``."""
 
 
 @runtime_checkable

@@ -95,6 +95,9 @@ class NetCDFParticleWriter:
         for name, (units, long_name) in fluid.FIELDS.items():
             var = ds.createVariable(name, "f8", ("time", "z", "x"), zlib=True, complevel=1)
             var.setncatts({"units": units, "long_name": long_name, "coverage_content_type": "modelResult"})
+        for name, (units, long_name) in fluid.FLOOR_FIELDS.items():
+            var = ds.createVariable(name, "f8", ("time", "x"))
+            var.setncatts({"units": units, "long_name": long_name, "coverage_content_type": "modelResult"})
         ds.sync()
         self._fluid_dataset = ds
 
@@ -109,7 +112,8 @@ class NetCDFParticleWriter:
             self._create_fluid(model)
         copy_records(self._dataset, kept, PARTICLE_VARIABLES)
         if coupled:
-            copy_records(self._fluid_dataset, kept_fluid, list(model.fluid.FIELDS))
+            # a file written before the floor fields existed keeps its records without them
+            copy_records(self._fluid_dataset, kept_fluid, [*model.fluid.FIELDS, *(name for name in model.fluid.FLOOR_FIELDS if kept_fluid is None or name in kept_fluid)])
         interval = getattr(self.schedule, "interval", None)
         if damaged and interval and abs(restart_time / interval - round(restart_time / interval)) < 1e-9:
             # the record due at the checkpoint was written before it, into the file set aside
@@ -131,6 +135,8 @@ class NetCDFParticleWriter:
             fds["time"][index] = clock.time
             for name, values in model.fluid.fields().items():
                 fds[name][index, :, :] = values
+            for name, values in model.fluid.floor_fields().items():
+                fds[name][index, :] = values
             fds.sync()
 
     def close(self) -> None:

@@ -30,6 +30,7 @@ from wavebed.dem.motion import motions
 from wavebed.errors import InitialStateError, InstabilityError
 from wavebed.parallel.decomposition import ProcessGrid, choose_grid
 from wavebed.physics.contact import ContactLaw
+from wavebed.devices import record_launch
 
 vec3 = wp.vec3d
 
@@ -246,16 +247,16 @@ class DecomposedGranularModel(HealthChecks):
             buffer = wp.zeros(3 * max(len(index), 1), dtype=vec3, device=d)
             pack = None
             if len(index):
-                pack = wp.launch(pack_ghosts, dim=len(index), inputs=[local.x, local.v, local.omega,
-                                 wp.array(index, dtype=wp.int32, device=d)], outputs=[buffer], device=d, record_cmd=True)
+                pack = record_launch(pack_ghosts, dim=len(index), inputs=[local.x, local.v, local.omega,
+                                 wp.array(index, dtype=wp.int32, device=d)], outputs=[buffer], device=d)
             self._send.append((len(index), pack, buffer, buffer.numpy() if self._host else None))
         first = self.owned
         for count in received:
             buffer = wp.zeros(3 * max(count, 1), dtype=vec3, device=d)
             unpack = None
             if count:
-                unpack = wp.launch(unpack_ghosts, dim=count, inputs=[buffer, first], outputs=[local.x, local.v, local.omega],
-                                   device=d, record_cmd=True)
+                unpack = record_launch(unpack_ghosts, dim=count, inputs=[buffer, first], outputs=[local.x, local.v, local.omega],
+                                   device=d)
             self._receive.append((count, unpack, buffer, buffer.numpy() if self._host else np.empty((3 * max(count, 1), 3))))
             first += count
 
