@@ -7,6 +7,7 @@ import hashlib
 import json
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from wavebed.parallel.grains import DecomposedGranularModel
 from wavebed.errors import InitialStateError, WavebedError
 from wavebed.output import cf
 from wavebed.resources import check_memory
+from wavebed.short_run import ShortRunWarning, shortened
 from wavebed.config import case_from_dict
 from wavebed.errors import CaseFileError
 from wavebed.physics.contact import rolling_models
@@ -253,7 +255,8 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     terminal = sys.stderr.isatty()
     time, moving, ratio = 0.0, False, math.inf
     steps = 0
-    while time < case.bed.max_settling_time:
+    longest = shortened(case.bed.max_settling_time, "the bed's settling")
+    while time < longest:
         for _ in range(max(1, chunk // case.time.check_interval)):
             model.step(dt, min(chunk, case.time.check_interval))
             steps += min(chunk, case.time.check_interval)
@@ -270,7 +273,9 @@ def settle(case: Case, particles: ParticleSet, *, progress: bool = False) -> Set
     if progress:
         # a terminal line rewrites itself; a log file gets the outcome once
         print("" if terminal else f"settling: t = {time:.3f} s, E_k / (N m g' d) = {ratio:.3e}", file=sys.stderr)
-    if ratio >= case.bed.kinetic_energy_tolerance:
+    if ratio >= case.bed.kinetic_energy_tolerance and longest < case.bed.max_settling_time:
+        warnings.warn(f"the bed is kept unsettled, E_k / (N m g' d) = {ratio:.3e} at t = {time:.3g} s", ShortRunWarning, stacklevel=2)
+    elif ratio >= case.bed.kinetic_energy_tolerance:
         raise WavebedError(
             f"the bed did not settle within bed.max_settling_time = {case.bed.max_settling_time} s: "
             f"E_k / (N m g' d) = {ratio:.3e} > bed.kinetic_energy_tolerance = {case.bed.kinetic_energy_tolerance:.1e}"

@@ -292,12 +292,13 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    from wavebed.short_run import study_shortened
     from wavebed.studies.reproduce import Settings, reproduce
 
     if args.study != "oda1995":
         print(f"error: unknown study {args.study!r}; known: oda1995", file=sys.stderr)
         return EXIT_INPUT
-    settings = Settings.quick() if args.quick else Settings()
+    settings = Settings.quick() if args.quick or study_shortened("the reproduction") else Settings()
     if args.fluid_every:
         settings = dataclasses.replace(settings, fluid_every=args.fluid_every)
     if args.beds:
@@ -308,9 +309,11 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_validate(args) -> int:
+    from wavebed.short_run import study_shortened
     from wavebed.studies.validate import Settings, validate
 
-    report = validate(Path(args.output), settings=Settings.quick() if args.quick else Settings(), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
+    quick = args.quick or study_shortened("the validation")
+    report = validate(Path(args.output), settings=Settings.quick() if quick else Settings(), scheduler=args.scheduler, workers=args.workers, **_job_options(args))
     print(f"report: {report}")
     return 0
 

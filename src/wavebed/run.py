@@ -30,6 +30,7 @@ from wavebed.presets import render_case
 from wavebed.resources import check_memory
 from wavebed.schedules import AnyOf, TimeInterval, WallTimeInterval
 from wavebed.simulation import Simulation
+from wavebed.short_run import shortened
 
 RUN_FILES = ("case.toml", "particles.nc", "fluid.nc", "tracks.nc", "particles.pvd", "fluid.pvd", "summary.json")
 RUN_FOLDERS = ("checkpoints", "vtk")
@@ -198,7 +199,7 @@ def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool,
     simulation = Simulation(
         model,
         dt=case.time.dt,
-        stop_time=case.time.end_time,
+        stop_time=shortened(case.time.end_time, f"the run into {output.name}"),
         check_interval=case.time.check_interval,
         max_overlap=case.time.max_overlap,
         progress=progress,

@@ -7,9 +7,12 @@ from pathlib import Path
 import pytest
 
 BENCHMARKS = sorted((Path(__file__).parents[2] / "benchmarks").glob("*.py"))
+SLOW = {"reproduce_wall_time": "it times two whole quick reproductions (about 2½ min); test_reproduce and the docs test run that pipeline"}
+"""Benchmarks whose short mode is still too long for the default suite, and why."""
 
 
-@pytest.mark.parametrize("path", BENCHMARKS, ids=[p.stem for p in BENCHMARKS])
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW else p for p in BENCHMARKS],
+                         ids=[p.stem for p in BENCHMARKS])
 def test_benchmark_runs_short(path):
     result = subprocess.run([sys.executable, str(path), "--short", "--repeats", "1"] if ("lammps" in path.stem or "wave_period" in path.stem or "3d" in path.stem) else [sys.executable, str(path), "--short"],
                             capture_output=True, text=True, timeout=600)

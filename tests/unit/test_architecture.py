@@ -12,7 +12,7 @@ import wavebed
 SOURCE = Path(wavebed.__file__).parent
 
 LAYERS = [
-    ("base", ["wavebed", "wavebed.errors", "wavebed.units", "wavebed.registry", "wavebed.quantities", "wavebed.devices", "wavebed.data"]),
+    ("base", ["wavebed", "wavebed.errors", "wavebed.units", "wavebed.registry", "wavebed.quantities", "wavebed.devices", "wavebed.data", "wavebed.short_run"]),
     ("physics", ["wavebed.physics"]),
     ("models", ["wavebed.dem", "wavebed.fluid", "wavebed.output", "wavebed.schedules", "wavebed.parallel"]),
     ("schema", ["wavebed.config"]),

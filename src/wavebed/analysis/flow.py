@@ -17,6 +17,7 @@ import xarray as xr
 from wavebed.analysis.runs import bed_shear_stress
 from wavebed.build.forcing import free_stream_period
 from wavebed.config import Case, case_from_dict
+from wavebed.errors import WavebedError
 
 
 def stokes_layer(z: np.ndarray, time: np.ndarray, amplitude: float, phase: float, omega: float, viscosity: float) -> np.ndarray:
@@ -79,11 +80,11 @@ def clear_water_flow(fluid: xr.Dataset, bed_level: float = 0.0) -> ClearWaterFlo
     case = run_case(fluid)
     period = free_stream_period(case)
     if not math.isfinite(period):
-        raise ValueError("a steady current has no period: the clear-water summary is of an oscillatory flow")
+        raise WavebedError("a steady current has no period: the clear-water summary is of an oscillatory flow")
     time = fluid.time.values
-    last = time >= time[-1] - period + 0.5 * (time[1] - time[0])
-    if time[-1] - time[0] < period or last.sum() < 8:
-        raise ValueError(f"the run holds {time[-1] - time[0]:.3g} s of output at {last.sum()} snapshots in its last period; "
+    last = time >= time[-1] - period + 0.5 * (time[1] - time[0]) if len(time) > 1 else np.ones(len(time), bool)
+    if len(time) < 2 or time[-1] - time[0] < period or last.sum() < 8:
+        raise WavebedError(f"the run holds {time[-1] - time[0]:.3g} s of output at {last.sum()} snapshots in its last period; "
                          f"a clear-water summary needs a whole period ({period:g} s) of at least 8 snapshots")
     t, omega = time[last], 2.0 * math.pi / period
     rho, nu = case.fluid.density, case.fluid.kinematic_viscosity

@@ -457,6 +457,8 @@ def surface_motion(ds: xr.Dataset, start_time: float, *, end_time: float = np.in
     d = median_diameter(m)
     start = int(np.searchsorted(ds.time.values, start_time - 1e-9))
     end = int(np.searchsorted(ds.time.values, end_time + 1e-9))
+    if start >= ds.sizes["time"]:
+        return math.nan, 0  # the run ended before start_time (cut short): nothing to count
     x, z = unwrapped_x(m), m.z.values
     top = z[start] > z[start].max() - layer_d * d
     dx, dz = x[start:end] - x[start], z[start:end] - z[start]

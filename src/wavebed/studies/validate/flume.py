@@ -37,7 +37,8 @@ def measure_flume(folder: Path, case: Case) -> dict:
     transport rates q = ∫ φ u dz [m²/s] of both."""
     d = case.grains.diameter
     with open_particles(folder) as ds:
-        z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * case.time.end_time)
+        # the second half of what the run holds (all of it, or less when cut short)
+        z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * float(ds.time.values[-1]))
     data = flume_data()
     simulated = float(np.nansum(fraction * np.nan_to_num(velocity)) * (z[1] - z[0]))
     measured = float(np.trapezoid(data["solid_fraction"] * data["particle_velocity"], data["z_over_d"] * d))

@@ -70,7 +70,8 @@ def measure(kind: str, folder: Path, case: Case, grains: str) -> dict:
     with open_particles(folder) as ds:
         share, count = surface_motion(ds, period)
         first_period, _ = surface_motion(ds, 0.0, end_time=period)
-        surface = bed_surface(ds, int(np.searchsorted(ds.time.values, period - 1e-9)))
+        # the surface after a period, or at the end of a run cut shorter (WAVEBED_SHORT_RUN)
+        surface = bed_surface(ds, min(int(np.searchsorted(ds.time.values, period - 1e-9)), ds.sizes["time"] - 1))
     row.update(surface_share=share, surface_share_first_period=first_period, surface_grains=count, moves=share >= ONSET_SHARE,
                period_s=period)
     g = case.fluid

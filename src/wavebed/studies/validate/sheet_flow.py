@@ -63,7 +63,8 @@ def measure_sheet_flow(folder: Path, case: Case, theta: float, grains: str) -> d
     for name in transport.transport_formulas.names():
         formula = transport.transport_rate(name, free_stream[last], f.velocity_amplitude, f.period, d, s, g.kinematic_viscosity, g.gravity)
         row[f"{name}_m2_s"] = transport.half_cycle_means(t[last], formula, free_stream[last])[0]
-    row["ratio_ribberink"] = positive / row["ribberink1998_m2_s"]
+    # no formula transport (a run cut short before the flow passes the threshold): no ratio
+    row["ratio_ribberink"] = positive / row["ribberink1998_m2_s"] if row["ribberink1998_m2_s"] > 0.0 else math.nan
     # the layer at each flow maximum of the last period (crest and trough apart: averaged
     # together, their opposite velocities would thin it)
     bounds = []
