@@ -6,6 +6,7 @@ a run's numbers (``wavebed analyze`` without figures, the studies' tables) loads
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -80,12 +81,11 @@ def _side_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
     fixed = ds.fixed.values == 1
     sizes = ds.diameter.values * 100
     shown = np.ones(len(x), bool)
-    axes.set_xlabel("x [cm]")
     if _is_3d(ds):
         y = ds.y.values[time_index] * 100
-        middle = 0.5 * (y.max() + y.min())
+        middle = 0.5 * _extent(ds, "width", y, sizes)
         shown = np.abs(y - middle) < sizes.max()
-        axes.set_xlabel(f"x [cm]; the slab |y − {middle:.2g} cm| < {sizes.max():.2g} cm")
+        title = f"{title}\nside view: the slab |y − {middle:.2g} cm| < {sizes.max():.2g} cm".strip()
     _discs(axes, np.column_stack([x, z])[shown], sizes[shown], np.where(fixed, "0.6", "tab:orange")[shown])
     moving = shown & ~fixed
     # an arrow of 1 cm per `scale` m/s: quiver draws u / scale data units (cm)
@@ -93,9 +93,10 @@ def _side_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
                          width=0.002, color="tab:blue")
     _grain_keys(axes, arrows, scale)
     axes.set_aspect("equal")
-    axes.set_xlim(0, x.max() + sizes.max())
+    axes.set_xlim(0, _extent(ds, "length", x, sizes))
     axes.set_ylim(-0.2, _drawn_height(ds))
     axes.set_title(title, fontsize=9, loc="left")
+    axes.set_xlabel("x [cm]")
     axes.set_ylabel("z [cm]")
 
 
@@ -120,11 +121,19 @@ def _top_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
     axes.quiver(x[surface], y[surface], u[surface], v[surface], angles="xy", scale_units="xy", scale=scale,
                 width=0.003, color="white")
     axes.set_aspect("equal")
-    axes.set_xlim(0, x.max() + sizes.max())
-    axes.set_ylim(0, y.max() + 0.5 * sizes.max())
+    axes.set_xlim(0, _extent(ds, "length", x, sizes))
+    axes.set_ylim(0, _extent(ds, "width", y, sizes))
     axes.set_title(f"{title}  top view".strip(), fontsize=9, loc="left")
     axes.set_xlabel("x [cm]; arrows: (u, v) of the top grains", fontsize=8)
     axes.set_ylabel("y [cm]")
+
+
+def _extent(ds, key: str, centres: np.ndarray, sizes: np.ndarray) -> float:
+    """The domain's ``length`` or ``width`` [cm] from the run's case, or, in a file without it,
+    the farthest grain centre and a diameter."""
+    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+    value = case.get("domain", {}).get(key)
+    return float(value) * 100 if value else float(centres.max() + sizes.max())
 
 
 def _drawn_height(ds) -> float:
@@ -137,12 +146,12 @@ def snapshot_layout(ds, panels: int, panel_height: float = 1.7) -> tuple[tuple[f
     """A canvas [in] whose panels have the bed's aspect (its length over the height drawn), with
     room for the keys on the right, between 4 and 12 inches wide; and the width ratios of each
     row's panels: the side view alone, or a 3D bed's side view and top view."""
-    d = float(ds.diameter.values.max()) * 100
-    length = float(ds.x.values.max()) * 100 + d
+    sizes = ds.diameter.values * 100
+    length = _extent(ds, "length", ds.x.values * 100, sizes)
     height = _drawn_height(ds) + 0.2
     ratios = [length / height]
     if _is_3d(ds):
-        ratios.append(length / (float(ds.y.values.max()) * 100 + 0.5 * d))
+        ratios.append(length / _extent(ds, "width", ds.y.values * 100, sizes))
     keys = 2.3 * len(ratios)
     # a tall 3D bed's row gets the height that keeps its top view readable
     row = panel_height if len(ratios) == 1 else max(panel_height, 2.4)
