@@ -152,6 +152,17 @@ def test_a_fluid_that_runs_on_one_rank_is_refused_in_one_line(tunnel, tmp_path):
     assert "coupling.fluid = 'grid' runs on one rank" in failed.stderr
 
 
+def test_clear_water_is_refused_on_several_ranks_in_one_line(tmp_path):
+    """No grain to spread: every rank would solve the same water column."""
+    from wavebed.cli import main
+
+    case = tmp_path / "clear.toml"
+    assert main(["init", "tunnel-clear-water", str(case)]) == 0
+    failed = wavebed(2, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
+    assert failed.returncode == 2 and failed.stderr.count("error:") == 1, failed.stderr
+    assert "grains.count = 0 (clear water) runs on one rank" in failed.stderr
+
+
 def test_a_rank_that_dies_takes_the_job_down_and_the_checkpoints_stay_restartable(case, tmp_path):
     """SIGKILL to one rank (as the kernel's OOM killer sends): mpiexec ends the job with an error,
     and the run continues from its last checkpoint, on another number of ranks."""
