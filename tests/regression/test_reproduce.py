@@ -10,6 +10,11 @@ import pytest
 
 from wavebed.cli import main
 
+# The quick reproduction takes about 2 minutes of one worker; the default suite runs its pipeline
+# end to end through docs/tutorial.md's blocks (tests/regression/test_docs_run.py, runs cut short),
+# and this module's pinned numbers run with -m slow.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
