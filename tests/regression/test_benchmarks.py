@@ -8,7 +8,7 @@ import pytest
 
 BENCHMARKS = sorted((Path(__file__).parents[2] / "benchmarks").glob("*.py"))
 SLOW = {
-    "reproduce_wall_time": "it times two whole quick reproductions (about 2½ min); test_reproduce and the docs test run that pipeline",
+    "reproduce_wall_time": "it times two whole quick reproductions (about 2½ min); the docs test runs that pipeline (docs/tutorial.md)",
     "ranks_coupled": "it times two coupled presets on 1 and 2 MPI ranks (30 s); tests/parallel runs them coupled on 2 and 3 ranks",
 }
 """Benchmarks whose short mode is still too long for the default suite, and why."""
