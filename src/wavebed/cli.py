@@ -83,11 +83,10 @@ def cmd_check(args) -> int:
     case = _load(args)
     m, r = case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
     law = ContactLaw.of(case.contact)
-    clear_water = case.grains.number(case.domain.length, case.domain.width) == 0
-    if clear_water:
+    if case.clear_water:
         print(f"clear water (grains.count = 0): no grain contact for time.dt = {case.time.dt:g} s to resolve; "
               f"the fluid steps every {case.coupling.fluid_every * case.time.dt:g} s")
-    for label, mass, radius in () if clear_water else (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
+    for label, mass, radius in () if case.clear_water else (("grain-grain", effective_mass(m, m), 0.5 * r), ("grain-wall", effective_mass(m), r)):
         t_c = law.duration(mass, radius)
         e = law.normal_restitution(mass)
         at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
@@ -352,12 +351,11 @@ def _analyze_clear_water(folder: Path, particles) -> int:
 
     with open_fluid(folder) as fluid:
         fluid = fluid.load()
-    level = bed_surface(particles)
-    flow = clear_water_flow(fluid, level)
+    flow = clear_water_flow(fluid, bed_surface(particles))
     print("\n".join(describe_clear_water(flow)))
     plots = folder / "figures"
     plots.mkdir(exist_ok=True)
-    figures.boundary_layer_figure(plots / "boundary_layer.png", fluid, flow, level)
+    figures.boundary_layer_figure(plots / "boundary_layer.png", fluid, flow)
     print(f"figures in {plots}")
     return 0
 

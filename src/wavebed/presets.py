@@ -263,12 +263,11 @@ def describe_forcing(case: Case) -> str:
     if forcing.steady_acceleration(case.fluid.gravity):
         text += f"; steady current driven at G = {forcing.steady_acceleration(case.fluid.gravity):.4g} m/s^2"
     u1, period = forcing.peak_velocity, forcing.period  # the forced case's free stream: free_stream_amplitude's, built once
-    clear_water = case.grains.number(case.domain.length, case.domain.width) == 0
-    if math.isfinite(period) and u1 > 0 and clear_water:
-        omega = 2.0 * math.pi / period
-        text += (f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {thresholds.orbital_amplitude(u1, period):.4g} m, "
-                 f"Re = U1 a / nu = {u1 * u1 / omega / case.fluid.kinematic_viscosity:.3g}, Stokes' layer delta = sqrt(2 nu / omega) = "
-                 f"{math.sqrt(2.0 * case.fluid.kinematic_viscosity / omega) * 1e3:.3g} mm; clear water (grains.count = 0)")
+    if math.isfinite(period) and u1 > 0 and case.clear_water:
+        nu, excursion = case.fluid.kinematic_viscosity, thresholds.orbital_amplitude(u1, period)
+        text += (f"\n  U1 = {u1:.4g} m/s, T = {period:g} s, orbital excursion a = {excursion:.4g} m, "
+                 f"Re = U1 a / nu = {u1 * excursion / nu:.3g}, Stokes' layer delta = sqrt(2 nu / omega) = "
+                 f"{thresholds.stokes_layer_thickness(period, nu) * 1e3:.3g} mm; clear water (grains.count = 0)")
     elif math.isfinite(period) and u1 > 0:
         d, s = case.grains.diameter, case.grains.density / case.fluid.density
         shields = swart_shields(case, u1, period)

@@ -173,7 +173,7 @@ def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool,
             f"coupling.fluid = {case.coupling.fluid!r} runs on one rank: on {ranks.size} ranks the grains couple to "
             f"{' or '.join(repr(f) for f in DECOMPOSED_FLUIDS)} (docs/parallel.md), or run alone (coupling.mode = \"none\")"
         )
-    if ranks.size > 1 and case.grains.number(case.domain.length, case.domain.width) == 0:
+    if ranks.size > 1 and case.clear_water:
         raise CaseFileError(f"grains.count = 0 (clear water) runs on one rank: there is no grain to spread over {ranks.size} ranks, "
                             "and every rank would solve the same water")
     if ranks.size > 1 and case.device == "cuda":

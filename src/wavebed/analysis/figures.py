@@ -6,14 +6,13 @@ a run's numbers (``wavebed analyze`` without figures, the studies' tables) loads
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from wavebed.physics.drag import equivalent_morison_coefficient
 from wavebed.analysis.flow import stokes_layer
-from wavebed.analysis.runs import bed_shear_stress, phase_snapshots, trajectory, velocity_profile
+from wavebed.analysis.runs import case_values, phase_snapshots, trajectory, velocity_profile
 
 
 def drag_figure(path: str | Path, law: str = "oda1995", porosities=(0.1, 0.2, 0.3, 0.5, 0.75),
@@ -131,8 +130,7 @@ def _top_view_axes(axes, ds, time_index: int, title: str, scale: float = 0.5):
 def _extent(ds, key: str, centres: np.ndarray, sizes: np.ndarray) -> float:
     """The domain's ``length`` or ``width`` [cm] from the run's case, or, in a file without it,
     the farthest grain centre and a diameter."""
-    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
-    value = case.get("domain", {}).get(key)
+    value = case_values(ds).get("domain", {}).get(key)
     return float(value) * 100 if value else float(centres.max() + sizes.max())
 
 
@@ -401,38 +399,31 @@ def sheet_flow_figure(path, sheet: list[dict]) -> None:
     plt.close(fig)
 
 
-def boundary_layer_figure(path, fluid, flow, bed_level: float = 0.0) -> Path:
-    """A clear-water run's last period: velocity profiles u/U₁ at eight phases against height in
-    Stokes' δ = √(2ν/ω), and the bed shear stress over the period, each beside Stokes' laminar
-    solution (:mod:`wavebed.analysis.flow`)."""
+def boundary_layer_figure(path, fluid, flow) -> Path:
+    """A clear-water run's last period (``flow``, :func:`wavebed.analysis.flow.clear_water_flow`):
+    velocity profiles u/U₁ at eight phases against the height above the bed in Stokes'
+    δ = √(2ν/ω), and the bed shear stress over the period, each beside Stokes' laminar solution."""
     plt = _pyplot()
-    omega = 2.0 * math.pi / flow.period
-    delta = math.sqrt(2.0 * flow.viscosity / omega)
-    time = fluid.time.values
-    last = np.flatnonzero(time >= time[-1] - flow.period + 0.5 * (time[1] - time[0]))
-    z = fluid.z.values
-    shown = z < 6.0 * delta + bed_level
+    omega, delta = 2.0 * math.pi / flow.period, flow.stokes_thickness
+    last = flow.last_period
+    time, t = fluid.time.values, fluid.time.values[flow.last_period]
+    height = fluid.z.values - flow.bed_level
+    shown = (height > 0.0) & (height < 6.0 * delta)
     figure, (profiles, shear) = plt.subplots(1, 2, figsize=(10, 4.6), constrained_layout=True)
     phases = np.arange(8) / 8.0
-    colours = plt.get_cmap("twilight")(phases)
-    for phase, colour in zip(phases, colours):
-        index = last[int(np.argmin(np.abs((time[last] - time[last[0]]) / flow.period - phase)))]
-        exact = stokes_layer(z - bed_level, time[index:index + 1], flow.free_stream_amplitude, flow.free_stream_phase, omega, flow.viscosity)[0]
-        profiles.plot(fluid.u.values[index, shown, 0] / flow.free_stream_amplitude, (z[shown] - bed_level) / delta, "-", color=colour,
+    for phase, colour in zip(phases, plt.get_cmap("twilight")(phases)):
+        index = last[int(np.argmin(np.abs((t - t[0]) / flow.period - phase)))]
+        exact = stokes_layer(height, time[index:index + 1], flow.free_stream_amplitude, flow.free_stream_phase, omega, flow.viscosity)[0]
+        profiles.plot(fluid.u.values[index, shown, 0] / flow.free_stream_amplitude, height[shown] / delta, "-", color=colour,
                       label=f"t = {time[index]:.2f} s")
-        profiles.plot(exact[shown] / flow.free_stream_amplitude, (z[shown] - bed_level) / delta, "--", color=colour, lw=0.8)
+        profiles.plot(exact[shown] / flow.free_stream_amplitude, height[shown] / delta, "--", color=colour, lw=0.8)
     profiles.plot([], [], "k--", lw=0.8, label="Stokes (1851), laminar")
     profiles.set_xlabel("u / U₁ [–]")
     profiles.set_ylabel(f"height above the bed / δ [–] (δ = {delta * 1e3:.3g} mm)")
     profiles.set_title(f"velocity profiles, {flow.closure!r} closure", fontsize=10)
     profiles.grid(alpha=0.3)
     profiles.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    t = time[last]
-    if bed_level > 0.0:
-        tau = bed_shear_stress(fluid.isel(time=last), bed_level, flow.density, flow.viscosity)
-    else:
-        tau = fluid.floor_shear_stress.values[last, 0]
-    shear.plot(t, tau, "-", color="tab:blue", label="wavebed, bed shear stress")
+    shear.plot(t, flow.bed_shear, "-", color="tab:blue", label="wavebed, bed shear stress")
     stokes_tau = flow.stokes_bed_shear_amplitude * np.sin(omega * t + flow.free_stream_phase + math.pi / 4.0)
     shear.plot(t, stokes_tau, "k--", lw=0.8, label="Stokes: √2 ρνU₁/δ sin(ωt + φ + 45°)")
     free = shear.twinx()

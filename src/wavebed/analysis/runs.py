@@ -16,7 +16,7 @@ import xarray as xr
 
 from wavebed.bed import bed_surface_height
 from wavebed.build.forcing import free_stream
-from wavebed.config import case_from_dict
+from wavebed.config import Case, case_from_dict
 from wavebed.output.table import Column
 from wavebed.physics.sizes import mass_percentiles
 from wavebed.physics import thresholds
@@ -26,18 +26,24 @@ MOVING_SPEED = 0.01
 """A grain moves when its speed exceeds this [m/s] (1 cm/s, about 5 d per second)."""
 
 
-def domain_length(ds: xr.Dataset) -> float:
-    case = tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
-    return float(case.get("domain", {}).get("length", 0.2))
-
-
-def _case(ds: xr.Dataset) -> dict:
+def case_values(ds: xr.Dataset) -> dict:
+    """The case a run's output was written for, as its file's values (its ``case`` attribute;
+    empty for a file without it)."""
     return tomllib.loads(ds.attrs["case"]) if "case" in ds.attrs else {}
+
+
+def run_case(ds: xr.Dataset) -> Case:
+    """The case a run's output was written for, validated."""
+    return case_from_dict(tomllib.loads(ds.attrs.get("case", "")), "the run's case")
+
+
+def domain_length(ds: xr.Dataset) -> float:
+    return float(case_values(ds).get("domain", {}).get("length", 0.2))
 
 
 def domain_width(ds: xr.Dataset) -> float | None:
     """Width of a 3D bed [m] (``domain.width``), None for the quasi-2D slice."""
-    width = _case(ds).get("domain", {}).get("width")
+    width = case_values(ds).get("domain", {}).get("width")
     return float(width) if width else None
 
 
@@ -301,7 +307,7 @@ def flight_share(ds: xr.Dataset, *, speed: float = MOVING_SPEED) -> float:
             continue
         dx = (x[fast, None] - x[None, :] + 0.5 * length) % length - 0.5 * length
         dy = y[fast, None] - y[None, :]
-        if width and _case(ds).get("domain", {}).get("periodic_y", True):
+        if width and case_values(ds).get("domain", {}).get("periodic_y", True):
             dy = (dy + 0.5 * width) % width - 0.5 * width
         gap = np.sqrt(dx**2 + dy**2 + (z[fast, None] - z[None, :]) ** 2) - (r[fast, None] + r[None, :])
         gap[np.arange(len(fast)), fast] = np.inf
@@ -322,7 +328,7 @@ def lift_heights(ds: xr.Dataset) -> np.ndarray:
 def settling_ratio(ds: xr.Dataset) -> float:
     """w_s/u* of the run's case: Soulsby's settling velocity over the peak shear velocity of its
     forcing (Swart's friction factor at the free stream's largest |U∞|). NaN for a current alone."""
-    case = case_from_dict(tomllib.loads(ds.attrs.get("case", "")), "the run's case")
+    case = run_case(ds)
     g, s = case.fluid, case.grains.density / case.fluid.density
     stream = free_stream(case)
     velocity, period = stream.peak_velocity, stream.period

@@ -19,7 +19,7 @@ from wavebed.fluid.in_bed import FluidModel, FluidSettings
 from wavebed.fluid.interface import FluidDiscretisation
 from wavebed.physics.closures import closures
 from wavebed.physics.forcing import Forcing, forcing_kinds
-from wavebed.physics.thresholds import orbital_amplitude
+from wavebed.physics.thresholds import orbital_amplitude, stokes_layer_thickness
 
 if TYPE_CHECKING:
     from wavebed.config import Case
@@ -65,7 +65,7 @@ def boundary_layer_thickness(case: Case, forcing: Forcing) -> float:
     if not math.isfinite(forcing.period):
         return 0.0
     if not closures[case.column.closure].turbulent:
-        return math.sqrt(case.fluid.kinematic_viscosity * forcing.period / math.pi)
+        return stokes_layer_thickness(forcing.period, case.fluid.kinematic_viscosity)
     roughness = 2.5 * case.grains.diameter
     excursion = max(orbital_amplitude(forcing.velocity_amplitude, forcing.period), roughness)
     return 0.09 * roughness * (excursion / roughness) ** 0.82

@@ -58,6 +58,11 @@ class Case(Section):
 
     _source: Path | None = PrivateAttr(default=None)
 
+    @property
+    def clear_water(self) -> bool:
+        """No mobile grain (``grains.count = 0``): the fluid over the fixed floor alone."""
+        return self.grains.number(self.domain.length, self.domain.width) == 0
+
     @model_validator(mode="after")
     def _consistent(self) -> "Case":
         """Checks across sections, in this order; each message starts with the key to change."""

@@ -47,11 +47,11 @@ class HealthChecks:
                     f"initial grains {a} at {position[a]} and {b} at {position[b]} overlap by "
                     f"{-gap[worst]:.3e} m ({-gap[worst] / (2 * min(radius[a], radius[b])):.2%} of d)"
                 )
-        for w in self.box.walls if self.mobile.any() else ():
+        for w in self.box.walls:
             normal = np.asarray(w.normal) / np.linalg.norm(w.normal)
             depth = radius - (position - np.asarray(w.point)) @ normal
             depth[~self.mobile] = -np.inf
-            if depth.max() > overlap_tolerance * 2.0 * radius.min():
+            if depth.max(initial=-np.inf) > overlap_tolerance * 2.0 * radius.min(initial=np.inf):
                 bad = int(np.argmax(depth))
                 raise InitialStateError(
                     f"initial grain {bad} at {position[bad]} penetrates the wall through {w.point} by {depth[bad]:.3e} m"

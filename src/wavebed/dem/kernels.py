@@ -12,9 +12,10 @@ Conventions: the neighbour list is full: each grain lists every partner, sorted 
 global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
 A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
 are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
-other's negative. (The faster unordered kernel evaluates each pair once, with atomics.) The force on a grain is then a function of its partners' states alone, not of
+other's negative. The force on a grain is then a function of its partners' states alone, not of
 how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
-the serial run's numbers to the bit (:mod:`wavebed.parallel`). Only the first ``owned`` grains are
+the serial run's numbers to the bit (:mod:`wavebed.parallel`). The faster unordered kernel
+(``time.ordered_sums = false``) evaluates each pair once instead, with atomics. Only the first ``owned`` grains are
 stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
 in a periodic x, and every pair distance uses the minimum image, which needs L > 2 × cut-off
 (checked by the model).

@@ -113,7 +113,8 @@ class NetCDFParticleWriter:
         copy_records(self._dataset, kept, PARTICLE_VARIABLES)
         if coupled:
             # a file written before the floor fields existed keeps its records without them
-            copy_records(self._fluid_dataset, kept_fluid, [*model.fluid.FIELDS, *(name for name in model.fluid.FLOOR_FIELDS if kept_fluid is None or name in kept_fluid)])
+            floor = [name for name in model.fluid.FLOOR_FIELDS if kept_fluid is None or name in kept_fluid]
+            copy_records(self._fluid_dataset, kept_fluid, [*model.fluid.FIELDS, *floor])
         interval = getattr(self.schedule, "interval", None)
         if damaged and interval and abs(restart_time / interval - round(restart_time / interval)) < 1e-9:
             # the record due at the checkpoint was written before it, into the file set aside

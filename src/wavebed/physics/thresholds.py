@@ -79,6 +79,12 @@ def orbital_amplitude(velocity_amplitude: float, period: float) -> float:
     return velocity_amplitude * period / (2.0 * math.pi)
 
 
+def stokes_layer_thickness(period: float, viscosity: float) -> float:
+    """δ = √(2ν/ω) = √(νT/π) [m], the length over which a laminar oscillatory boundary layer's
+    velocity defect decays by e (Stokes 1851; Schlichting, Boundary-Layer Theory, §5.3)."""
+    return math.sqrt(viscosity * period / math.pi)
+
+
 friction_factors: Registry[object] = Registry("wave friction-factor law")
 
 
