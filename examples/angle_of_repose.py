@@ -38,7 +38,7 @@ def main(argv=None):
                      rolling_friction=args.rolling_friction, rolling=args.rolling)
     if args.case:
         case = load_case(args.case)
-        law, args.diameter, args.density = ContactLaw.of(case.contact), case.grains.diameter, case.grains.density
+        law, args.diameter, args.density = case.contact_law(), case.grains.diameter, case.grains.density
         args.friction, args.rolling_friction, args.rolling = law.friction, law.rolling_friction, law.rolling
     size = {"depth": 8.0, "length": 6.0, "width": 4.0} if args.short else {}
     layer = inclined_layer(law, args.diameter, args.density, device=args.device, **size)

@@ -75,14 +75,13 @@ def cmd_check(args) -> int:
     from wavebed.bed import initial_grains, patch_case, tile_case
     from wavebed.build import granular_model
     from wavebed.config import buoyant_gravity
-    from wavebed.physics.contact import ContactLaw
     from wavebed.physics.collisions import effective_mass
     from wavebed.presets import describe_case
     from wavebed.resources import estimate
 
     case = _load(args)
     m, r = case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
-    law = ContactLaw.of(case.contact)
+    law = case.contact_law()
     if case.clear_water:
         print(f"clear water (grains.count = 0): no grain contact for time.dt = {case.time.dt:g} s to resolve; "
               f"the fluid steps every {case.coupling.fluid_every * case.time.dt:g} s")
@@ -91,6 +90,12 @@ def cmd_check(args) -> int:
         e = law.normal_restitution(mass)
         at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
         print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
+    stiffnesses = [key for key in law.derived if key.endswith("stiffness")]
+    if stiffnesses and not case.clear_water:
+        print(f"contact: {', '.join(f'{key} = {getattr(law, key):.4g}' for key in stiffnesses)} N/m "
+              f"(contact.normal = {law.normal!r}, for the largest grain, d = {case.grains.largest() * 1e3:.4g} mm)")
+    if case.time.automatic_dt:
+        print(f"time.dt = \"auto\": {case.time.dt:.4g} s, the shortest contact time over time.steps_per_contact = {case.time.steps_per_contact:g}")
     # what `wavebed bed` places: the case's grains, or one tile of them; of a big one, a patch
     tile = tile_case(case)
     patch = patch_case(tile)

@@ -9,12 +9,20 @@ from fractions import Fraction
 import tomli_w
 from pydantic import BaseModel
 
-from wavebed.config import Case, annotation_markers, case_from_dict, field_range, field_units
+from wavebed.config import Case, Section, annotation_markers, case_from_dict, field_range, field_units
 from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
 presets: Registry[dict] = Registry("preset")
+
+MATERIAL_CONTACT = {"normal": "hooke_overlap", "damping": "coeff_restitution", "restitution": 0.7, "largest_overlap": 0.05, "impact_speed": 0.35}
+"""The tunnel presets' contact, given by what it does rather than by constants: every pair rebounds
+with e = 0.7 and, closing at 0.35 m/s, overlaps at most 5 % of its diameter; k_t = k_n/4 and
+η_t = η_n/2 as the paper's. For 2 mm quartz this is the paper's soft contact (k_n = 97.7 N/m
+against its 100, e = 0.70 against 0.72 grain–grain), and under any other grains.diameter the same
+non-dimensional contact: k_n ∝ d, the contact time ∝ d (docs/model.md, "Contacts that follow the
+grain")."""
 
 _PAPER = (
     "Oda, Shigematsu & Wada, 'Numerical simulation of the movement of bottom sediment particles by "
@@ -49,10 +57,11 @@ presets.register("tunnel")(
         ),
         "domain": {"length": 0.04, "height": 0.1},
         "grains": {"layers": 8},
+        "contact": MATERIAL_CONTACT,
         "coupling": {"fluid": "column", "fluid_every": 10},
         "forcing": {"kind": "tunnel", "free_stream": "sine", "velocity_amplitude": 0.5, "period": 5.0},
         "column": {"closure": "mixing_length"},
-        "time": {"end_time": 5.0},
+        "time": {"dt": "auto", "end_time": 5.0},
         "output": {"interval": 0.1},
     }
 )
@@ -89,10 +98,11 @@ presets.register("tunnel-3d")(
         "domain": {"length": 0.02, "width": 0.01, "height": 0.5},
         "grains": {"layers": 40},
         "bed": {"roughness": "random"},
+        "contact": MATERIAL_CONTACT,
         "coupling": {"fluid": "column", "fluid_every": 10},
         "forcing": {"kind": "tunnel", "free_stream": "sine", "velocity_amplitude": 2.187, "period": 5.0},
         "column": {"closure": "mixing_length"},
-        "time": {"end_time": 10.0},
+        "time": {"dt": "auto", "end_time": 10.0},
         "output": {"interval": 0.078125},
     }
 )
@@ -109,9 +119,10 @@ presets.register("oda1995-a-3d")(
         "grains": {"layers": 6, "polydispersity": 0.1},
         "bed": {"roughness": "random", "kinetic_energy_tolerance": 1.0e-8},
         "waves": {"depth": 0.05, "period": 2.0, "steepness": 1 / 20},
+        "contact": MATERIAL_CONTACT,
         "coupling": {"fluid": "column", "fluid_every": 10},
         "forcing": {"kind": "waves"},
-        "time": {"end_time": 2.0},
+        "time": {"dt": "auto", "end_time": 2.0},
     }
 )
 
@@ -201,7 +212,7 @@ def _render_section(model: BaseModel, name: str, lines: list[str]) -> None:
     lines.append(f"[{name}]")
     nested = []
     for key, field in type(model).model_fields.items():
-        value = getattr(model, key)
+        value = model.written(key) if isinstance(model, Section) else getattr(model, key)
         if isinstance(value, BaseModel):
             nested.append((key, value))
             continue

@@ -67,12 +67,11 @@ def test_the_sand_like_grains_stop_flowing_near_natural_sands_angle_of_repose():
     flowing. Measured (bisection to 1°, examples/angle_of_repose.py): sand-like stops at 29.7° and
     flows at 30.6°; smooth spheres stop at 18.4°, flow at 19.4°."""
     from wavebed.analysis.repose import inclined_layer
-    from wavebed.physics.contact import ContactLaw
     from wavebed.studies.validate import tunnel_preset
 
     def layer(grains):
         case = tunnel_preset(grains)
-        return inclined_layer(ContactLaw.of(case.contact), case.grains.diameter, case.grains.density)
+        return inclined_layer(case.contact_law(), case.grains.diameter, case.grains.density)
 
     sand = layer("sand_like")
     assert sand.stops_at(27.0)

@@ -34,7 +34,7 @@ def test_dem_kernels_compile_for_cuda(tmp_path):
 )
 def test_force_kernel_of_every_contact_law_compiles_for_cuda(tmp_path, normal, damping, tangential):
     for ordered in (False, True):
-        law = ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6)
+        law = ContactLaw(1.0, 1.0, 0.0, 0.0, 0.5, normal=normal, damping=damping, tangential=tangential, youngs_modulus=1e6, heaviest=(1.0e-5, 2.0e-3))
         compile_for_cuda(force_kernel(law, ordered=ordered).module, tmp_path)
 
 

@@ -48,7 +48,7 @@ CONTACT_PLUGIN = '''
     SLIP = Parameter(Annotated[float, quantity(units.DAMPING), Field(ge=0, le=1), SIUnit("kg/s")], 1.0e-3, "eta_s of viscous_slip.")
     tangential_models.register("viscous_slip")(SubModel(viscous_slip, "F_t = -eta_s v_t", {"slip_damping": SLIP}, fill))
     normal_models.register("hertz_only_stub")(SubModel(normal_models["hooke"].function, "a stub that needs the Hertzian dashpot",
-                                                       {}, normal_models["hooke"].fill, requires={"damping": "hertz"}))
+                                                       {}, normal_models["hooke"].fill, requires={"damping": ("hertz",)}))
 '''
 
 

@@ -148,7 +148,7 @@ def test_validation_figures(tmp_path, drawn):
     figures.flume_figure(tmp_path / "flume.png", flume)
     sheet = [{"grains": g, "theta_max": 1.0, "transport_positive_m2_s": 2e-5, "transport_negative_m2_s": -1.8e-5,
               "sheet_layer_d": 12.0, "dohmen_janssen_d": 13.0, "ribberink1998_m2_s": 1.5e-5, "nielsen1992_m2_s": 1.7e-5,
-              "meyer_peter_muller_m2_s": 2.2e-5} for g in ("plane", "sand-like")]
+              "meyer_peter_muller_m2_s": 2.2e-5, "santoss2013_m2_s": 1.6e-5} for g in ("plane", "sand-like")]
     figures.sheet_flow_figure(tmp_path / "sheet_flow.png", sheet)
     _assert_readable(drawn)
     assert len(drawn) == 4
@@ -160,7 +160,7 @@ def test_one_theta_of_sheet_flow_sits_mid_axis(tmp_path, drawn):
 
     sheet = [{"grains": "plane", "theta_max": 1.0, "transport_positive_m2_s": 2e-5, "transport_negative_m2_s": -1.8e-5,
               "sheet_layer_d": 12.0, "dohmen_janssen_d": 12.0, "ribberink1998_m2_s": 1.5e-5, "nielsen1992_m2_s": 1.7e-5,
-              "meyer_peter_muller_m2_s": 2.2e-5}]
+              "meyer_peter_muller_m2_s": 2.2e-5, "santoss2013_m2_s": 1.6e-5}]
     figures.sheet_flow_figure(tmp_path / "sheet_flow.png", sheet)
     (x0, y0), (x1, y1) = drawn[0]["limits"]
     assert x0[0] == pytest.approx(1 / 1.6) and x0[1] == pytest.approx(1.6)

@@ -152,7 +152,7 @@ def test_coulomb_stick_below_and_slide_above_the_friction_limit(on_fixed_grain, 
 )
 def test_every_registered_contact_law_conserves_momentum_in_an_oblique_collision(normal, damping, tangential):
     contact = ContactLaw(100.0, 25.0, 5e-3, 2.5e-3, 0.577, normal=normal, damping=damping, tangential=tangential,
-                         youngs_modulus=1e6, restitution=0.7)
+                         youngs_modulus=1e6, restitution=0.7, heaviest=(MASS, DIAMETER))
     model = two_grains(DIAMETER * 1.0001, [0.1, 0, 0.03], [-0.1, 0, -0.01], law=contact)
     collide(model, 1e-6)
     v, w = model.velocities(), model.angular_velocities()

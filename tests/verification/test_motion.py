@@ -33,7 +33,7 @@ def loose_bed(periodic=True, rolling=None, **kwargs):
 
     case = case_from_dict({"domain": {"length": 0.04, "height": 0.03, "periodic_x": periodic}, "grains": {"count": 60}})
     particles = initial_grains(case)
-    law = ContactLaw.of(case.contact) if rolling is None else ContactLaw.of(case.contact).replace(rolling_friction=0.1, rolling=rolling)
+    law = case.contact_law() if rolling is None else case.contact_law().replace(rolling_friction=0.1, rolling=rolling)
     model = GranularModel(
         particles, law, box(case.domain), gravity=(0.0, 0.0, -9.81),
         skin=case.time.neighbor_skin * DIAMETER, **kwargs,
@@ -264,7 +264,7 @@ def test_the_recorded_fluid_step_gives_the_launched_fluid_steps_numbers_to_the_b
         case = case_from_dict({"domain": {"length": 0.04, "height": 0.03}, "grains": {"count": 60}})
         particles = initial_grains(case)
         grains = GranularModel(
-            particles, ContactLaw.of(case.contact), box(case.domain), gravity=(0.0, 0.0, -6.1), skin=0.2 * DIAMETER, capture=capture
+            particles, case.contact_law(), box(case.domain), gravity=(0.0, 0.0, -6.1), skin=0.2 * DIAMETER, capture=capture
         )
         settings = FluidSettings(length_x=0.04, computed_height=0.008, cell_size=4e-3, top="waves")
         model = CoupledModel(grains, FluidModel(settings, LinearWave(0.02, 2.0, 0.05, 0.008)), fluid_every=fluid_every)

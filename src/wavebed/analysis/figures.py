@@ -369,8 +369,9 @@ def sheet_flow_figure(path, sheet: list[dict]) -> None:
     # the formulas depend on the free stream alone, the same for every grain model
     rows = sorted((r for r in sheet if r["grains"] == grain_models[0]), key=lambda r: r["theta_max"])
     theta = [r["theta_max"] for r in rows]
-    formulas = (("ribberink1998_m2_s", "Ribberink (1998)"), ("nielsen1992_m2_s", "Nielsen (1992)"), ("meyer_peter_muller_m2_s", "Meyer-Peter–Müller"))
-    for (key, label), marker in zip(formulas, ("^", "v", "D")):
+    formulas = (("ribberink1998_m2_s", "Ribberink (1998)"), ("nielsen1992_m2_s", "Nielsen (1992)"), ("meyer_peter_muller_m2_s", "Meyer-Peter–Müller"),
+                ("santoss2013_m2_s", "SANTOSS (2013)"))
+    for (key, label), marker in zip(formulas, ("^", "v", "D", "x")):
         axes[0].plot(theta, [r[key] for r in rows], "-", marker=marker, ms=5, label=label)
     axes[0].set_xlabel("θ_max (Swart's f_w, k_s = 2.5 d)")
     axes[0].set_ylabel("half-cycle mean transport q [m²/s]")

@@ -10,7 +10,6 @@ from wavebed.dem.bodies import INITIAL_OVERLAP_TOLERANCE, Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.devices import check_device
 from wavebed.parallel.grains import DecomposedGranularModel
-from wavebed.physics.contact import ContactLaw
 
 if TYPE_CHECKING:  # the schema's types, for annotations only: the builders read sections, not the schema's code
     from wavebed.config import Case, DomainConfig
@@ -49,7 +48,7 @@ def granular_model(
     decomposed = communicator is not None and communicator.size > 1
     model = (DecomposedGranularModel if decomposed else GranularModel)(
         particles,
-        ContactLaw.of(case.contact),
+        case.contact_law(),
         box(case.domain),
         gravity=(0.0, 0.0, -gravity),
         background_damping=background_damping,

@@ -16,7 +16,9 @@ from wavebed.physics import walls, waves
 from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.config.sections import (
     DEEP_WATER_KH,
+    LONGEST_DT,
     MAX_GRAINS,
+    SHORTEST_DT,
     BedConfig,
     ColumnConfig,
     ContactConfig,
@@ -57,6 +59,12 @@ class Case(Section):
     output: OutputConfig = OutputConfig()
 
     _source: Path | None = PrivateAttr(default=None)
+
+    def contact_law(self) -> ContactLaw:
+        """The contact law of ``[contact]`` for these grains (a stiffness from a stated overlap
+        follows from the largest grain)."""
+        d = self.grains.largest()
+        return ContactLaw.of(self.contact, heaviest=(self.grains.density * math.pi * d**3 / 6.0, d))
 
     @property
     def clear_water(self) -> bool:
@@ -117,17 +125,33 @@ class Case(Section):
         g, t = self.grains, self.time
         if count > MAX_GRAINS:
             raise ValueError(f"grains.layers = {g.layers:g} gives {count} grains over domain.length = {self.domain.length:g} m; allowed: at most {MAX_GRAINS}")
+        if count < 1 and g.count is None:
+            over = f"domain.length = {self.domain.length:g} m" + (f" by domain.width = {self.domain.width:g} m" if self.domain.width else "")
+            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over {over}; allowed: at least one grain "
+                             "(grains.count = 0 runs clear water)")
         curve = g.curve()
         d_min = curve.smallest if curve is not None else g.diameter * (1.0 - g.polydispersity)
         lightest = g.density * math.pi * d_min**3 / 6.0
-        law = ContactLaw.of(self.contact)
+        law = self.contact_law()
         if count == 0:
+            if not (self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced):
+                raise ValueError(f"grains.count = 0 (clear water) needs a fluid to run: coupling.mode = 'two_way' with coupling.fluid = "
+                                 f"'column' or 'grid' (now {self.coupling.mode!r}, {self.coupling.fluid!r})")
+            if t.automatic_dt:
+                raise ValueError('time.dt = "auto" takes the time step from the grains\' contacts, and clear water (grains.count = 0) has none; '
+                                 "allowed: a time step in seconds, the fluid's to choose")
             return  # clear water: no contact to resolve, the fluid's step is the time step's only reader
         # the lightest pair of grains has the smallest effective mass, m/2, so the most damping
         problem = law.problem(0.5 * lightest)
         if problem:
             raise ValueError(problem)
         t_c = law.duration(0.5 * lightest, 0.25 * d_min)
+        if t.automatic_dt:
+            t.resolve_dt(t_c)
+            if not SHORTEST_DT <= t.dt <= LONGEST_DT:
+                keys = ", ".join(f"contact.{key}" for key in law.models()["normal"].parameters)
+                raise ValueError(f'time.dt = "auto" gives {t.dt:.4g} s from the shortest contact time, {t_c:.4g} s (the lightest grain pair, '
+                                 f"contact.normal = {law.normal!r}: {keys}); allowed: a contact law whose dt lies in {SHORTEST_DT:g}–{LONGEST_DT:g} s")
         if t.dt * t.steps_per_contact > t_c:
             raise ValueError(
                 f"time.dt = {t.dt:g} s resolves the shortest contact (t_c = {t_c:.4g} s, the lightest grain pair) in "
@@ -184,12 +208,6 @@ class Case(Section):
                 why = "twice the neighbour list's reach, 2 (1 + time.neighbor_skin) × the largest grain" if periodic else "the largest grain"
                 raise ValueError(f"{key} = {extent:g} m is not longer than {why}, {least:.4g} m; allowed: more than {least:.4g} m")
         column_fluid = self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced
-        if count < 1 and g.count is None:
-            raise ValueError(f"grains.layers = {g.layers:g} gives no grain over domain.length = {self.domain.length:g} m; allowed: at least one grain "
-                             "(grains.count = 0 runs clear water)")
-        if count < 1 and not column_fluid:
-            raise ValueError(f"grains.count = 0 (clear water) needs a fluid to run: coupling.mode = 'two_way' with coupling.fluid = "
-                             f"'column' or 'grid' (now {self.coupling.mode!r}, {self.coupling.fluid!r})")
         if column_fluid:
             if c.floor_roughness is not None and c.floor_roughness > 10.0 * largest:
                 raise ValueError(f"column.floor_roughness = {c.floor_roughness:g} m under grains of at most {largest:.4g} m; "

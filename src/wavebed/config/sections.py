@@ -8,7 +8,7 @@ import math
 import numpy as np
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, field_serializer, model_validator
 
 from wavebed import units
 from wavebed.quantities import (
@@ -55,6 +55,10 @@ def _device(value: Any) -> Any:
 class Section(BaseModel):
     # strict: a boolean is not a number, nor a float an integer; inf and nan are never a value
     model_config = ConfigDict(extra="forbid", validate_assignment=True, use_attribute_docstrings=True, strict=True, allow_inf_nan=False)
+
+    def written(self, key: str) -> Any:
+        """The value a case file writes for ``key``: the key's own, unless the section derived it from a word ("auto")."""
+        return getattr(self, key)
 
     def _refuse_unread(self, section: str, unread: list[str], by: str, reads: list[str]) -> None:
         """Refuse a key in ``unread`` (not read by ``by``) that was changed from its default; a
@@ -389,11 +393,15 @@ class GridConfig(Section):
     """Conjugate-gradient iterations recorded per fluid step (the converged solve skips the rest); a solve that needs more stops the run. A bed of a few layers takes 10–25, a 3D bed 40 layers deep (~450 cells a column) about 15."""
 
 
+SHORTEST_DT, LONGEST_DT = 1.0e-10, 1.0
+"""The range of time.dt [s]."""
+
+
 class TimeConfig(Section):
     """Time stepping and the checks that stop an unstable run."""
 
-    dt: Annotated[Time, Field(ge=1.0e-10, le=1)] = 1.0e-5
-    """Time step, shared by grains and fluid."""
+    dt: Annotated[Time, Field(ge=SHORTEST_DT, le=LONGEST_DT)] = 1.0e-5
+    """Time step, shared by grains and fluid; "auto": the shortest contact time (the lightest pair) over steps_per_contact, rounded down to three digits."""
     end_time: Time = 2.0
     """Simulated time at which `wavebed run` stops."""
     steps_per_contact: Annotated[float, Field(ge=3.2, le=1000)] = 20.0
@@ -406,6 +414,37 @@ class TimeConfig(Section):
     """Runaway overlap, in units of the smaller diameter of the pair."""
     ordered_sums: bool = False
     """Each grain sums its contact forces in its partners' id order: the run's numbers are then the same to the bit on 1, 2 or any number of MPI ranks (docs/parallel.md), at about twice the cost of a step in a dense bed, a pair being evaluated from both sides; false: each pair once, the reactions added in the order the threads run, whose last bits depend on the grains' numbering and the rank count."""
+
+    _automatic: bool = PrivateAttr(default=False)
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _automatic_until_resolved(cls, data: Any, handler) -> "TimeConfig":
+        automatic = isinstance(data, dict) and data.get("dt") == "auto"
+        if automatic:
+            data = {**data, "dt": 1.0}  # a valid stand-in: the case sets dt from its contacts (resolve_dt) before anything reads it
+        section = handler(data)
+        section._automatic = automatic or section._automatic
+        return section
+
+    @property
+    def automatic_dt(self) -> bool:
+        """Whether dt was given as "auto" (the case sets it from its contacts: :meth:`resolve_dt`)."""
+        return self._automatic
+
+    def written(self, key: str) -> Any:
+        return "auto" if key == "dt" and self.automatic_dt else getattr(self, key)
+
+    @field_serializer("dt")
+    def _dt_as_given(self, dt: float) -> float | str:
+        # a dumped case is read again (set_value, tiles, checkpoints): "auto" derives the same dt from the same grains
+        return self.written("dt")
+
+    def resolve_dt(self, shortest_contact: float) -> None:
+        """dt = t_c / steps_per_contact, rounded down to three significant digits [s]."""
+        exact = shortest_contact / self.steps_per_contact
+        exponent = math.floor(math.log10(exact)) - 2
+        object.__setattr__(self, "dt", float(f"{math.floor(exact / 10.0**exponent)}e{exponent}"))
 
 
 class CheckpointConfig(Section):

@@ -37,6 +37,24 @@ def restitution_coefficient(stiffness: float, damping: float, mass: float) -> fl
     return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta**2))
 
 
+def restitution_damping_ratio(restitution: float) -> float:
+    """ζ = −ln e / √(π² + ln² e): the damping ratio of a linear spring–dashpot that rebounds with
+    restitution e, the inverse of :func:`restitution_coefficient`."""
+    log_e = math.log(restitution)
+    return -log_e / math.sqrt(math.pi**2 + log_e**2)
+
+
+def largest_overlap(stiffness: float, mass: float, zeta: float, speed: float) -> float:
+    """Largest overlap of a linear spring–dashpot closing at ``speed`` [m]:
+    δ_max = (v/ω₀) exp(−ζ/√(1−ζ²) · arctan(√(1−ζ²)/ζ)), ω₀ = √(k/m_eff), the maximum of
+    δ(t) = (v/ω_d) e^{−ζω₀t} sin ω_d t (reached where tan ω_d t = √(1−ζ²)/ζ); v/ω₀ undamped."""
+    omega = math.sqrt(stiffness / mass)
+    if zeta == 0.0:
+        return speed / omega
+    root = math.sqrt(1.0 - zeta**2)
+    return speed / omega * math.exp(-zeta / root * math.atan(root / zeta))
+
+
 def contact_duration(stiffness: float, damping: float, mass: float) -> float:
     """Contact time t_c = π / √(k/m_eff − (η/2m_eff)²) [s] (same source); ∞ if overdamped."""
     omega_squared = stiffness / mass - (damping / (2.0 * mass)) ** 2

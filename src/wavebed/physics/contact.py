@@ -48,7 +48,9 @@ from wavebed.physics.collisions import (
     effective_moduli,
     hertz_contact_duration,
     hertz_damping_for_restitution,
+    largest_overlap,
     restitution_coefficient,
+    restitution_damping_ratio,
 )
 from wavebed.registry import Registry
 
@@ -70,6 +72,8 @@ class ContactParameters:
     rolling_friction: wp.float64  # μ_r: the rolling torque is at most μ_r R* |F_n|
     rolling_stiffness_factor: wp.float64  # of the elastic–plastic rolling spring k_r = factor k_n μ_r² R*²
     rolling_damping: wp.float64  # η_r: the elastic–plastic rolling dashpot's fraction of critical damping
+    normal_damping_ratio: wp.float64  # ζ of a pair's dashpot η_n = 2ζ √(k_n m*) (from the requested restitution)
+    tangential_damping_fraction: wp.float64  # η_t = this × the pair's η_n (with normal_damping_ratio)
 
 
 @dataclass(frozen=True)
@@ -87,22 +91,31 @@ class SubModel:
 
     ``function``: its Warp function; ``parameters``: the ``[contact]`` keys it reads;
     ``fill(p, law)``: how it sets its fields of :class:`ContactParameters` from a
-    :class:`ContactLaw`; ``requires``: another slot's sub-model it only works with
-    (``{"normal": "hertz"}``); ``history``: whether it keeps a per-contact state (a rolling
+    :class:`ContactLaw`; ``requires``: the sub-models of another slot it only works with
+    (``{"normal": ("hertz",)}``); ``history``: whether it keeps a per-contact state (a rolling
     spring). A normal model gives the ``duration(law, m*, R*)`` of an impact, for the time step,
-    and says whether that depends on the impact speed; a damping model its ``restitution(law, m*)``
-    and a ``check(law, m*)`` of its constants for the lightest pair."""
+    and says whether that depends on the impact speed; a damping model its ``restitution(law, m*)``,
+    the dashpot ``coefficient(law, m*)`` of a pair [kg/s] where it is linear, and a
+    ``check(law, m*)`` of its constants for the lightest pair.
+
+    ``derive(law, m, d)`` gives constants that follow from the others and the case's grains (a
+    stiffness from a stated overlap): ``m`` [kg] and ``d`` [m] are the heaviest contact's, the
+    largest mobile grain against a fixed body. The keys it gives are no longer the user's to set
+    (``derives``)."""
 
     function: object  # a wp.Function, or (rolling) a factory of one for a motion's spin length
     description: str
     parameters: dict[str, Parameter] = field(default_factory=dict)
     fill: Callable[[ContactParameters, "ContactLaw"], None] | None = None
-    requires: dict[str, str] = field(default_factory=dict)
+    requires: dict[str, tuple[str, ...]] = field(default_factory=dict)
     history: bool = False
     duration: Callable[["ContactLaw", float, float], float] | None = None
     speed_dependent: bool = False
     restitution: Callable[["ContactLaw", float], float] | None = None
     check: Callable[["ContactLaw", float], str | None] | None = None
+    coefficient: Callable[["ContactLaw", float], float] | None = None
+    derive: Callable[["ContactLaw", float, float], dict[str, float]] | None = None
+    derives: tuple[str, ...] = ()
 
 
 # the constants the sub-models below read, each declared once
@@ -115,10 +128,27 @@ YOUNGS_MODULUS = Parameter(
     'Young\'s modulus E of the grains (and walls) for normal = "hertz" and tangential = "mindlin"; quartz is 7e10, DEM usually softens it to 1e7–1e8 (the time step scales as E^-2/5).',
 )
 POISSON_RATIO = Parameter(Annotated[float, Field(ge=0.0, lt=0.5)], 0.25, 'Poisson\'s ratio ν, for "hertz" and "mindlin".')
-RESTITUTION = Parameter(Annotated[float, Field(gt=0.0, le=1.0)], 0.5, 'Normal restitution coefficient e the "hertz" damping gives (speed-independent).')
+RESTITUTION = Parameter(
+    Annotated[float, Field(gt=0.0, le=1.0)], 0.5,
+    'Normal restitution coefficient e of every pair, whatever its masses, that damping = "hertz" or "coeff_restitution" gives (speed-independent).',
+)
 IMPACT_SPEED = Parameter(
     Annotated[Velocity, Field(gt=0, le=100)], 1.0,
-    'For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5).',
+    'For normal = "hertz": the fastest closing speed the time step must resolve (the Hertz contact time falls as v^-1/5); '
+    'for normal = "hooke_overlap": the closing speed at which a contact reaches largest_overlap.',
+)
+LARGEST_OVERLAP = Parameter(
+    Annotated[float, Field(ge=1.0e-4, le=0.1)], 0.01,
+    'For normal = "hooke_overlap": the largest overlap of a contact closing at impact_speed, as a fraction of the grain diameter '
+    '(0.5–1 % is usual); k_n follows for the heaviest contact, the largest grain against a fixed one, so no contact overlaps more.',
+)
+TANGENTIAL_STIFFNESS_RATIO = Parameter(
+    Annotated[float, Field(gt=0.0, le=2.0)], 0.25,
+    'For normal = "hooke_overlap": k_t / k_n (the paper\'s 0.25; Silbert et al. 2001 use 2/7).',
+)
+TANGENTIAL_DAMPING_FRACTION = Parameter(
+    Annotated[float, Field(ge=0.0, le=1.0)], 0.5,
+    'For damping = "coeff_restitution": a pair\'s tangential dashpot η_t as a fraction of its normal one (the paper\'s 0.5; LAMMPS\'s default for gamma_t).',
 )
 ROLLING_DAMPING = Parameter(
     Annotated[float, Field(ge=0, le=1)], 0.3,
@@ -160,7 +190,18 @@ def _fill_moduli(p: ContactParameters, law: "ContactLaw") -> None:
 
 
 def _hooke_duration(law: "ContactLaw", effective_mass: float, effective_radius: float) -> float:
-    return contact_duration(law.normal_stiffness, law.normal_damping, effective_mass)
+    return contact_duration(law.normal_stiffness, law.models()["damping"].coefficient(law, effective_mass), effective_mass)
+
+
+def _stiffness_for_overlap(law: "ContactLaw", heaviest_mass: float, largest_diameter: float) -> dict[str, float]:
+    """k_n = m (v g(ζ) / (f d))², the spring under which the heaviest contact (mass m, diameter d)
+    closing at v = ``impact_speed`` overlaps at most f d (f = ``largest_overlap``), ζ the damping
+    ratio of the requested restitution (:func:`~wavebed.physics.collisions.largest_overlap`);
+    k_t = ``tangential_stiffness_ratio`` k_n."""
+    zeta = restitution_damping_ratio(law.restitution)
+    unit_overlap = largest_overlap(1.0, 1.0, zeta, law.impact_speed)  # at k = m = 1
+    k_n = heaviest_mass * (unit_overlap / (law.largest_overlap * largest_diameter)) ** 2
+    return {"normal_stiffness": k_n, "tangential_stiffness": law.tangential_stiffness_ratio * k_n}
 
 
 def _hertz_duration(law: "ContactLaw", effective_mass: float, effective_radius: float) -> float:
@@ -171,6 +212,12 @@ def _hertz_duration(law: "ContactLaw", effective_mass: float, effective_radius: 
 
 normal_models.register("hooke")(SubModel(
     normal_hooke, "linear spring F = k_n δ", {"normal_stiffness": NORMAL_STIFFNESS}, _fill_normal_stiffness, duration=_hooke_duration,
+))
+normal_models.register("hooke_overlap")(SubModel(
+    normal_hooke, "linear spring F = k_n δ, k_n from contact.largest_overlap at contact.impact_speed (with damping = coeff_restitution)",
+    {"largest_overlap": LARGEST_OVERLAP, "impact_speed": IMPACT_SPEED, "tangential_stiffness_ratio": TANGENTIAL_STIFFNESS_RATIO},
+    _fill_normal_stiffness, requires={"damping": ("coeff_restitution",)}, duration=_hooke_duration,
+    derive=_stiffness_for_overlap, derives=("normal_stiffness", "tangential_stiffness"),
 ))
 normal_models.register("hertz")(SubModel(
     normal_hertz, "Hertz F = (4/3) E* √R* δ^3/2 (contact.youngs_modulus, poisson_ratio)",
@@ -206,6 +253,14 @@ def damping_hertz(elastic: f64, delta: f64, closing_speed: f64, p: ContactParame
     return elastic + p.hertz_damping * wp.sqrt(m_eff * k_h) * wp.sqrt(wp.sqrt(delta)) * closing_speed
 
 
+@wp.func
+def damping_coeff_restitution(elastic: f64, delta: f64, closing_speed: f64, p: ContactParameters, r_eff: f64, m_eff: f64) -> f64:
+    """Linear dashpot of each pair's own critical damping: F_n = k_n δ + 2ζ √(k_n m*) v_n [N], ζ =
+    −ln e / √(π² + ln² e), so that every pair rebounds with the requested e whatever its masses
+    (as LAMMPS ``damping coeff_restitution`` with ``hooke``)."""
+    return elastic + f64(2.0) * p.normal_damping_ratio * wp.sqrt(p.normal_stiffness * m_eff) * closing_speed
+
+
 def _fill_normal_damping(p: ContactParameters, law: "ContactLaw") -> None:
     p.normal_damping = law.normal_damping
 
@@ -214,8 +269,21 @@ def _fill_hertz_damping(p: ContactParameters, law: "ContactLaw") -> None:
     p.hertz_damping = hertz_damping_for_restitution(law.restitution)
 
 
+def _fill_pair_damping(p: ContactParameters, law: "ContactLaw") -> None:
+    p.normal_damping_ratio = restitution_damping_ratio(law.restitution)
+    p.tangential_damping_fraction = law.tangential_damping_fraction
+
+
 def _dashpot_restitution(law: "ContactLaw", effective_mass: float) -> float:
     return restitution_coefficient(law.normal_stiffness, law.normal_damping, effective_mass)
+
+
+def _dashpot_coefficient(law: "ContactLaw", effective_mass: float) -> float:
+    return law.normal_damping
+
+
+def _pair_dashpot_coefficient(law: "ContactLaw", effective_mass: float) -> float:
+    return 2.0 * restitution_damping_ratio(law.restitution) * math.sqrt(law.normal_stiffness * effective_mass)
 
 
 def _requested_restitution(law: "ContactLaw", effective_mass: float) -> float:
@@ -234,11 +302,18 @@ def _underdamped(law: "ContactLaw", effective_mass: float) -> str | None:
             f"allowed: below 2 sqrt(k_n m_eff) = {critical:.4g} kg/s")
 
 
-_DASHPOT = dict(parameters={"normal_damping": NORMAL_DAMPING}, fill=_fill_normal_damping, restitution=_dashpot_restitution, check=_underdamped)
+_DASHPOT = dict(parameters={"normal_damping": NORMAL_DAMPING}, fill=_fill_normal_damping, restitution=_dashpot_restitution, check=_underdamped,
+                coefficient=_dashpot_coefficient)
 damping_models.register("viscous")(SubModel(damping_viscous, "F = k_n δ + η_n v_n", **_DASHPOT))
 damping_models.register("hertz")(SubModel(
     damping_hertz, "Tsuji's η = α √(m* k_h) δ^1/4, α from contact.restitution (with normal = hertz)",
-    {"restitution": RESTITUTION}, _fill_hertz_damping, requires={"normal": "hertz"}, restitution=_requested_restitution,
+    {"restitution": RESTITUTION}, _fill_hertz_damping, requires={"normal": ("hertz",)}, restitution=_requested_restitution,
+))
+damping_models.register("coeff_restitution")(SubModel(
+    damping_coeff_restitution, "F = k_n δ + 2ζ √(k_n m*) v_n, each pair rebounding with contact.restitution; η_t = contact.tangential_damping_fraction η_n",
+    {"restitution": RESTITUTION, "tangential_damping_fraction": TANGENTIAL_DAMPING_FRACTION}, _fill_pair_damping,
+    requires={"normal": ("hooke", "hooke_overlap"), "tangential": ("history", "history_rescaled", "frictionless")},
+    restitution=_requested_restitution, coefficient=_pair_dashpot_coefficient, derives=("normal_damping", "tangential_damping"),
 ))
 damping_models.register("viscous_repulsive")(SubModel(damping_viscous_repulsive, "F = max(k_n δ + η_n v_n, 0), never attractive", **_DASHPOT))
 
@@ -265,13 +340,23 @@ def coulomb_limit(xi_new: Any, v_t: Any, normal_force: f64, k_t: f64, eta_t: f64
 
 
 @wp.func
+def pair_tangential_damping(p: ContactParameters, m_eff: f64) -> f64:
+    """η_t [kg/s]: the law's own, or, when the damping follows each pair (``coeff_restitution``,
+    ζ > 0), a fraction of the pair's normal dashpot 2ζ √(k_n m*)."""
+    eta_t = p.tangential_damping
+    if p.normal_damping_ratio > f64(0.0):
+        eta_t = p.tangential_damping_fraction * f64(2.0) * p.normal_damping_ratio * wp.sqrt(p.normal_stiffness * m_eff)
+    return eta_t
+
+
+@wp.func
 def tangential_history(xi: Any, v_t: Any, n: Any, normal_force: f64, delta: f64, p: ContactParameters, r_eff: f64, m_eff: f64, dt: f64):
     """Cundall–Strack spring–dashpot with Coulomb friction (Cundall & Strack 1979), as LAMMPS
     ``gran/hooke/history``: the spring ξ is projected onto the current tangent plane and
     stretched by the slip, ξ ← ξ − (ξ·n) n + v_t Δt, then :func:`coulomb_limit`. The projection
     shortens ξ by a factor cos θ per step of contact rotation θ, an O(θ²) loss; in the quasi-2D
     slice, where ξ turns with the tangent, that is the only difference from an exact rotation."""
-    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, p.tangential_stiffness, p.tangential_damping, p)
+    return coulomb_limit(xi - wp.dot(xi, n) * n + v_t * dt, v_t, normal_force, p.tangential_stiffness, pair_tangential_damping(p, m_eff), p)
 
 
 @wp.func
@@ -282,7 +367,7 @@ def tangential_history_rescaled(xi: Any, v_t: Any, n: Any, normal_force: f64, de
     plane_squared = wp.dot(xi_plane, xi_plane)
     if plane_squared > f64(0.0):
         xi_plane = xi_plane * wp.sqrt(wp.dot(xi, xi) / plane_squared)
-    return coulomb_limit(xi_plane + v_t * dt, v_t, normal_force, p.tangential_stiffness, p.tangential_damping, p)
+    return coulomb_limit(xi_plane + v_t * dt, v_t, normal_force, p.tangential_stiffness, pair_tangential_damping(p, m_eff), p)
 
 
 @wp.func
@@ -391,8 +476,8 @@ def incompatibility(normal: str, damping: str, tangential: str) -> str | None:
     chosen = {"normal": normal, "damping": damping, "tangential": tangential}
     for slot, name in chosen.items():
         for other, needed in SLOTS[slot][name].requires.items():
-            if chosen[other] != needed:
-                return f"{slot} {name!r} needs {other} {needed!r} (not {chosen[other]!r})"
+            if chosen[other] not in needed:
+                return f"{slot} {name!r} needs {other} {' or '.join(repr(n) for n in needed)} (not {chosen[other]!r})"
     return None
 
 
@@ -445,12 +530,16 @@ class ContactLaw:
 
     ``ContactLaw(k_n, k_t, η_n, η_t, μ)`` is the paper's linear spring–dashpot; any other constant
     is given by its ``[contact]`` key (``youngs_modulus=1e7``). A constant not given takes its
-    declared default; a name no sub-model declares is an error."""
+    declared default; a name no sub-model declares is an error.
+
+    A sub-model that derives constants from the grains (``hooke_overlap``'s stiffness) needs
+    ``heaviest = (m, d)``: the mass [kg] and diameter [m] of the largest mobile grain; until it is
+    given the law can say what it reads but not act."""
 
     LINEAR = ("normal_stiffness", "tangential_stiffness", "normal_damping", "tangential_damping", "friction")
 
     def __init__(self, *linear: float, normal: str = "hooke", damping: str = "viscous", tangential: str = "history",
-                 rolling: str = "constant", **constants: float):
+                 rolling: str = "constant", heaviest: tuple[float, float] | None = None, **constants: float):
         if len(linear) > len(self.LINEAR):
             raise TypeError(f"ContactLaw takes at most {len(self.LINEAR)} positional constants ({', '.join(self.LINEAR)})")
         given = dict(zip(self.LINEAR, linear))
@@ -474,12 +563,27 @@ class ContactLaw:
         values = {**LAW_KEYS, **{key: p.default for key, p in declared.items()}, **given}
         object.__setattr__(self, "_names", names)
         object.__setattr__(self, "_values", {key: float(value) for key, value in values.items()})
+        derivations = [model.derive for model in self.models().values() if model.derive is not None]
+        object.__setattr__(self, "_heaviest", heaviest)
+        for derive in derivations if heaviest is not None else ():
+            self._values.update(derive(self, *heaviest))
 
     @classmethod
-    def of(cls, section) -> "ContactLaw":
-        """The law of a ``[contact]`` section (anything with the sub-model names and constants as attributes)."""
+    def of(cls, section, heaviest: tuple[float, float] | None = None) -> "ContactLaw":
+        """The law of a ``[contact]`` section (anything with the sub-model names and constants as
+        attributes), for grains whose heaviest is ``heaviest`` = (mass, diameter) where the law
+        derives constants from them."""
         declared = set(parameters_of_every_model()) | set(LAW_KEYS)
-        return cls(**{slot: getattr(section, slot) for slot in SLOTS}, **{key: getattr(section, key) for key in declared})
+        return cls(**{slot: getattr(section, slot) for slot in SLOTS}, heaviest=heaviest, **{key: getattr(section, key) for key in declared})
+
+    @property
+    def derived(self) -> list[str]:
+        """The constants the sub-models set from the others (and the grains): not the user's."""
+        return [key for model in self.models().values() for key in model.derives]
+
+    def _ready(self) -> None:
+        if self._heaviest is None and any(model.derive is not None for model in self.models().values()):
+            raise RuntimeError(f"the contact law {self!r} derives its constants from the grains: build it with heaviest = (mass, diameter)")
 
     def __getattr__(self, name: str):
         names, values = self.__dict__.get("_names", {}), self.__dict__.get("_values", {})
@@ -493,9 +597,10 @@ class ContactLaw:
         raise AttributeError("a ContactLaw is immutable; use replace()")
 
     def replace(self, **changes) -> "ContactLaw":
-        """The same law with some sub-models or constants changed."""
+        """The same law with some sub-models or constants changed (the derived ones derived again)."""
         names = {slot: changes.pop(slot, name) for slot, name in self._names.items()}
-        return ContactLaw(**names, **{**self._values, **changes})
+        heaviest = changes.pop("heaviest", self._heaviest)
+        return ContactLaw(**names, heaviest=heaviest, **{**self._values, **changes})
 
     def _key(self) -> tuple:
         return tuple(self._names.values()), tuple(sorted(self._values.items()))
@@ -508,7 +613,8 @@ class ContactLaw:
 
     def __repr__(self) -> str:
         reads = ", ".join(f"{key}={self._values[key]:g}" for key in self.reads())
-        return f"ContactLaw({', '.join(f'{slot}={name!r}' for slot, name in self._names.items())}, {reads})"
+        derived = "".join(f", {key} -> {self._values[key]:g}" for key in self.derived if self._heaviest is not None and key in self._values)
+        return f"ContactLaw({', '.join(f'{slot}={name!r}' for slot, name in self._names.items())}, {reads}{derived})"
 
     def models(self) -> dict[str, SubModel]:
         return {slot: SLOTS[slot][name] for slot, name in self._names.items()}
@@ -520,7 +626,8 @@ class ContactLaw:
         for slot, model in self.models().items():
             if slot != "rolling" or self.rolling_friction > 0.0:
                 keys += [key for key in model.parameters if key not in keys]
-        return keys
+        derived = self.derived
+        return [key for key in keys if key not in derived]
 
     @property
     def rolling_spring(self) -> bool:
@@ -529,6 +636,7 @@ class ContactLaw:
 
     def parameters(self) -> ContactParameters:
         """The kernel's constants, each sub-model filling its own."""
+        self._ready()
         p = ContactParameters()
         p.friction = self.friction
         p.rolling_friction = self.rolling_friction
@@ -539,13 +647,16 @@ class ContactLaw:
 
     def duration(self, effective_mass: float, effective_radius: float) -> float:
         """The contact time of a head-on impact [s], as the normal sub-model gives it."""
+        self._ready()
         return self.models()["normal"].duration(self, effective_mass, effective_radius)
 
     def normal_restitution(self, effective_mass: float) -> float:
         """The normal restitution coefficient of a pair of effective mass m* [kg], as the damping sub-model gives it."""
+        self._ready()
         return self.models()["damping"].restitution(self, effective_mass)
 
     def problem(self, lightest_pair_mass: float) -> str | None:
         """What is wrong with the constants for the lightest pair of grains, or None."""
+        self._ready()
         check = self.models()["damping"].check
         return check(self, lightest_pair_mass) if check is not None else None

@@ -37,6 +37,7 @@ SHEET_COLUMNS = {
     "ribberink1998_m2_s": Column("m2 s-1", "Ribberink (1998) mean rate over the positive half cycle"),
     "nielsen1992_m2_s": Column("m2 s-1", "Nielsen (1992) mean rate over the positive half cycle"),
     "meyer_peter_muller_m2_s": Column("m2 s-1", "Meyer-Peter & Mueller (1948), quasi-steady, mean rate over the positive half cycle"),
+    "santoss2013_m2_s": Column("m2 s-1", "SANTOSS (van der A et al. 2013), mean rate over the positive half cycle"),
     "ratio_ribberink": Column("1", "simulated over Ribberink's positive half-cycle rate"),
     "sheet_layer_d": Column("1", "dense moving layer at the flow maxima of the last period, in grain diameters"),
     "dohmen_janssen_d": Column("1", "sheet-layer thickness 13 theta_max of Dohmen-Janssen et al. (2001), in grain diameters"),
@@ -60,9 +61,10 @@ def measure_sheet_flow(folder: Path, case: Case, theta: float, grains: str) -> d
     positive, negative, net = transport.half_cycle_means(t[last], rate[last], free_stream[last])
     row = {"run": folder.name, "grains": grains, "theta_max": theta, "velocity_amplitude_m_s": f.velocity_amplitude,
            "transport_positive_m2_s": positive, "transport_negative_m2_s": negative, "transport_net_m2_s": net}
+    cycle = transport.WaveCycle.of(lambda times: f.velocity_amplitude * np.sin(2.0 * np.pi * times / f.period), f.period)
+    sand = transport.Sand(d, s, g.kinematic_viscosity, g.gravity)
     for name in transport.transport_formulas.names():
-        formula = transport.transport_rate(name, free_stream[last], f.velocity_amplitude, f.period, d, s, g.kinematic_viscosity, g.gravity)
-        row[f"{name}_m2_s"] = transport.half_cycle_means(t[last], formula, free_stream[last])[0]
+        row[f"{name}_m2_s"] = transport.transport_formulas[name].net_transport(cycle, sand).crest_mean
     # no formula transport (a run cut short before the flow passes the threshold): no ratio
     row["ratio_ribberink"] = positive / row["ribberink1998_m2_s"] if row["ribberink1998_m2_s"] > 0.0 else math.nan
     # the layer at each flow maximum of the last period (crest and trough apart: averaged
@@ -92,12 +94,12 @@ def sheet_flow_section(sheet: list[dict], figures_dir: Path, *, verdicts: bool =
         "to the 8 % concentration level) at the flow maxima, beside Dohmen-Janssen et al.'s (2001) δ_s ≈ 13 θ d.",
         *GRAINS_NOTE,
         "",
-        "| grains | θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| grains | θ_max | U₁ [m/s] | q, + half [m²/s] | q, − half | Ribberink | Nielsen | MPM | SANTOSS | q/Ribberink | δ_s sim [d] | 13 θ [d] | whole bed moves |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [
         f"| {r['grains']} | {r['theta_max']:g} | {r['velocity_amplitude_m_s']:.3f} | {r['transport_positive_m2_s']:.3g} | {r['transport_negative_m2_s']:.3g} | "
-        f"{r['ribberink1998_m2_s']:.3g} | {r['nielsen1992_m2_s']:.3g} | {r['meyer_peter_muller_m2_s']:.3g} | {r['ratio_ribberink']:.2f} | "
+        f"{r['ribberink1998_m2_s']:.3g} | {r['nielsen1992_m2_s']:.3g} | {r['meyer_peter_muller_m2_s']:.3g} | {r['santoss2013_m2_s']:.3g} | {r['ratio_ribberink']:.2f} | "
         f"{r['sheet_layer_d']:.1f} | {r['dohmen_janssen_d']:.1f} | {'yes' if r['moving_to_floor'] else 'no'} |"
         for r in sheet
     ]
