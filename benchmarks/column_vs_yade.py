@@ -1,8 +1,10 @@
 """Benchmark: the water column against a real peer, Yade's HydroForceEngine (DEM coupled to a 1DV
 volume-averaged fluid with a mixing length; Debian ``yade``), on the flume case of ``wavebed
 validate``: Frey's (2014) experiment 6, 6 mm glass beads one bead wide down a 10 % slope. Both
-codes run the same length of channel for the same coupled time with Δt = 1e-5 s on one core;
-printed side by side: wall time per simulated second, the transport rate over the second half
+codes run the same length of channel for the same coupled time on one core, each at its own time
+step: wavebed at the preset's (``time.dt = "auto"``, its ``time.steps_per_contact``), Yade at
+0.8 × its ``PWaveTimeStep()`` (6.7e-5 s here; ``--yade-dt`` gives another, in seconds or as
+``pwave:F``); printed side by side: wall time per simulated second, the transport rate over the second half
 beside the measured one, and how far each code's time-averaged profiles lie from the measured ones. The beds are made (wavebed) or deposited (Yade) outside the timing.
 
 wavebed runs twice: the ``frey2014`` preset, and the same case with the peer's modelling choices
@@ -68,6 +70,9 @@ def peer_choices(case) -> dict:
         "contact.tangential_damping": 2.0 * math.sqrt(k_s * pair_mass),
         "column.side_wall_friction": "hydroforceengine",
         "column.velocity_fluctuations": True,
+        # the critical tangential dashpot needs a finer step than the preset's 10 steps a contact: there its
+        # beads ran at 13.6x the measured rate (December 2026); 1e-5 s, as these choices were compared before
+        "time.dt": 1.0e-5,
     }
 
 
@@ -96,7 +101,7 @@ def wavebed_run(length_d: float, seconds: float, folder: Path, like_peer: bool =
     with open_particles(folder / "out") as ds:
         z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * seconds)
     transport = float(np.nansum(fraction * np.nan_to_num(velocity)) * (z[1] - z[0]))
-    return {"wall_s": wall, "simulated_s": seconds, "grains": int(model.mobile.sum()), "transport": transport,
+    return {"wall_s": wall, "simulated_s": seconds, "grains": int(model.mobile.sum()), "transport": transport, "dt": case.time.dt,
             "z_over_d": z / d, "solid_fraction": fraction, "particle_velocity": np.nan_to_num(velocity)}
 
 
@@ -113,11 +118,11 @@ def profile_errors(run: dict, data: dict) -> tuple[float, float]:
     return rms, float(miss)
 
 
-def yade_run(length_d: float, seconds: float, folder: Path) -> dict | None:
+def yade_run(length_d: float, seconds: float, folder: Path, dt: str) -> dict | None:
     if shutil.which("yade") is None:
         return None
     out = folder / "yade.json"
-    env = dict(os.environ, WAVEBED_YADE_OUT=str(out), WAVEBED_YADE_LENGTH=str(length_d), WAVEBED_YADE_TIME=str(seconds))
+    env = dict(os.environ, WAVEBED_YADE_OUT=str(out), WAVEBED_YADE_LENGTH=str(length_d), WAVEBED_YADE_TIME=str(seconds), WAVEBED_YADE_DT=dt)
     subprocess.run(["yade", "-n", "-j1", "-x", str(YADE_SCRIPT)], env=env, capture_output=True, text=True, timeout=3600, check=False)
     return json.loads(out.read_text()) if out.exists() else None
 
@@ -126,6 +131,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--short", action="store_true")
     parser.add_argument("--seconds", type=float, help="coupled time of both runs (default 5 s, 0.2 s with --short)")
+    parser.add_argument("--yade-dt", default="pwave:0.8", help="Yade's time step: seconds, or pwave:F for F x its PWaveTimeStep() (default pwave:0.8)")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     length_d, seconds = (30.0, 0.2) if args.short else (100.0, 5.0)
@@ -135,15 +141,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         ours = wavebed_run(length_d, seconds, Path(folder) / "preset")
         like_peer = wavebed_run(length_d, seconds, Path(folder) / "peer_choices", like_peer=True)
-        peer = yade_run(length_d, seconds, Path(folder))
-    print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, dt = 1e-5 s, one core")
-    print(f"{'code':28s} {'grains':>6s} {'wall [s]':>9s} {'wall / sim s':>12s} {'q [m2/s]':>10s} {'q / measured':>12s} {'rms phi':>8s} {'flux miss':>9s}")
+        peer = yade_run(length_d, seconds, Path(folder), args.yade_dt)
+    print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, each code at its own time step, one core")
+    print(f"{'code':28s} {'grains':>6s} {'dt [s]':>8s} {'wall [s]':>9s} {'wall / sim s':>12s} {'q [m2/s]':>10s} {'q / measured':>12s} {'rms phi':>8s} {'flux miss':>9s}")
     rows = [("wavebed, frey2014 preset", ours), ("wavebed, Yade's choices", like_peer)] + ([("Yade HydroForceEngine", peer)] if peer else [])
     for label, r in rows:
         rms, miss = profile_errors(r, data)
-        print(f"{label:28s} {r['grains']:6d} {r['wall_s']:9.2f} {r['wall_s'] / r['simulated_s']:12.2f} {r['transport']:10.3g} "
+        print(f"{label:28s} {r['grains']:6d} {r['dt']:8.2e} {r['wall_s']:9.2f} {r['wall_s'] / r['simulated_s']:12.2f} {r['transport']:10.3g} "
               f"{r['transport'] / measured:12.2f} {rms:8.3f} {miss:9.2f}")
-    print(f"{'measured (Frey 2014)':28s} {'':6s} {'':9s} {'':12s} {measured:10.3g} {1.0:12.2f}")
+    print(f"{'measured (Frey 2014)':28s} {'':6s} {'':8s} {'':9s} {'':12s} {measured:10.3g} {1.0:12.2f}")
     print("rms phi: the solid fraction's RMS difference from the data; flux miss: the bead-flux profile's L1 difference, "
           "as a fraction of the measured flux (profiles averaged over the second half)")
     if peer:

@@ -21,7 +21,7 @@ from yade import pack
 OUT = os.environ["WAVEBED_YADE_OUT"]
 LENGTH_D = float(os.environ.get("WAVEBED_YADE_LENGTH", "100"))
 COUPLED_TIME = float(os.environ.get("WAVEBED_YADE_TIME", "2"))
-DT = float(os.environ.get("WAVEBED_YADE_DT", "1e-5"))
+DT = os.environ.get("WAVEBED_YADE_DT", "pwave:0.8")  # seconds, or "pwave:F": F × Yade's PWaveTimeStep()
 
 d = 6.0e-3
 rho_s, rho_f, nu = 2500.0, 1000.0, 1.0e-6
@@ -126,7 +126,7 @@ O.engines = [
     PyRunner(command="activate()", virtPeriod=0.01, label="starter"),
     NewtonIntegrator(damping=0.2, gravity=gravity, label="newton"),
 ]
-O.dt = DT
+O.dt = float(DT.split(":")[1]) * PWaveTimeStep() if DT.startswith("pwave:") else float(DT)
 hydro.initialization()
 O.run()
 O.wait()

@@ -324,8 +324,8 @@ def cmd_validate(args) -> int:
 
 def cmd_analyze(args) -> int:
     from wavebed.analysis import figures
-    from wavebed.analysis.runs import describe_summary, summarize
-    from wavebed.output.netcdf import open_particles
+    from wavebed.analysis.runs import concentration_profiles, describe_summary, summarize
+    from wavebed.output.netcdf import open_particles, write_profiles
 
     folder = Path(args.output)
     with open_particles(folder) as ds:
@@ -333,6 +333,8 @@ def cmd_analyze(args) -> int:
     if not (ds.fixed.values == 0).any():
         return _analyze_clear_water(folder, ds)
     print("\n".join(describe_summary(summarize(ds))))
+    write_profiles(folder / "profiles.nc", concentration_profiles(ds), ds.attrs.get("case_name", folder.name))
+    print(f"profiles in {folder / 'profiles.nc'}")
     plots = folder / "figures"
     plots.mkdir(exist_ok=True)
     end = float(ds.time.values[-1])

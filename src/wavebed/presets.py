@@ -143,7 +143,8 @@ presets.register("frey2014")(
         "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 10},
         "forcing": {"kind": "current", "bed_slope": math.sin(0.1)},
         "column": {"closure": "mixing_length", "top": 0.053, "channel_width": 6.5e-3, "max_solid_fraction": 0.51},
-        "time": {"dt": 1.0e-5, "end_time": 20.0},
+        # 10 steps a contact: the flume's transport and bed surface hold there (docs/model.md, "The time step")
+        "time": {"dt": "auto", "steps_per_contact": 10.0, "end_time": 20.0},
         "output": {"interval": 0.1, "checkpoint": {"interval": 5.0}},
     }
 )

@@ -15,7 +15,7 @@ import pytest
 
 from wavebed.bed import make_bed
 from wavebed.config import set_value
-from wavebed.presets import MATERIAL_CONTACT
+from wavebed.presets import MATERIAL_CONTACT, preset_case
 from wavebed.run import run_case
 from wavebed.studies.validate.cases import sheet_flow_cases
 from wavebed.studies.validate.settings import Settings
@@ -54,3 +54,38 @@ def test_sheet_flow_transport_is_insensitive_to_the_stiffness_and_the_steps_a_co
     for name, row in rows.items():
         assert row["transport_positive_m2_s"] == pytest.approx(reference["transport_positive_m2_s"], rel=band), name
         assert row["sheet_layer_d"] == pytest.approx(reference["sheet_layer_d"], abs=2.0), name
+
+
+FLUME_STEPS = (10.0, 20.0, 27.8)
+"""Steps a contact in Frey's flume: 10, 20, and the preset's former fixed 1e-5 s (27.8). At Yade's
+own 5.6 (its 6.8e-5 s) the bed does not settle to bed.kinetic_energy_tolerance in 5 s (E_k stays
+at 1.1e-8 N m g' d): the step leaves the resting contacts jittering."""
+
+
+def flume(tmp_path, steps: float) -> dict:
+    from wavebed.studies.validate.flume import measure_flume
+
+    case = preset_case("frey2014")
+    for key, value in (("time.dt", "auto"), ("time.steps_per_contact", steps), ("output.formats", ["netcdf"])):
+        case = set_value(case, key, value)
+    folder = tmp_path / f"flume_{steps:g}".replace(".", "_")
+    case = set_value(case, "bed.file", str(folder.with_suffix(".bed.nc")))
+    make_bed(case)
+    run_case(case, folder)
+    return measure_flume(folder, case)
+
+
+@pytest.mark.slow
+def test_frey_flume_transport_and_surface_hold_from_ten_steps_a_contact(tmp_path):
+    """Frey's (2014) experiment 6 (the frey2014 preset, 20 s) at 10, 20 and 27.8 steps a contact.
+    One 20 s run of 708 beads scatters: measured q = 1.32, 1.75 and 1.36e-4 m²/s at 10, 20 and
+    27.8 steps, not monotonic in the step, so the spread is the run's own, not a convergence (10
+    steps and 27.8 agree within 3 %). Asked: each within 35 % of the three's mean, and the bed
+    surface within 0.3 d."""
+    rows = {steps: flume(tmp_path, steps) for steps in FLUME_STEPS}
+    for steps, row in rows.items():
+        print(f"{steps:g} steps: q {row['transport_simulated']:.3e} (measured {row['transport_measured']:.3e}), surface {row['surface_simulated']:.2f} d")
+    mean = sum(row["transport_simulated"] for row in rows.values()) / len(rows)
+    for steps, row in rows.items():
+        assert row["transport_simulated"] == pytest.approx(mean, rel=0.35), steps
+        assert row["surface_simulated"] == pytest.approx(rows[max(FLUME_STEPS)]["surface_simulated"], abs=0.3), steps

@@ -169,3 +169,30 @@ def test_the_diameters_of_what_moved_are_percentiles_by_mass():
     assert summary.moved_d50 == pytest.approx(D) and summary.moved_d10 == pytest.approx(D)
     still = summarize(synthetic(np.stack([x0, x0]), np.stack([z0, z0])))
     assert np.isnan(still.moved_d50)
+
+
+def test_concentration_profiles_conserve_the_grains_and_follow_the_phase_of_the_flow():
+    """Grains at fixed heights in the quasi-2D slice (unit width: one diameter) moving with
+    u = U sin(2π t/T): ∫ c dz L W is the grains' volume, ∫ φu dz = Σ V u/(L W) at each snapshot;
+    averaged over whole periods the flux vanishes, and in each phase bin it is the mean of
+    U sin over the bin's snapshots, a closed form here. The default case's waves give T = 2 s."""
+    from wavebed.analysis.runs import concentration_profiles
+
+    period, samples, n = 2.0, 64, 5
+    t = (np.arange(4 * samples) + 0.5) * period / samples  # four periods of 64 snapshots: 16 in each of the 16 phase bins
+    heights = 0.5 * D + np.arange(n) * 1.5 * D
+    speed = 0.3 * np.sin(2 * math.pi * t / period)
+    ds = synthetic(np.tile(np.arange(n) * 3 * D, (len(t), 1)), np.tile(heights, (len(t), 1)), u=np.outer(speed, np.ones(n)), t=t)
+    profiles = concentration_profiles(ds, bin_d=0.25)
+    dz = float(profiles.z[1] - profiles.z[0])
+    volume = n * math.pi * D**3 / 6
+    assert float(profiles.concentration.sum()) * dz * L * D == pytest.approx(volume, rel=1e-12)
+    assert abs(float(profiles.sediment_flux.sum())) * dz < 1e-12
+    phase_flux = profiles.phase_sediment_flux.sum(dim="z").values * dz * L * D / volume
+    bins = np.floor((t / period % 1.0) * 16).astype(int)
+    by_hand = [speed[bins == k].mean() for k in range(16)]
+    assert phase_flux == pytest.approx(by_hand, rel=1e-9, abs=1e-12)
+    assert np.all(profiles.snapshots_per_phase.values == 16)
+    # the grains' velocity where they are: the phase's mean speed, at every occupied height
+    occupied = profiles.phase_concentration.values[3] > 0
+    assert np.allclose(profiles.phase_grain_velocity.values[3][occupied], by_hand[3])

@@ -41,3 +41,16 @@ def test_files_carry_acdd_attributes_and_the_version(run, name):
         assert all(ds.attrs.get(key) for key in ACDD), [key for key in ACDD if not ds.attrs.get(key)]
         assert "ACDD-1.3" in ds.attrs["Conventions"] and ds.attrs["product_version"] == wavebed.__version__
         assert ds.z.attrs["positive"] == "up"
+
+
+def test_the_profiles_analyze_writes_pass_the_cf_checker(run):
+    from wavebed.analysis.runs import concentration_profiles
+    from wavebed.output.netcdf import open_particles, write_profiles
+
+    with open_particles(run[1]) as ds:
+        profiles = concentration_profiles(ds.load())
+    write_profiles(run[1] / "profiles.nc", profiles, "small")
+    assert cf_failures(run[1] / "profiles.nc") == []
+    with xr.open_dataset(run[1] / "profiles.nc") as written:
+        assert all(written.attrs.get(key) for key in ACDD)
+        assert "phase" in written.dims  # every forcing here is periodic: the in-bed grid's waves, the tunnel's

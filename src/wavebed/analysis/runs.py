@@ -486,6 +486,64 @@ def bed_shear_stress(fluid: xr.Dataset, bed_level: float, density: float, viscos
     return density * face * gradient
 
 
+PROFILE_PHASES = 16
+"""Phase bins of a period in :func:`concentration_profiles`."""
+
+
+def concentration_profiles(ds: xr.Dataset, *, bin_d: float = 0.5, start_time: float = 0.0, phases: int = PROFILE_PHASES) -> xr.Dataset:
+    """Depth profiles of the mobile grains over the snapshots from ``start_time``, averaged over
+    time and, under a periodic forcing, over each of ``phases`` phase bins of its period: the
+    concentration c(z) (the grains' volume fraction, each sphere's exact volume in each bin of
+    ``bin_d`` d), the streamwise flux φu(z) = Σ V_p u_p/(L W Δz) [m/s], whose integral over z is
+    the transport rate, and the grains' velocity u_p = φu/c where c > 0. As the tunnel experiments
+    average their conductivity-probe and ADV records (e.g. O'Donoghue & Wright 2004)."""
+    m = mobile(ds)
+    d, length, width = median_diameter(m), domain_length(ds), unit_width(ds)
+    later = np.flatnonzero(ds.time.values >= start_time - 1e-9)
+    z, r, u = m.z.values[later], 0.5 * m.diameter.values, m.u.values[later]
+    edges = np.arange(0.0, float(z.max() + r.max()) + bin_d * d, bin_d * d)
+    cell = length * width * np.diff(edges)
+    volume = np.empty((len(later), len(edges) - 1))
+    moment = np.empty_like(volume)
+    for k in range(len(later)):  # one snapshot at a time: (bins, grains) for each, not (bins, times, grains)
+        inside = _sphere_volume_in_bins(z[k][None], r, edges)[:, 0]
+        volume[k], moment[k] = inside.sum(axis=1) / cell, (inside * u[k][None]).sum(axis=1) / cell
+
+    def velocity(flux, concentration):
+        return np.divide(flux, concentration, out=np.full_like(flux, np.nan), where=concentration > 0.0)
+
+    centre = 0.5 * (edges[1:] + edges[:-1])
+    c, flux = volume.mean(axis=0), moment.mean(axis=0)
+    profiles = xr.Dataset(
+        {
+            "concentration": ("z", c, {"units": "1", "long_name": "volume concentration of the mobile grains, time average"}),
+            "grain_velocity": ("z", velocity(flux, c), {"units": "m s-1", "long_name": "volume-weighted mean grain velocity along x, time average"}),
+            "sediment_flux": ("z", flux, {"units": "m s-1", "long_name": "streamwise grain volume flux per unit area, time average (its integral over z: the transport rate)"}),
+        },
+        coords={"z": ("z", centre, {"units": "m", "long_name": "height above the floor", "axis": "Z", "positive": "up"})},
+    )
+    period = free_stream(run_case(ds)).period
+    if math.isfinite(period) and phases > 0:
+        which = (np.floor((ds.time.values[later] / period % 1.0) * phases).astype(int)) % phases
+        counts = np.bincount(which, minlength=phases)
+        c_phase = np.full((phases, len(centre)), np.nan)
+        flux_phase = np.full_like(c_phase, np.nan)
+        for phase in np.flatnonzero(counts):
+            c_phase[phase], flux_phase[phase] = volume[which == phase].mean(axis=0), moment[which == phase].mean(axis=0)
+        phase_attributes = {"units": "1", "long_name": "phase of the forcing period at the bin's centre, from 0 to 1"}
+        profiles = profiles.assign_coords(phase=("phase", (np.arange(phases) + 0.5) / phases, phase_attributes))
+        profiles["phase_concentration"] = (("phase", "z"), c_phase, {"units": "1", "long_name": "volume concentration of the mobile grains, phase average"})
+        profiles["phase_grain_velocity"] = (("phase", "z"), velocity(flux_phase, c_phase),
+                                            {"units": "m s-1", "long_name": "volume-weighted mean grain velocity along x, phase average"})
+        profiles["phase_sediment_flux"] = (("phase", "z"), flux_phase, {"units": "m s-1", "long_name": "streamwise grain volume flux per unit area, phase average"})
+        profiles["snapshots_per_phase"] = ("phase", counts, {"units": "1", "long_name": "snapshots averaged in each phase bin"})
+        profiles.attrs["forcing_period_s"] = period
+    profiles.attrs["averaged_from_s"] = float(ds.time.values[later[0]])
+    profiles.attrs["snapshots"] = len(later)
+    profiles.attrs["bin_height_m"] = bin_d * d
+    return profiles
+
+
 def grain_profiles(ds: xr.Dataset, width: float, *, bin_d: float = 0.1, start_time: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Time-averaged depth profiles of the mobile grains after ``start_time``: (bin centres [m],
     solid fraction in a channel of ``width`` [m] over the domain's length, volume-weighted mean

@@ -169,6 +169,19 @@ class _At:
         self.time = time
 
 
+def write_profiles(path: Path, profiles: xr.Dataset, case_name: str) -> None:
+    """A run's depth profiles (``analysis.runs.concentration_profiles``) as a CF file."""
+    profiles = profiles.copy()
+    profiles.attrs = {
+        **cf.global_attributes("wavebed grain profiles", f"Time- and phase-averaged concentration, grain velocity and flux profiles of run {case_name!r}."),
+        "case_name": case_name,
+        **profiles.attrs,
+    }
+    encoding = {name: {"_FillValue": np.nan} for name, variable in profiles.data_vars.items() if variable.dtype.kind == "f"}
+    encoding.update({name: {"_FillValue": None} for name in profiles.coords})  # CF: a coordinate has no missing values
+    profiles.to_netcdf(path, encoding=encoding)
+
+
 def _readable(path: Path) -> bool:
     try:
         with netCDF4.Dataset(path, "r"):
