@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import signal
 import sys
 import traceback
@@ -80,7 +81,9 @@ def cmd_check(args) -> int:
     from wavebed.resources import estimate
 
     case = _load(args)
-    m, r = case.grains.density * math.pi * case.grains.diameter**3 / 6, 0.5 * case.grains.diameter
+    # the lightest grains' contacts are the shortest: the ones the time step must resolve
+    d = case.grains.smallest()
+    m, r = case.grains.density * math.pi * d**3 / 6, 0.5 * d
     law = case.contact_law()
     if case.clear_water:
         print(f"clear water (grains.count = 0): no grain contact for time.dt = {case.time.dt:g} s to resolve; "
@@ -89,7 +92,8 @@ def cmd_check(args) -> int:
         t_c = law.duration(mass, radius)
         e = law.normal_restitution(mass)
         at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
-        print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}")
+        print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}"
+              + (f" (the smallest grains, d = {d * 1e3:.4g} mm)" if d < case.grains.diameter else ""))
     stiffnesses = [key for key in law.derived if key.endswith("stiffness")]
     if stiffnesses and not case.clear_water:
         print(f"contact: {', '.join(f'{key} = {getattr(law, key):.4g}' for key in stiffnesses)} N/m "
@@ -480,6 +484,9 @@ def _handle(args, argv) -> int:
     except KeyboardInterrupt:  # before or after a run's stepping, where there is nothing to save
         _say("\ninterrupted")
         return EXIT_SIGNAL_BASE + signal.SIGINT
+    except BrokenPipeError:  # the reader went away (`wavebed check case.toml | head`): stop quietly, as a shell tool does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_SIGNAL_BASE + signal.SIGPIPE
     except InstabilityError as error:
         kept = f"\nthe last good checkpoint is kept: {error.checkpoint}" if getattr(error, "checkpoint", None) else ""
         _say(f"error: the run went unstable: {error}{kept}")

@@ -170,3 +170,23 @@ def test_bed_refuses_to_replace_another_case_s_bed_unless_overwrite(tmp_path, ca
     assert bed.read_bytes() == before
     assert main(["bed", str(other), "-q", "--overwrite"]) == 0
     assert main(["bed", str(other), "-q"]) == 0  # its own bed, made again
+
+
+def test_a_reader_that_goes_away_stops_the_command_quietly(tmp_path):
+    """`wavebed check case.toml | head -1`: the pipe closes under the command, which stops as shell
+    tools do on SIGPIPE (exit 128 + 13), not with an internal error."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run([sys.executable, "-m", "wavebed.cli", "check", str(tmp_path / "case.toml")], stdout=write,
+                              stderr=subprocess.PIPE, text=True, timeout=300)
+    finally:
+        os.close(write)
+    assert done.returncode == 128 + signal.SIGPIPE, done.stderr
+    assert "internal error" not in done.stderr and "Traceback" not in done.stderr

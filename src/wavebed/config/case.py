@@ -129,8 +129,7 @@ class Case(Section):
             over = f"domain.length = {self.domain.length:g} m" + (f" by domain.width = {self.domain.width:g} m" if self.domain.width else "")
             raise ValueError(f"grains.layers = {g.layers:g} gives no grain over {over}; allowed: at least one grain "
                              "(grains.count = 0 runs clear water)")
-        curve = g.curve()
-        d_min = curve.smallest if curve is not None else g.diameter * (1.0 - g.polydispersity)
+        d_min = g.smallest()
         lightest = g.density * math.pi * d_min**3 / 6.0
         law = self.contact_law()
         if count == 0:

@@ -138,6 +138,11 @@ class GrainsConfig(Section):
                              "allowed: one row at 0 % and one at 100 %, the sizes between holding mass")
         return MassCurve(d, pct)
 
+    def smallest(self) -> float:
+        """The smallest diameter the distribution can draw [m]: the lightest grain, whose contacts are the shortest."""
+        curve = self.curve()
+        return curve.smallest if curve is not None else self.diameter * (1.0 - self.polydispersity)
+
     def largest(self) -> float:
         """The largest diameter the distribution can draw [m]."""
         return size_distributions[self.distribution].largest(self.diameter, self.polydispersity, self.geometric_std, self.curve())

@@ -565,8 +565,11 @@ class ContactLaw:
         object.__setattr__(self, "_values", {key: float(value) for key, value in values.items()})
         derivations = [model.derive for model in self.models().values() if model.derive is not None]
         object.__setattr__(self, "_heaviest", heaviest)
+        object.__setattr__(self, "_from_grains", [])
         for derive in derivations if heaviest is not None else ():
-            self._values.update(derive(self, *heaviest))
+            values = derive(self, *heaviest)
+            self._values.update(values)
+            self._from_grains.extend(values)
 
     @classmethod
     def of(cls, section, heaviest: tuple[float, float] | None = None) -> "ContactLaw":
@@ -613,7 +616,7 @@ class ContactLaw:
 
     def __repr__(self) -> str:
         reads = ", ".join(f"{key}={self._values[key]:g}" for key in self.reads())
-        derived = "".join(f", {key} -> {self._values[key]:g}" for key in self.derived if self._heaviest is not None and key in self._values)
+        derived = "".join(f", {key} -> {self._values[key]:g}" for key in self._from_grains)
         return f"ContactLaw({', '.join(f'{slot}={name!r}' for slot, name in self._names.items())}, {reads}{derived})"
 
     def models(self) -> dict[str, SubModel]:
