@@ -75,7 +75,7 @@ def cmd_init(args) -> int:
 def cmd_check(args) -> int:
     from wavebed.bed import initial_grains, patch_case, tile_case
     from wavebed.build import granular_model
-    from wavebed.config import buoyant_gravity
+    from wavebed.config import buoyant_gravity, field_units
     from wavebed.physics.collisions import effective_mass
     from wavebed.presets import describe_case
     from wavebed.resources import estimate
@@ -94,10 +94,9 @@ def cmd_check(args) -> int:
         at = f" at {law.impact_speed:g} m/s" if law.models()["normal"].speed_dependent else ""
         print(f"{label}: contact time {t_c * 1e3:.3f} ms{at} = {t_c / case.time.dt:.1f} steps, restitution {e:.3f}"
               + (f" (the smallest grains, d = {d * 1e3:.4g} mm)" if d < case.grains.diameter else ""))
-    stiffnesses = [key for key in law.derived if key.endswith("stiffness")]
-    if stiffnesses and not case.clear_water:
-        print(f"contact: {', '.join(f'{key} = {getattr(law, key):.4g}' for key in stiffnesses)} N/m "
-              f"(contact.normal = {law.normal!r}, for the largest grain, d = {case.grains.largest() * 1e3:.4g} mm)")
+    if law.from_grains and not case.clear_water:
+        derived = ", ".join(f"{key} = {value:.4g} {field_units(type(case.contact).model_fields[key])}" for key, value in law.from_grains.items())
+        print(f"contact: {derived} (contact.normal = {law.normal!r}, for the largest grain, d = {case.grains.largest() * 1e3:.4g} mm)")
     if case.time.automatic_dt:
         print(f"time.dt = \"auto\": {case.time.dt:.4g} s, the shortest contact time over time.steps_per_contact = {case.time.steps_per_contact:g}")
     # what `wavebed bed` places: the case's grains, or one tile of them; of a big one, a patch

@@ -10,7 +10,6 @@ import tomli_w
 from pydantic import BaseModel
 
 from wavebed.config import Case, Section, annotation_markers, case_from_dict, field_range, field_units
-from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics import waves
 from wavebed.registry import Registry
 
@@ -294,6 +293,6 @@ def describe_forcing(case: Case) -> str:
 
 def describe_case(case: Case) -> str:
     """What drives the case: the water column's forcing, or the waves imposed in the paper's mode."""
-    if case.coupling.mode == "two_way" and fluid_discretisations[case.coupling.fluid].forced:
+    if case.forced_fluid:
         return describe_forcing(case)
     return describe_waves(case)

@@ -355,7 +355,7 @@ def _log_limits(values, factor: float = 1.6) -> tuple[float, float]:
 
 def sheet_flow_figure(path, sheet: list[dict]) -> None:
     """Half-cycle transport and sheet-layer thickness against θ_max: the simulated runs of each grain
-    model beside the formulas (Ribberink 1998, Nielsen 1992, Meyer-Peter–Müller) and
+    model beside the formulas (Ribberink 1998, Nielsen 1992, Meyer-Peter–Müller, SANTOSS 2013) and
     Dohmen-Janssen's 13 θ d. The legends sit below the panels, where they hide no point."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 5.2), constrained_layout=True)
@@ -388,12 +388,13 @@ def sheet_flow_figure(path, sheet: list[dict]) -> None:
     axes[1].set_ylim(0.0, 1.15 * max(thickness + [1.0]))
     axes[1].set_xscale("log")
     axes[1].set_xlim(*_log_limits(theta))
-    from matplotlib.ticker import FormatStrFormatter
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
     for ax in axes:
-        # θ spans less than a decade: its values, not only the powers of ten
+        # θ spans less than a decade: the runs' own values label the axis (every minor tick labelled crowds them)
+        ax.set_xticks(sorted(set(theta)))
         ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
-        ax.xaxis.set_minor_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     fig.savefig(path, dpi=120)

@@ -48,8 +48,10 @@ def domain_width(ds: xr.Dataset) -> float | None:
 
 
 def unit_width(ds: xr.Dataset) -> float:
-    """The width the grains fill [m]: a 3D bed's, or the slice's thickness, one diameter."""
-    return domain_width(ds) or median_diameter(mobile(ds))
+    """The width the grains fill [m]: a 3D bed's, a narrow flume's channel (``column.channel_width``),
+    or the slice's thickness, one diameter."""
+    channel = case_values(ds).get("column", {}).get("channel_width")
+    return domain_width(ds) or (float(channel) if channel else median_diameter(mobile(ds)))
 
 
 def median_diameter(ds: xr.Dataset) -> float:
@@ -490,15 +492,19 @@ PROFILE_PHASES = 16
 """Phase bins of a period in :func:`concentration_profiles`."""
 
 
-def concentration_profiles(ds: xr.Dataset, *, bin_d: float = 0.5, start_time: float = 0.0, phases: int = PROFILE_PHASES) -> xr.Dataset:
+def concentration_profiles(ds: xr.Dataset, *, width: float | None = None, bin_d: float = 0.5, start_time: float = 0.0,
+                           phases: int = PROFILE_PHASES) -> xr.Dataset:
     """Depth profiles of the mobile grains over the snapshots from ``start_time``, averaged over
-    time and, under a periodic forcing, over each of ``phases`` phase bins of its period: the
-    concentration c(z) (the grains' volume fraction, each sphere's exact volume in each bin of
-    ``bin_d`` d), the streamwise flux φu(z) = Σ V_p u_p/(L W Δz) [m/s], whose integral over z is
-    the transport rate, and the grains' velocity u_p = φu/c where c > 0. As the tunnel experiments
-    average their conductivity-probe and ADV records (e.g. O'Donoghue & Wright 2004)."""
+    time and, under a periodic forcing, over each of ``phases`` phase bins of its period (none
+    with ``phases = 0``): the concentration c(z) (the grains' volume fraction in the slab of
+    ``width`` [m], default :func:`unit_width`, each sphere's exact volume in each bin of ``bin_d``
+    d, as the experiments' image analysis counts bead area, Frey 2014), the streamwise flux
+    φu(z) = Σ V_p u_p/(L W Δz) [m/s], whose integral over z is the transport rate, and the grains'
+    velocity u_p = φu/c where c > 0. As the tunnel experiments average their conductivity-probe
+    and ADV records (e.g. O'Donoghue & Wright 2004)."""
     m = mobile(ds)
-    d, length, width = median_diameter(m), domain_length(ds), unit_width(ds)
+    d, length = median_diameter(m), domain_length(ds)
+    width = unit_width(ds) if width is None else width
     later = np.flatnonzero(ds.time.values >= start_time - 1e-9)
     z, r, u = m.z.values[later], 0.5 * m.diameter.values, m.u.values[later]
     edges = np.arange(0.0, float(z.max() + r.max()) + bin_d * d, bin_d * d)
@@ -547,13 +553,6 @@ def concentration_profiles(ds: xr.Dataset, *, bin_d: float = 0.5, start_time: fl
 def grain_profiles(ds: xr.Dataset, width: float, *, bin_d: float = 0.1, start_time: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Time-averaged depth profiles of the mobile grains after ``start_time``: (bin centres [m],
     solid fraction in a channel of ``width`` [m] over the domain's length, volume-weighted mean
-    velocity along x [m/s]). Each grain counts with its exact sphere volume in each horizontal
-    bin, as the experiments' image analysis counts bead area (Frey 2014)."""
-    m = mobile(ds)
-    d = median_diameter(m)
-    later = m.isel(time=np.flatnonzero(ds.time.values >= start_time - 1e-9))
-    edges, fraction, volume = _slab_profiles(later, width, bin_d * d)
-    moment = (volume * later.u.values[None]).sum(axis=(1, 2))
-    total = volume.sum(axis=(1, 2))
-    velocity = np.divide(moment, total, out=np.full_like(moment, np.nan), where=total > 0)
-    return 0.5 * (edges[1:] + edges[:-1]), fraction, velocity
+    velocity along x [m/s]); :func:`concentration_profiles`' time averages."""
+    profiles = concentration_profiles(ds, width=width, bin_d=bin_d, start_time=start_time, phases=0)
+    return profiles.z.values, profiles.concentration.values, profiles.grain_velocity.values

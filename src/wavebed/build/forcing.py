@@ -6,7 +6,6 @@ import math
 import warnings
 from typing import TYPE_CHECKING
 
-from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.fluid.in_bed import LinearWave
 from wavebed.physics import thresholds, waves
 from wavebed.physics.forcing import Forcing, forcing_kinds, stokes_waves
@@ -41,7 +40,7 @@ def forcing_of(case: Case) -> Forcing:
 def free_stream(case: Case) -> Forcing:
     """The near-bed free stream the case's grains feel: its forcing, or in the paper's mode (the
     in-bed grid, not forced) the bed orbital velocity of the [waves] it imposes, linear theory."""
-    if case.coupling.mode == "two_way" and fluid_discretisations[case.coupling.fluid].forced:
+    if case.forced_fluid:
         return forcing_of(case)
     w, g = case.waves, case.fluid.gravity
     return stokes_waves(waves.wave_height(w.steepness, w.depth, w.period, g), w.period, w.depth, g, second_order=False)

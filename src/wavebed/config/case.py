@@ -67,6 +67,11 @@ class Case(Section):
         return ContactLaw.of(self.contact, heaviest=(self.grains.density * math.pi * d**3 / 6.0, d))
 
     @property
+    def forced_fluid(self) -> bool:
+        """The grains are coupled to a fluid driven by [forcing]: the water column or the extended grid."""
+        return self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced
+
+    @property
     def clear_water(self) -> bool:
         """No mobile grain (``grains.count = 0``): the fluid over the fixed floor alone."""
         return self.grains.number(self.domain.length, self.domain.width) == 0
@@ -133,7 +138,7 @@ class Case(Section):
         lightest = g.density * math.pi * d_min**3 / 6.0
         law = self.contact_law()
         if count == 0:
-            if not (self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced):
+            if not self.forced_fluid:
                 raise ValueError(f"grains.count = 0 (clear water) needs a fluid to run: coupling.mode = 'two_way' with coupling.fluid = "
                                  f"'column' or 'grid' (now {self.coupling.mode!r}, {self.coupling.fluid!r})")
             if t.automatic_dt:
@@ -206,8 +211,7 @@ class Case(Section):
             if extent <= least:
                 why = "twice the neighbour list's reach, 2 (1 + time.neighbor_skin) × the largest grain" if periodic else "the largest grain"
                 raise ValueError(f"{key} = {extent:g} m is not longer than {why}, {least:.4g} m; allowed: more than {least:.4g} m")
-        column_fluid = self.coupling.mode == "two_way" and fluid_discretisations[self.coupling.fluid].forced
-        if column_fluid:
+        if self.forced_fluid:
             if c.floor_roughness is not None and c.floor_roughness > 10.0 * largest:
                 raise ValueError(f"column.floor_roughness = {c.floor_roughness:g} m under grains of at most {largest:.4g} m; "
                                  f"allowed: at most 10 grain diameters ({10.0 * largest:.4g} m): the floor under a bed is its own fixed grains")

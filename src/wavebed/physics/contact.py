@@ -584,6 +584,11 @@ class ContactLaw:
         """The constants the sub-models set from the others (and the grains): not the user's."""
         return [key for model in self.models().values() for key in model.derives]
 
+    @property
+    def from_grains(self) -> dict[str, float]:
+        """The constants derived from the grains (``heaviest``), by key: {} for a law of absolute constants."""
+        return {key: self._values[key] for key in self._from_grains}
+
     def _ready(self) -> None:
         if self._heaviest is None and any(model.derive is not None for model in self.models().values()):
             raise RuntimeError(f"the contact law {self!r} derives its constants from the grains: build it with heaviest = (mass, diameter)")
@@ -616,7 +621,7 @@ class ContactLaw:
 
     def __repr__(self) -> str:
         reads = ", ".join(f"{key}={self._values[key]:g}" for key in self.reads())
-        derived = "".join(f", {key} -> {self._values[key]:g}" for key in self._from_grains)
+        derived = "".join(f", {key} -> {value:g}" for key, value in self.from_grains.items())
         return f"ContactLaw({', '.join(f'{slot}={name!r}' for slot, name in self._names.items())}, {reads}{derived})"
 
     def models(self) -> dict[str, SubModel]:

@@ -209,11 +209,14 @@ class QuasiSteady:
     roughness_d: float
     description: str
 
-    def net_transport(self, cycle: WaveCycle, sand: Sand) -> NetTransport:
-        amplitude = 0.5 * (cycle.crest_velocity + cycle.trough_velocity)
-        theta = instantaneous_shields(cycle.velocity, amplitude, cycle.period, sand.diameter, sand.relative_density,
+    def rates(self, velocity: np.ndarray, velocity_amplitude: float, period: float, sand: Sand) -> np.ndarray:
+        """q_s(t) [m²/s] under the free stream ``velocity`` (samples of u(t)), Swart's f_w at U₁ = ``velocity_amplitude``."""
+        theta = instantaneous_shields(velocity, velocity_amplitude, period, sand.diameter, sand.relative_density,
                                       self.roughness_d * sand.diameter, sand.gravity)
-        rate = self.rate(theta, sand.diameter, sand.relative_density, sand.viscosity, sand.gravity) * sand.scale
+        return self.rate(theta, sand.diameter, sand.relative_density, sand.viscosity, sand.gravity) * sand.scale
+
+    def net_transport(self, cycle: WaveCycle, sand: Sand) -> NetTransport:
+        rate = self.rates(cycle.velocity, 0.5 * (cycle.crest_velocity + cycle.trough_velocity), cycle.period, sand)
         crest = cycle.velocity > 0.0
         samples = len(cycle.times)
         return NetTransport(float(rate[crest].sum() / samples), float(rate[~crest].sum() / samples),
@@ -251,10 +254,16 @@ def wave_friction_factor(excursion: float, roughness: float) -> float:
     return 0.00251 * math.exp(5.21 * ratio**-0.19) if ratio > 1.587 else 0.3
 
 
+def fine_to_medium(diameter: float) -> float:
+    """Where d50 lies between fine sand (0.15 mm: 0) and medium (0.20 mm: 1), clipped: the one
+    interpolation van der A et al. (2013) use for μ (eq. A.2) and the sheet layer (eq. C.1)."""
+    return min(max((diameter - 0.15e-3) / 0.05e-3, 0.0), 1.0)
+
+
 def fine_sand_factor(diameter: float) -> float:
     """μ of the mobile-bed roughness: 6 for d50 ≤ 0.15 mm, 1 for d50 ≥ 0.20 mm, linear between
     (van der Werf's fit; van der A et al. 2013, eq. A.2)."""
-    return 6.0 - 5.0 * min(max((diameter - 0.15e-3) / 0.05e-3, 0.0), 1.0)
+    return 6.0 - 5.0 * fine_to_medium(diameter)
 
 
 def ripple_dimensions(cycle: WaveCycle, sand: Sand, mobility_factor: float = 1.27) -> tuple[float, float]:
@@ -330,8 +339,7 @@ def santoss_net_transport(cycle: WaveCycle, sand: Sand, constants: Santoss) -> N
     def load(theta: float) -> float:
         return constants.m * (theta - critical) ** constants.n if theta > critical else 0.0
 
-    fine = min(max((d - 0.15e-3) / 0.05e-3, 0.0), 1.0)
-    layer = (25.0 - 12.0 * fine) * d
+    layer = (25.0 - 12.0 * fine_to_medium(d)) * d
     sheet_c, sheet_t = layer * sand.shields(u_c**2, f_c), layer * sand.shields(u_t**2, f_t)
     settling = settling_velocity(d, s, sand.viscosity, g)
     height_c, height_t = (eta, eta) if eta > 0.0 else (sheet_c, sheet_t)
@@ -358,8 +366,7 @@ def transport_rate(name: str, velocity: np.ndarray, velocity_amplitude: float, p
     formula = transport_formulas[name]
     if not isinstance(formula, QuasiSteady):
         raise ValueError(f"transport formula {name!r} has no instantaneous rate: it takes whole half cycles (net_transport)")
-    theta = instantaneous_shields(velocity, velocity_amplitude, period, diameter, relative_density, formula.roughness_d * diameter, gravity)
-    return formula.rate(theta, diameter, relative_density, viscosity, gravity) * math.sqrt((relative_density - 1.0) * gravity * diameter**3)
+    return formula.rates(velocity, velocity_amplitude, period, Sand(diameter, relative_density, viscosity, gravity))
 
 
 def half_cycle_means(times: np.ndarray, rate: np.ndarray, free_stream: np.ndarray) -> tuple[float, float, float]:

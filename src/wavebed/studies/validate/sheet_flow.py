@@ -16,6 +16,7 @@ from wavebed.analysis.runs import (
     phase_snapshots,
     unit_width,
 )
+from wavebed.build.forcing import free_stream
 from wavebed.config import Case
 from wavebed.output.netcdf import open_particles
 from wavebed.output.table import Column
@@ -57,11 +58,12 @@ def measure_sheet_flow(folder: Path, case: Case, theta: float, grains: str) -> d
     rate = (m.u.values * (np.pi * m.diameter.values**3 / 6.0)[None]).sum(axis=1) / (domain_length(ds) * unit_width(ds))
     t = ds.time.values
     last = t > t[-1] - f.period + 1e-9
-    free_stream = f.velocity_amplitude * np.sin(2.0 * np.pi * t / f.period)
-    positive, negative, net = transport.half_cycle_means(t[last], rate[last], free_stream[last])
+    stream = free_stream(case)  # the one free stream the run felt, for the half cycles and the formulas alike
+    velocity = stream.free_stream_at(t)
+    positive, negative, net = transport.half_cycle_means(t[last], rate[last], velocity[last])
     row = {"run": folder.name, "grains": grains, "theta_max": theta, "velocity_amplitude_m_s": f.velocity_amplitude,
            "transport_positive_m2_s": positive, "transport_negative_m2_s": negative, "transport_net_m2_s": net}
-    cycle = transport.WaveCycle.of(lambda times: f.velocity_amplitude * np.sin(2.0 * np.pi * times / f.period), f.period)
+    cycle = transport.WaveCycle.of(stream.free_stream_at, stream.period)
     sand = transport.Sand(d, s, g.kinematic_viscosity, g.gravity)
     for name in transport.transport_formulas.names():
         row[f"{name}_m2_s"] = transport.transport_formulas[name].net_transport(cycle, sand).crest_mean
