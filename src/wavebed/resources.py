@@ -19,16 +19,16 @@ from wavebed.config import key_value
 from wavebed.errors import CaseFileError
 from wavebed.fluid.discretisations import fluid_discretisations
 
-GRAIN_STATE_BYTES = 620
+GRAIN_STATE_BYTES = 570
 """Bytes of the grain model's state per grain: positions, velocities, spins, forces, 8 neighbour
-slots with their tangential springs, cells (608 B a grain for the 2D and 3D presets, the sum of the
-grain model's arrays over its grains; a test checks it against a built model)."""
+slots with their tangential springs, rebuilt in place (568 B a grain for the 2D and 3D presets, the
+sum of the grain model's arrays over its grains; a test checks it against a built model)."""
 
-GRAIN_PEAK_FACTOR = 3.4
+GRAIN_PEAK_FACTOR = 3.6
 """Peak memory per grain over making the bed and running it, in units of the state: making a tiled
 3D bed of 992,000 grains (tunnel-3d, 22 × 22 tiles) peaked at 2.27 GB resident, of which ~0.25 GB
-is Python, NumPy and Warp themselves: 2,030 B a grain, 3.34 × the state of 608 B (the tile's copies,
-the bed file's arrays and its analysis), rounded up."""
+is Python, NumPy and Warp themselves: 2,030 B a grain (the tile's copies, the bed file's arrays and
+its analysis), 3.57 × the state of 568 B, rounded up."""
 
 FLUID_CELL_BYTES = 400
 """Bytes per cell of the water column or the extended grid: about fifty float64 fields (velocities,

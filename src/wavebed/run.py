@@ -36,10 +36,6 @@ RUN_FILES = ("case.toml", "particles.nc", "fluid.nc", "tracks.nc", "particles.pv
 RUN_FOLDERS = ("checkpoints", "vtk")
 """What a run writes into its folder (and ``--overwrite`` removes)."""
 
-DECOMPOSED_FLUIDS = ("column",)
-"""The fluids a run spread over MPI ranks couples to: the water column, which every rank holds
-whole, its deposits summed over the ranks."""
-
 RUN_SECTIONS = ("domain", "grains", "bed", "contact", "fluid", "waves", "coupling", "forcing", "column", "time")
 """The case sections a run's state depends on: a checkpoint continues only a case equal in these,
 time.end_time aside (a restart may run further); and [grid] when the case runs the extended grid
@@ -168,11 +164,6 @@ def _assemble(case: Case, output: Path, *, restart: Path | None, progress: bool,
               communicator=None) -> Simulation:
     check_memory(case)
     ranks = ranks_of(communicator)
-    if ranks.size > 1 and case.coupling.mode != "none" and case.coupling.fluid not in DECOMPOSED_FLUIDS:
-        raise CaseFileError(
-            f"coupling.fluid = {case.coupling.fluid!r} runs on one rank: on {ranks.size} ranks the grains couple to "
-            f"{' or '.join(repr(f) for f in DECOMPOSED_FLUIDS)} (docs/parallel.md), or run alone (coupling.mode = \"none\")"
-        )
     if ranks.size > 1 and case.clear_water:
         raise CaseFileError(f"grains.count = 0 (clear water) runs on one rank: there is no grain to spread over {ranks.size} ranks, "
                             "and every rank would solve the same water")

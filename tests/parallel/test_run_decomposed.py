@@ -140,16 +140,46 @@ def test_coupled_to_the_column_two_and_three_ranks_give_the_serial_run(tunnel, t
     assert same_particles(serial / "fluid.nc", tmp_path / "ranks2" / "fluid.nc")
 
 
-def test_a_fluid_that_runs_on_one_rank_is_refused_in_one_line(tunnel, tmp_path):
+def same_runs(serial, ranks) -> bool:
+    return all(same_particles(serial / name, ranks / name) for name in ("particles.nc", "fluid.nc"))
+
+
+def test_coupled_to_the_extended_grid_two_and_three_ranks_give_the_serial_run(tunnel, tmp_path):
+    """Every rank holds the grid whole and solves the same pressure system; the grains' deposits
+    (porosity, and the exchange's drag on the nodes) are summed exactly over the ranks, so the
+    run is the serial one to the bit, and a 2-rank checkpoint continues on 3."""
     text = tunnel.read_text().replace('fluid = "column"', 'fluid = "grid"')
     for column_only in ("lift_coefficient = 0.2", "added_mass_coefficient = 0.5", "velocity_fluctuations = true"):
         text = text.replace(column_only, "")
     text = text.replace('file = "case.bed.nc"', f'file = "{tunnel.parent / "case.bed.nc"}"')
     case = tmp_path / "grid.toml"
     case.write_text(text)
-    failed = wavebed(2, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
-    assert failed.returncode == 2 and failed.stderr.count("error:") == 1, failed.stderr
-    assert "coupling.fluid = 'grid' runs on one rank" in failed.stderr
+    serial = tmp_path / "serial"
+    wavebed(0, "run", str(case), "-o", str(serial), "-q")
+    for ranks in (2, 3):
+        wavebed(ranks, "run", str(case), "-o", str(tmp_path / f"ranks{ranks}"), "-q")
+        assert same_runs(serial, tmp_path / f"ranks{ranks}"), ranks
+    wavebed(0, "run", str(case), "-o", str(serial), "--restart", "--end-time", "0.13", "-q")
+    wavebed(3, "run", str(case), "-o", str(tmp_path / "ranks2"), "--restart", "--end-time", "0.13", "-q")
+    assert same_runs(serial, tmp_path / "ranks2")
+
+
+def test_coupled_to_the_in_bed_grid_two_and_three_ranks_give_the_serial_run(tmp_path):
+    """The paper's 2D bed under its waves in the in-bed grid (cut along x only): the grid's cells
+    and faces take the grains' deposits exactly, on any number of ranks."""
+    case = tmp_path / "case.toml"
+    wavebed(0, "init", "oda1995-a", str(case))
+    text = case.read_text()
+    for old, new in (("end_time = 2.0", "end_time = 0.05"), ("ordered_sums = false", "ordered_sums = true")):
+        assert old in text, old
+        text = text.replace(old, new)
+    case.write_text(text)
+    wavebed(0, "bed", str(case), "-q")
+    serial = tmp_path / "serial"
+    wavebed(0, "run", str(case), "-o", str(serial), "-q")
+    for ranks in (2, 3):
+        wavebed(ranks, "run", str(case), "-o", str(tmp_path / f"ranks{ranks}"), "-q")
+        assert same_runs(serial, tmp_path / f"ranks{ranks}"), ranks
 
 
 def test_clear_water_is_refused_on_several_ranks_in_one_line(tmp_path):

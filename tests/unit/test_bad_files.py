@@ -122,7 +122,14 @@ def test_the_estimated_grain_state_is_what_a_built_model_holds():
         case = preset_case(preset, None, None)
         particles = initial_grains(case)
         model = granular_model(case, particles, gravity=buoyant_gravity(case))
-        held = sum(a.size * wp.types.type_size_in_bytes(a.dtype) for a in vars(model).values() if isinstance(a, wp.array))
+        def arrays(value):  # the model's arrays, and those it keeps in tuples (the list build's scratch)
+            if isinstance(value, wp.array):
+                yield value
+            elif isinstance(value, (tuple, list)):
+                for item in value:
+                    yield from arrays(item)
+
+        held = sum(a.size * wp.types.type_size_in_bytes(a.dtype) for value in vars(model).values() for a in arrays(value))
         assert held / len(particles.diameter) == pytest.approx(GRAIN_STATE_BYTES, rel=0.1), preset
 
 

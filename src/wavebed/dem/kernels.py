@@ -70,12 +70,10 @@ def build_neighbor_list(
     domain: Domain,
     wall_point: wp.array(dtype=vec3),
     wall_normal: wp.array(dtype=vec3),
-    old_count: wp.array(dtype=wp.int32),
-    old_neighbors: wp.array(dtype=wp.int32),
-    old_history: wp.array(dtype=vec3),
-    old_rolling_history: wp.array(dtype=vec3),
-    old_capacity: wp.int32,
     capacity: wp.int32,
+    scratch_neighbors: wp.array(dtype=wp.int32),
+    scratch_history: wp.array(dtype=vec3),
+    scratch_rolling: wp.array(dtype=vec3),
     count: wp.array(dtype=wp.int32),
     neighbors: wp.array(dtype=wp.int32),
     history: wp.array(dtype=vec3),
@@ -86,18 +84,24 @@ def build_neighbor_list(
     per_thread: wp.int32,
 ):
     """Full Verlet list of the ``owned`` grains: every j within R_i + R_j + skin (owned or ghost),
-    sorted by ``gid``, carrying each pair's tangential history
+    sorted by ``gid``, built in place over the previous list, each pair's tangential history
     (and its rolling spring, where the rolling model keeps one: ``rolling_history`` as long as
-    ``neighbors``, else a placeholder) over from the previous list; not both fixed. Counts beyond ``capacity`` are reported through
-    ``most_neighbors`` so the caller can grow the list and rebuild; nothing is dropped silently.
+    ``neighbors``, else a placeholder) carried over; not both fixed.
+
+    A grain's list is its own row of ``capacity`` slots, so it can be rebuilt in place: the new
+    partners and the old row's springs wait in the thread's row of the scratch arrays (one row a
+    thread, not a grain: on the CPU a few kB), and no second list is kept. A grain with more
+    partners than ``capacity`` keeps its old row and is reported through ``most_neighbors``, so
+    the caller can widen the rows and build again; nothing is dropped silently.
     The walls a mobile grain is within the skin of go into the bits of ``near_walls``: it cannot
     reach any other before the next rebuild, so the force kernel looks at no other."""
     first = wp.tid() * per_thread
+    scratch = wp.tid() * capacity
+    springs = rolling_history.shape[0] == neighbors.shape[0]
     for i in range(first, wp.min(first + per_thread, owned)):
         xi = x[i]
         x_reference[i] = xi
         n = int(0)
-        springs = rolling_history.shape[0] == neighbors.shape[0]
         shifts_x = int(0)
         if domain.periodic_x != 0:
             shifts_x = 1
@@ -124,48 +128,46 @@ def build_neighbor_list(
                     gap = wp.length(x[j] - centre) - radius[i] - radius[j]
                     if gap < skin:
                         if n < capacity:
-                            carried = vec3(f64(0.0))
-                            carried_spring = vec3(f64(0.0))
-                            for k in range(old_count[i]):
-                                if k < old_capacity:
-                                    if old_neighbors[i * old_capacity + k] == j:
-                                        carried = old_history[i * old_capacity + k]
-                                        if springs:
-                                            carried_spring = old_rolling_history[i * old_capacity + k]
-                            neighbors[i * capacity + n] = j
-                            history[i * capacity + n] = carried
-                            if springs:
-                                rolling_history[i * capacity + n] = carried_spring
+                            scratch_neighbors[scratch + n] = j
                         n += 1
-        count[i] = n
+        wp.atomic_max(most_neighbors, 0, n)
+        if n > capacity:
+            continue
         # insertion sort by the partners' global ids: the order the force kernel sums in
-        for a in range(1, wp.min(n, capacity)):
-            slot = i * capacity + a
-            moving = neighbors[slot]
-            moving_history = history[slot]
-            moving_spring = vec3(f64(0.0))
-            if springs:
-                moving_spring = rolling_history[slot]
+        for a in range(1, n):
+            moving = scratch_neighbors[scratch + a]
             b = a - 1
             while b >= 0:
-                if gid[neighbors[i * capacity + b]] < gid[moving]:
+                if gid[scratch_neighbors[scratch + b]] < gid[moving]:
                     break
-                neighbors[i * capacity + b + 1] = neighbors[i * capacity + b]
-                history[i * capacity + b + 1] = history[i * capacity + b]
-                if springs:
-                    rolling_history[i * capacity + b + 1] = rolling_history[i * capacity + b]
+                scratch_neighbors[scratch + b + 1] = scratch_neighbors[scratch + b]
                 b -= 1
-            neighbors[i * capacity + b + 1] = moving
-            history[i * capacity + b + 1] = moving_history
+            scratch_neighbors[scratch + b + 1] = moving
+        row = i * capacity
+        listed = wp.min(count[i], capacity)
+        for k in range(listed):
+            scratch_history[scratch + k] = history[row + k]
             if springs:
-                rolling_history[i * capacity + b + 1] = moving_spring
-        # unused slots are cleared, so a list's content is a function of the positions alone
-        for k in range(wp.min(n, capacity), capacity):
-            neighbors[i * capacity + k] = 0
-            history[i * capacity + k] = vec3(f64(0.0))
+                scratch_rolling[scratch + k] = rolling_history[row + k]
+        # each new slot takes its partner's spring from the old row (whose partners are still in
+        # place), then the partners are written; unused slots are cleared, so a list's content is
+        # a function of the positions alone
+        for k in range(capacity):
+            carried = vec3(f64(0.0))
+            carried_spring = vec3(f64(0.0))
+            if k < n:
+                j = scratch_neighbors[scratch + k]
+                for m in range(listed):
+                    if neighbors[row + m] == j:
+                        carried = scratch_history[scratch + m]
+                        if springs:
+                            carried_spring = scratch_rolling[scratch + m]
+            history[row + k] = carried
             if springs:
-                rolling_history[i * capacity + k] = vec3(f64(0.0))
-        wp.atomic_max(most_neighbors, 0, n)
+                rolling_history[row + k] = carried_spring
+        for k in range(capacity):
+            neighbors[row + k] = wp.where(k < n, scratch_neighbors[scratch + k], 0)
+        count[i] = n
         near = int(0)
         if fixed[i] == 0:
             for w in range(wall_point.shape[0]):
@@ -226,30 +228,6 @@ def clear_forces(force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
     torque[i] = vec3(f64(0.0))
 
 
-@wp.kernel
-def find_mirrors(
-    count: wp.array(dtype=wp.int32),
-    neighbors: wp.array(dtype=wp.int32),
-    capacity: wp.int32,
-    owned: wp.int32,
-    mirror: wp.array(dtype=wp.int32),
-    per_thread: wp.int32,
-):
-    """For each slot (i, j) of an owned j, the slot of (j, i) in j's list, where the pair's
-    computing side writes j's share; −1 where j is a ghost (its owner computes j's side)."""
-    first = wp.tid() * per_thread
-    for i in range(first, wp.min(first + per_thread, owned)):
-        for k in range(capacity):
-            slot = i * capacity + k
-            mirror[slot] = -1
-            if k < count[i]:
-                j = neighbors[slot]
-                if j < owned:
-                    for m in range(count[j]):
-                        if neighbors[j * capacity + m] == i:
-                            mirror[slot] = j * capacity + m
-
-
 @wp.func
 def computes_pair(i: wp.int32, j: wp.int32, owned: wp.int32):
     """Whether i's thread evaluates the pair (i, j): the lower global id does (the owned grains
@@ -271,7 +249,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
     keeps its own spring), so that a grain's force does not depend on where its partners are
     stored. Otherwise each pair is evaluated once, by its lower index (:func:`computes_pair`),
     which keeps the pair's spring in its slot (the other side's is left as it is:
-    ``state.own_side_springs`` makes it from the mirror), and its reaction is added to the partner
+    ``state.own_side_springs`` makes it from the evaluating side's slot), and its reaction is added to the partner
     with atomics (the accumulators zeroed first: :func:`clear_forces`): about half the cost in a
     dense bed, the last bits then depending on the order the threads run in."""
     local, stored = motion.local, motion.stored

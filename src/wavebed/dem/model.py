@@ -156,8 +156,6 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.v = wp.array(particles.velocity * self.mobile[:, None], dtype=vec3, device=d)
         self.omega = wp.array(particles.angular_velocity * self.mobile[:, None], dtype=vec3, device=d)
         self._half_step_dt: float | None = None
-        self._v_full = wp.zeros(self.count, dtype=vec3, device=d)
-        self._omega_full = wp.zeros(self.count, dtype=vec3, device=d)
         self.force = wp.zeros(self.count, dtype=vec3, device=d)
         self.torque = wp.zeros(self.count, dtype=vec3, device=d)
         self.external_force = wp.zeros(self.count, dtype=vec3, device=d)
@@ -174,8 +172,10 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.fixed = wp.array(particles.fixed.astype(np.int32), dtype=wp.int32, device=d)
         self.global_ids = np.arange(self.count, dtype=np.int32) if global_ids is None else np.asarray(global_ids, np.int32)
         self.gid = wp.array(self.global_ids, dtype=wp.int32, device=d)
-        # a fluid spreads the drag over spheres of the run's mean radius (a rank's model is told it)
+        # a fluid spreads the drag over spheres of the run's mean radius, and the in-bed grid smooths
+        # the porosity over the run's largest (a rank's model is told both)
         self.run_mean_radius = float(np.mean(0.5 * self.diameter)) if self.count else 0.0
+        self.run_largest_radius = float(np.max(0.5 * self.diameter)) if self.count else 0.0
         self._overlap_ratio = wp.zeros(self.count, dtype=wp.float64, device=d)
         self.body_force = wp.zeros(self.count, dtype=vec3, device=d)
         self.linear_drag = wp.zeros(self.count, dtype=wp.float64, device=d)
@@ -202,7 +202,6 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self._background_damping = wp.zeros(1, dtype=wp.float64, device=d)
 
         self.capacity = int(neighbor_capacity)
-        self._allocate_lists(self.capacity)
         self.x_reference = wp.zeros(self.count, dtype=vec3, device=d)
         # [0]: a grain has moved half the skin (set by the drift); [1]: steps left in this call
         self._counters = wp.zeros(2, dtype=wp.int32, device=d)
@@ -224,6 +223,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
         cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.length_y > 0 else 1
         self._grid = wp.HashGrid(cells, cells_y, cells, device=d, dtype=wp.float64)
+        self._allocate_lists(self.capacity)
         self._force_kernel = force_kernel(contact, motion, self.ordered_sums)
         self._kick_drift_kernel = kick_drift_kernel(motion)
         self._recorded_dt: float | None = None

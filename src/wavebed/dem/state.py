@@ -69,8 +69,11 @@ class SavedState:
             neighbors = self.neighbors.numpy().reshape(-1, capacity)[:owned]
             listed = np.arange(capacity)[None, :] < self.neighbor_count.numpy()[:owned, None]
             partner_evaluates = listed & (neighbors < owned) & (neighbors < np.arange(owned)[:, None])
-            mirror = self.mirror.numpy().reshape(-1, capacity)[:owned]
-            springs[:owned][partner_evaluates] = -stored.reshape(-1, 3)[mirror[partner_evaluates]]
+            # the pair's slot on the evaluating side: i in the partner's own list (a full list has it)
+            i, k = np.nonzero(partner_evaluates)
+            j = neighbors[i, k]
+            m = np.argmax(neighbors[j] == i[:, None], axis=1)
+            springs[i, k] = -stored[j, m]
         return springs
 
     def set_contacts(self, i: np.ndarray, j: np.ndarray, history: np.ndarray, rolling: bool = False) -> None:
@@ -133,7 +136,6 @@ class SavedState:
         for name in names:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
-        self._new_slots()
         if "full_neighbor_list" not in state:
             self._complete_half_list()
         half_step_dt, gravity, background_damping, spin_damping = read_scalar_state(state)

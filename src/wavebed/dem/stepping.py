@@ -212,10 +212,13 @@ class RecordedSteps:
         )
 
     def _full_step_velocities(self):
+        """(v, ω) at the current time, in arrays of their own: made when asked (a snapshot, a
+        health check), so that the state streamed every step holds only the half-step ones."""
         if self._half_step_dt is None:
             return self.v, self.omega
-        self._shift_velocities(0.5 * self._half_step_dt, self._v_full, self._omega_full)
-        return self._v_full, self._omega_full
+        v_full, omega_full = wp.empty_like(self.v), wp.empty_like(self.omega)
+        self._shift_velocities(0.5 * self._half_step_dt, v_full, omega_full)
+        return v_full, omega_full
 
     def _read_counters(self) -> tuple[int, int]:
         counters = self._counters_host if self._counters_host is not None else self._counters.numpy()

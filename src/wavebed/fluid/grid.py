@@ -174,6 +174,11 @@ class GridModel(RecordedFluid):
         self._predict = predict_kernel(settings.closure)
         self._exchange = exchange_kernel(settings.drag, kernels.grid_sampling)
         self._grains = None
+        # the grains' deposits are summed exactly, in any order (fluid/exact_sums.py)
+        self._node_sums = [ExactSum(self.node_drag), ExactSum(self.node_source)]
+        self.reduce = None
+        """Where the grains are spread over ranks, what sums their deposits over all of them
+        (``reduce(arrays)``, in place): the grid is then the same on every rank, which solves it whole."""
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -190,8 +195,7 @@ class GridModel(RecordedFluid):
         record("spread", kernels.spread, cells, [self.z_face, shape, self.stencils, self.node_drag, self.node_source, self.drag, self.source])
         record("explicit", kernels.explicit_terms, cells, [
             *z, shape, rho, nu, self.eps, self.seen_eps, self.seen_rise, self.drag, self.source, self.solid_flux, self.x_faces,
-            self.y_faces, self.z_faces,
-            self.node_drag, self.node_source, self.face_solid_flux])
+            self.y_faces, self.z_faces, self.face_solid_flux])
         horizontal = [*z, shape, self.parameters, self.constants, self.table, self.clock, dt, self.x_faces, self.y_faces, self.work]
         record("predict_u", self._predict, self.columns, [*horizontal, 0])
         record("predict_v", self._predict, self.columns, [*horizontal, 1])
@@ -234,10 +238,13 @@ class GridModel(RecordedFluid):
         """Record the porosity deposit and the exchange on a GranularModel's arrays."""
         g, d = granular, self.device
         self._grains = g
-        threads = -(-g.count // g.per_thread)
+        # the grains this model steps (a rank's owned ones; its ghosts are deposited by their owners)
+        x, v, radius, fixed_grains = (array if g.owned == array.shape[0] else array[: g.owned] for array in (g.x, g.v, g.radius, g.fixed))
+        threads = -(-g.owned // g.per_thread)
         fixed, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(slabs.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, fixed.sums, unused.sums], device=d)
+            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, fixed.sums, unused.sums], device=d)
+        self._reduce(fixed.sums)
         fixed.resolve()
         self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
         if g.count and not self.settings.spread_radius:
@@ -246,7 +253,7 @@ class GridModel(RecordedFluid):
             self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
         launches = self._launches
         launches["deposit"] = record_launch(slabs.deposit_solid, dim=threads, inputs=[
-            g.x, g.v, g.radius, g.fixed, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self._solid_sums.sums,
+            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self._solid_sums.sums,
             self._momentum_sums.sums], device=d)
         launches["finish"] = record_launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
             self.solid, self.solid_momentum, self.fixed_solid, self.z_face, self.shape, self.settings.min_porosity, self.eps,
@@ -262,14 +269,15 @@ class GridModel(RecordedFluid):
         view.density = self.settings.density
         view.seen_eps, view.seen_velocity, view.pressure_gradient, view.seen_gradient = (
             self.seen_eps, self.seen_velocity, self.pressure_gradient, self.seen_gradient)
-        view.node_drag, view.node_source = self.node_drag, self.node_source
+        view.node_drag, view.node_source = (sums.sums for sums in self._node_sums)
         s = self.settings
         launches["exchange"] = record_launch(self._exchange, dim=threads, inputs=[
-            g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread], device=d)
+            x, v, radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread], device=d)
 
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and the solid flux from the attached grains (the grid needs no previous ε)."""
         self._launches["deposit"].launch()
+        self._reduce(self._solid_sums.sums, self._momentum_sums.sums)
         self._solid_sums.resolve()
         self._momentum_sums.resolve()
         self._launches["finish"].launch()
@@ -284,6 +292,18 @@ class GridModel(RecordedFluid):
         """What the grains see of the flow at every node, then the exchange."""
         self._launches["flow"].launch()
         self._launches["exchange"].launch()
+        self._reduce(*(sums.sums for sums in self._node_sums))
+        for sums in self._node_sums:
+            sums.resolve()
+
+    def grain_arrays(self) -> dict[str, wp.array]:
+        """The grid's state of each attached grain, which would move with a grain to another
+        rank: none (what a grain sees is remade from the grid at each exchange)."""
+        return {}
+
+    def _reduce(self, *arrays) -> None:
+        if self.reduce is not None:
+            self.reduce(arrays)
 
     def drag_on_fluid(self) -> np.ndarray:
         """Σ_n (S_n − K_n ū_n) [N]: the grains' drag on the fluid as the last exchange left it on the

@@ -51,6 +51,7 @@ from wavebed.fluid.column_kernels import (
     sphere_average,
     table_value,
 )
+from wavebed.fluid.exact_sums import add_exactly
 from wavebed.fluid.exchange import Sampling, samplings
 from wavebed.fluid.slabs import GridShape, horizontal_weights, locate, wrap
 from wavebed.physics import closures, walls
@@ -247,13 +248,11 @@ def explicit_terms(
     x_faces: Faces,
     y_faces: Faces,
     z_faces: Faces,
-    node_drag: wp.array2d(dtype=f64),
-    node_source: wp.array2d(dtype=vec3),
     face_solid_flux: wp.array2d(dtype=vec3),
 ):
     """On the west, south and bottom faces of a cell (and the top face of a top cell): ε, K, and
     the source S + ρ (ε (−(u·∇)u) + ∇_h·(ε ν_e ∇_h u)) of the predictors, and the solid flux
-    φ ū_p of the pressure equation; the nodes are cleared for the next exchange. The x- and
+    φ ū_p of the pressure equation. The x- and
     y-faces take the cells' ε, as the water column does; the z-faces the bed view's
     (``view_bed``)."""
     col, k = wp.tid()
@@ -325,8 +324,6 @@ def explicit_terms(
         f64(0.5) * (solid_flux[south, k][1] + solid_flux[col, k][1]),
         bottom_solid,
     )
-    node_drag[col, k] = f64(0.0)
-    node_source[col, k] = vec3(f64(0.0), f64(0.0), f64(0.0))
 
 
 # --- the predictors ---------------------------------------------------------------------------------
@@ -540,8 +537,10 @@ class GridView:
     seen_velocity: wp.array2d(dtype=vec3)
     pressure_gradient: wp.array2d(dtype=vec3)
     seen_gradient: wp.array2d(dtype=f64)
-    node_drag: wp.array2d(dtype=f64)
-    node_source: wp.array2d(dtype=vec3)
+    # the exchange's deposits on the nodes, summed exactly (fluid/exact_sums.py): node (col, level)
+    # is row col nz + level of node_drag, its source's component c row 3 (col nz + level) + c
+    node_drag: wp.array2d(dtype=wp.int64)
+    node_source: wp.array2d(dtype=wp.int64)
 
 
 @wp.struct
@@ -603,12 +602,15 @@ def grid_sees(view: GridView, time: f64, g: wp.int32, p: vec3, vg: vec3, r: f64,
 
 @wp.func
 def grid_gives(view: GridView, where: GridNodes, g: wp.int32, c: f64, vg: vec3, fluid: vec3):
-    """c and c u_p back onto the same nodes with the same weights."""
+    """c and c u_p back onto the same nodes with the same weights, summed exactly: the nodes
+    do not depend on the order the grains come in, hence on the ranks they are spread over."""
     for corner in range(8):
         col, level, weight = corner_node(where, corner, view.shape.nx)
         if weight > f64(0.0):
-            wp.atomic_add(view.node_drag, col, level, weight * c)
-            wp.atomic_add(view.node_source, col, level, weight * c * vg)
+            node = col * view.shape.nz + level
+            add_exactly(view.node_drag, node, weight * c)
+            for component in range(3):
+                add_exactly(view.node_source, 3 * node + component, weight * c * vg[component])
 
 
 grid_sampling = samplings.register("grid")(Sampling("grid", GridView, grid_instant, grid_sees, grid_gives))

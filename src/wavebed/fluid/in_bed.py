@@ -24,6 +24,7 @@ from wavebed.devices import record_launch, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import in_bed_kernels as kernels
 from wavebed.fluid import in_bed_pressure as pressure
+from wavebed.fluid.exact_sums import ExactSum
 from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import waves
@@ -214,6 +215,12 @@ class FluidModel(RecordedFluid):
         self.drag_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.source_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
         self.status = wp.zeros(3, dtype=wp.float64, device=d)
+        # the grains' deposits are summed exactly, in any order (fluid/exact_sums.py)
+        self._solid_sums = [ExactSum(array) for array in (self.solid, self.mobile_solid, self.solid_momentum)]
+        self._face_sums = [ExactSum(array) for array in (self.drag_u, self.source_u, self.drag_w, self.source_w)]
+        self.reduce = None
+        """Where the grains are spread over ranks, what sums their deposits over all of them
+        (``reduce(arrays)``, in place): the grid is then the same on every rank, which solves it whole."""
         self.pressure_solver = PRESSURE_SOLVERS[settings.pressure_solver](settings, nx, nz, grid.periodic != 0, d)
         self.mobility_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
         self.mobility_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
@@ -235,36 +242,53 @@ class FluidModel(RecordedFluid):
     def attach(self, granular) -> None:
         """Record the porosity deposit and the exchange on a GranularModel's arrays."""
         g = granular
-        self._grains = (g.x, g.v, g.radius, g.fixed)
+        # the grains this model steps (a rank's owned ones; its ghosts are deposited by their owners)
+        self._grains = tuple(array if g.owned == array.shape[0] else array[: g.owned] for array in (g.x, g.v, g.radius, g.fixed))
         self._per_thread = g.per_thread
-        self._reach = self.scheme.reach(float(g.radius.numpy().max()) if g.count else 0.0, self.settings.smoothing_width)
+        self._reach = self.scheme.reach(g.run_largest_radius, self.settings.smoothing_width)
         self._record_porosity()
         view = kernels.InBedView()
         view.u, view.w, view.gradient_u, view.gradient_w, view.eps = self.u, self.w, self.gradient_u, self.gradient_w, self.eps
         view.grid, view.wave_shape, view.clock = self.grid, self.wave_shape, self.clock
-        view.drag_u, view.source_u, view.drag_w, view.source_w = self.drag_u, self.source_u, self.drag_w, self.source_w
+        view.drag_u, view.source_u, view.drag_w, view.source_w = (sums.sums for sums in self._face_sums)
         s = self.settings
+        x, v, radius, _ = self._grains
         self._launches["exchange"] = record_launch(
-            exchange_kernel(s.drag, kernels.in_bed_sampling), dim=-(-g.count // g.per_thread),
-            inputs=[g.x, g.v, g.radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
+            exchange_kernel(s.drag, kernels.in_bed_sampling), dim=-(-g.owned // g.per_thread),
+            inputs=[x, v, radius, view, s.density, s.density * s.kinematic_viscosity, exchanged(g), g.per_thread],
             device=self.device,
         )
 
     def exchange(self) -> None:
         """Sample the fluid at every grain (at the clock's time) and deposit the grains' drag."""
         self._launches["exchange"].launch()
+        self._reduce(*(sums.sums for sums in self._face_sums))
+        for sums in self._face_sums:
+            sums.resolve()
+
+    def grain_arrays(self) -> dict[str, wp.array]:
+        """The grid's state of each attached grain, which would move with a grain to another
+        rank: none (what a grain sees is remade from the grid at each exchange)."""
+        return {}
+
+    def _reduce(self, *arrays) -> None:
+        if self.reduce is not None:
+            self.reduce(arrays)
 
     def _record_porosity(self) -> None:
         d, (x, v, radius, fixed) = self.device, self._grains
         grains = [x, v, radius, fixed, self._reach, self.settings.smoothing_width, self.settings.length_x, self.grid]
         threads = -(-x.shape[0] // self._per_thread)
-        self.fixed_solid.zero_()
-        # fixed grains add nothing to the mobile sums (they are at rest): those stay as they are
+        # fixed grains add nothing to the mobile sums (they are at rest)
+        fixed = ExactSum(self.fixed_solid)
+        unused = [ExactSum(wp.zeros_like(array)) for array in (self.mobile_solid, self.solid_momentum)]
         wp.launch(self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_FIXED],
-                  outputs=[self.fixed_solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d)
+                  outputs=[fixed.sums, *(sums.sums for sums in unused), self._per_thread], device=d)
+        self._reduce(fixed.sums)
+        fixed.resolve()
         self._launches["deposit"] = record_launch(
             self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_MOBILE],
-            outputs=[self.solid, self.mobile_solid, self.solid_momentum, self._per_thread], device=d,
+            outputs=[*(sums.sums for sums in self._solid_sums), self._per_thread], device=d,
         )
         self._launches["finish"] = record_launch(
             kernels.finish_porosity, dim=self.nx * self.nz,
@@ -275,6 +299,9 @@ class FluidModel(RecordedFluid):
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and ū_p from the attached grains; the previous ε is kept for ∂ε/∂t."""
         self._launches["deposit"].launch()
+        self._reduce(*(sums.sums for sums in self._solid_sums))
+        for sums in self._solid_sums:
+            sums.resolve()
         finish = self._launches["finish"]
         if not keep_old:
             finish.set_param_by_name("keep_old", 0)
@@ -306,8 +333,7 @@ class FluidModel(RecordedFluid):
         self._launches["project"] = record_launch(
             pressure.project, dim=faces,
             inputs=[self.u_star, self.w_star, self.p, self.mobility_u, self.mobility_w, grid, self.top_row],
-            outputs=[self.u, self.w, self.drag_u, self.source_u, self.drag_w, self.source_w,
-                     self.gradient_u, self.gradient_w], device=d,
+            outputs=[self.u, self.w, self.gradient_u, self.gradient_w], device=d,
         )
 
     def drag_on_fluid(self) -> np.ndarray:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
+from wavebed.fluid.exact_sums import add_exactly
 from wavebed.fluid.exchange import Sampling, samplings
 from wavebed.fluid.slabs import DEPOSIT_FIXED, DEPOSIT_MOBILE
 
@@ -153,13 +154,15 @@ def make_porosity_kernel(measure):
         length_x: f64,
         grid: Grid,
         which: wp.int32,
-        solid: wp.array(dtype=f64),
-        mobile_solid: wp.array(dtype=f64),
-        solid_momentum: wp.array(dtype=vec3),
+        solid: wp.array2d(dtype=wp.int64),
+        mobile_solid: wp.array2d(dtype=wp.int64),
+        solid_momentum: wp.array2d(dtype=wp.int64),
         per_thread: wp.int32,
     ):
         """Add the solid measure (and measure × velocity) of the mobile or the fixed grains
-        (``which``) to the cells each touches; the mobile grains' part also to ``mobile_solid``."""
+        (``which``) to the cells each touches; the mobile grains' part also to ``mobile_solid``.
+        The sums are exact (fluid/exact_sums.py: a vector's component c of cell i in row 3i + c),
+        so the cells do not depend on the order the grains come in, or on their ranks."""
         top = grid.dz * f64(float(grid.nz))
         first = wp.tid() * per_thread
         for g in range(first, wp.min(first + per_thread, x.shape[0])):
@@ -180,10 +183,11 @@ def make_porosity_kernel(measure):
                         if m > f64(0.0):
                             # the grain box is periodic in x: a grain across x = L fills the first cells
                             c = ((i % grid.nx) + grid.nx) % grid.nx + grid.nx * k
-                            wp.atomic_add(solid, c, m)
+                            add_exactly(solid, c, m)
                             if fixed[g] == 0:
-                                wp.atomic_add(mobile_solid, c, m)
-                            wp.atomic_add(solid_momentum, c, m * v[g])
+                                add_exactly(mobile_solid, c, m)
+                            for component in range(3):
+                                add_exactly(solid_momentum, 3 * c + component, m * v[g][component])
 
     return deposit_solid
 
@@ -204,7 +208,7 @@ def finish_porosity(
 ):
     """ε = 1 − Σm / cell measure (not below min_porosity), the fixed grains' measure included,
     the previous ε kept; the mobile grains' solid fraction; ū_p = Σ m u_p / Σ m (the fixed grains
-    at rest). Clears the mobile grains' sums for the next deposit."""
+    at rest)."""
     c = wp.tid()
     total = solid[c] + fixed_solid[c]
     e = wp.max(f64(1.0) - total / cell_measure, grid.min_porosity)
@@ -215,9 +219,6 @@ def finish_porosity(
         grain_velocity[c] = solid_momentum[c] / total
     else:
         grain_velocity[c] = vec3(f64(0.0))
-    solid[c] = f64(0.0)
-    mobile_solid[c] = f64(0.0)
-    solid_momentum[c] = vec3(f64(0.0))
 
 
 # --- fluid momentum predictor, pressure and projection ------------------------------------------
@@ -535,10 +536,11 @@ class InBedView:
     grid: Grid
     wave_shape: Wave
     clock: wp.array(dtype=f64)
-    drag_u: wp.array(dtype=f64)
-    source_u: wp.array(dtype=f64)
-    drag_w: wp.array(dtype=f64)
-    source_w: wp.array(dtype=f64)
+    # the exchange's deposits on the faces, summed exactly (fluid/exact_sums.py)
+    drag_u: wp.array2d(dtype=wp.int64)
+    source_u: wp.array2d(dtype=wp.int64)
+    drag_w: wp.array2d(dtype=wp.int64)
+    source_w: wp.array2d(dtype=wp.int64)
 
 
 @wp.struct
@@ -591,10 +593,10 @@ def in_bed_gives(view: InBedView, where: InBedStencil, g: wp.int32, c: f64, vg: 
         grid = view.grid
         share = c / (grid.dx * grid.dz * grid.slab)
         for corner in range(4):
-            wp.atomic_add(view.drag_u, where.fu[corner], share * where.cu[corner])
-            wp.atomic_add(view.source_u, where.fu[corner], share * where.cu[corner] * vg[0])
-            wp.atomic_add(view.drag_w, where.fw[corner], share * where.cw[corner])
-            wp.atomic_add(view.source_w, where.fw[corner], share * where.cw[corner] * vg[2])
+            add_exactly(view.drag_u, where.fu[corner], share * where.cu[corner])
+            add_exactly(view.source_u, where.fu[corner], share * where.cu[corner] * vg[0])
+            add_exactly(view.drag_w, where.fw[corner], share * where.cw[corner])
+            add_exactly(view.source_w, where.fw[corner], share * where.cw[corner] * vg[2])
 
 
 in_bed_sampling = samplings.register("in_bed")(Sampling("in_bed", InBedView, in_bed_instant, in_bed_sees, in_bed_gives))

@@ -237,21 +237,14 @@ def project(
     top: TopRow,
     u: wp.array(dtype=f64),
     w: wp.array(dtype=f64),
-    drag_u: wp.array(dtype=f64),
-    source_u: wp.array(dtype=f64),
-    drag_w: wp.array(dtype=f64),
-    source_w: wp.array(dtype=f64),
     gradient_u: wp.array(dtype=f64),
     gradient_w: wp.array(dtype=f64),
 ):
     """u = u* − b ∇p' on faces with a pressure term; faces of fixed flux keep u* (and have no
-    gradient). ∇p' is kept on the faces for the exchange to interpolate to the grains. The drag
-    K, S the predictor used are cleared for the next exchange to fill."""
+    gradient). ∇p' is kept on the faces for the exchange to interpolate to the grains."""
     t = wp.tid()
     u_faces = (grid.nx + 1) * grid.nz
     if t < u_faces:
-        drag_u[t] = f64(0.0)
-        source_u[t] = f64(0.0)
         i = t % (grid.nx + 1)
         k = t / (grid.nx + 1)
         if grid.periodic == 0 and (i == 0 or i == grid.nx):
@@ -264,8 +257,6 @@ def project(
             gradient_u[t] = gradient
     else:
         f = t - u_faces
-        drag_w[f] = f64(0.0)
-        source_w[f] = f64(0.0)
         i = f % grid.nx
         k = f / grid.nx
         if k == 0:

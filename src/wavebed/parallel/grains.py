@@ -141,6 +141,7 @@ class DecomposedGranularModel(HealthChecks):
         self._recorded = None
         self.coupled_steps = wp.zeros(1, dtype=wp.int64, device="cpu")
         self.run_mean_radius = float(np.mean(0.5 * self.diameter)) if self.count else 0.0
+        self.run_largest_radius = float(np.max(0.5 * self.diameter)) if self.count else 0.0
         self._flag = np.zeros(1, np.int32)
         self._any_flag = np.zeros(1, np.int32)
         mine = np.flatnonzero(self.grid.owners(particles.position) == self.rank).astype(np.int32)
@@ -197,7 +198,7 @@ class DecomposedGranularModel(HealthChecks):
         self._fail_together(missing)
         if "body_force" not in grains:
             local.update_body_forces()
-        local.run_mean_radius = self.run_mean_radius
+        local.run_mean_radius, local.run_largest_radius = self.run_mean_radius, self.run_largest_radius
         for k, companion in enumerate(self.companions):
             companion.attach(local)
             for name, target in companion.grain_arrays().items():
