@@ -13,11 +13,9 @@ import warnings
 from pathlib import Path
 
 from wavebed import units
-from wavebed.errors import CaseFileError, InstabilityError, RunInterrupted, StudyInterrupted, WavebedError
+from wavebed.errors import EXIT_SIGNAL_BASE, CaseFileError, InstabilityError, RunInterrupted, StudyInterrupted, WavebedError
 
 EXIT_INTERNAL, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
-EXIT_SIGNAL_BASE = 128
-"""A run stopped by signal N exits 128 + N, as a shell reports it: 130 for Ctrl-C, 143 for SIGTERM."""
 
 
 def _finite(text: str) -> float:
@@ -168,7 +166,7 @@ def cmd_run(args) -> int:
         simulation = run_case(case, output, restart=restart, progress=not args.quiet, overwrite=args.overwrite)
     if ranks.writes:
         on = f" on {ranks.size} ranks" if ranks.size > 1 else ""
-        print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.1f} s{on}; output in {output}")
+        print(f"done: t = {simulation.time:.6g} s, {simulation.iteration} steps in {simulation.wall_time:.2f} s{on}; output in {output}")
     return 0
 
 
@@ -256,7 +254,8 @@ def cmd_threshold(args) -> int:
 
 
 def _job_options(args) -> dict:
-    return {"overwrite": args.overwrite, "resume": args.resume, "scheduler_timeout": args.scheduler_timeout, "progress": not args.quiet}
+    return {"overwrite": args.overwrite, "resume": args.resume, "scheduler_timeout": args.scheduler_timeout, "progress": not args.quiet,
+            "ranks_per_run": args.ranks_per_run}
 
 
 def _add_job_options(p) -> None:
@@ -265,6 +264,8 @@ def _add_job_options(p) -> None:
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--scheduler-timeout", type=_positive, default=SCHEDULER_TIMEOUT, help=f"seconds to wait for --scheduler to answer (default {SCHEDULER_TIMEOUT:g})")
     p.add_argument("--workers", type=_positive_int, help="local worker processes (default: one per core, up to 2)")
+    p.add_argument("--ranks-per-run", type=_positive_int, default=1,
+                   help="run each case as an MPI job of this many ranks, started by its task (mpiexec -n N wavebed run; docs/parallel.md)")
     p.add_argument("--overwrite", action="store_true", help="replace runs already in the output folder")
     p.add_argument("--resume", action="store_true", help="continue a stopped study: keep its finished runs, continue stopped ones from their checkpoints, run the rest")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

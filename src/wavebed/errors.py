@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+EXIT_SIGNAL_BASE = 128
+"""A run stopped by signal N exits 128 + N, as a shell reports it: 130 for Ctrl-C, 143 for SIGTERM."""
+
 
 class WavebedError(Exception):
     """Base class of the errors wavebed raises on bad input or a failed run."""

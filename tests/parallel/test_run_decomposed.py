@@ -213,3 +213,17 @@ def test_a_rank_that_dies_takes_the_job_down_and_the_checkpoints_stay_restartabl
     later = header["iteration"] * header["dt"] + 0.01
     wavebed(3, "run", str(case), "-o", str(out), "--restart", "--end-time", f"{later:.6f}", "-q")
     assert sorted((out / "checkpoints").glob("*.npz"))[-1] != kept
+
+
+def test_a_sweep_runs_each_case_as_an_mpi_job_with_the_serial_numbers(tunnel, tmp_path):
+    """``wavebed sweep --ranks-per-run 2``: each Dask task starts ``mpiexec -n 2 wavebed run`` and
+    waits for it; the ranks give the serial run to the bit, so the table is the serial sweep's
+    (its stepping time apart)."""
+    sweep = ("sweep", str(tunnel), "--set", "time.end_time=0.06", "--workers", "1", "-q")
+    wavebed(0, *sweep, "-o", str(tmp_path / "serial"))
+    wavebed(0, *sweep, "-o", str(tmp_path / "ranks"), "--ranks-per-run", "2")
+    with xr.open_dataset(tmp_path / "serial" / "summary.nc") as serial, xr.open_dataset(tmp_path / "ranks" / "summary.nc") as ranks:
+        compared = [name for name in serial.data_vars if name != "wall_time_s"]
+        assert len(compared) > 10 and all(serial[name].equals(ranks[name]) for name in compared)
+        assert float(serial.net_transport.max()) != 0.0, "nothing moved: a test that cannot fail"
+    assert not list((tmp_path / "ranks").glob(".*.case.toml")), "the jobs' case files are left behind"

@@ -90,7 +90,7 @@ def bed_name(preset: str, seed: int = 1) -> str:
 
 def reproduce(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
     """Run the study into ``output`` and write ``output/report.md``; returns the report's path.
-    ``options`` go to :func:`wavebed.studies.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
+    ``options`` go to :func:`wavebed.studies.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress, ranks_per_run)."""
     output = Path(output)
     with study_folder(output):
         warnings.simplefilter("ignore")

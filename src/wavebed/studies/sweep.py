@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
+import re
 import shutil
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -33,11 +36,11 @@ from wavebed.build.forcing import swart_shields
 from wavebed.physics import thresholds
 from wavebed.analysis.runs import RUN_COLUMNS
 from wavebed.config import Case, field_units, key_field, key_value, set_value
-from wavebed.errors import CaseFileError, CheckpointError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
+from wavebed.errors import EXIT_SIGNAL_BASE, CaseFileError, CheckpointError, OutputError, RunInterrupted, StudyInterrupted, WavebedError
 from wavebed.output.table import Column, write_table
 from wavebed.analysis.runs import summary_dict
 from wavebed.config import case_from_dict
-from wavebed.output.checkpoint import checkpoints, read_header
+from wavebed.output.checkpoint import checkpoints, latest_checkpoint, read_header
 from wavebed.output.lock import FolderLock
 from wavebed.output.netcdf import open_particles
 from wavebed.presets import render_case
@@ -102,13 +105,15 @@ STOP_GRACE = 60.0
 default KillWait between SIGTERM and SIGKILL is 30 s; a chunk of steps between polls is short)."""
 
 
-def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None = None) -> dict:
+def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None = None, ranks: int = 1) -> dict:
     """One run of a study (executed on a Dask worker): run it, summarise it, return the summary.
 
     A study owns its runs' folders, so a task that Dask retries after losing a worker finds its
     own half-run: a finished run is read back, a stopped one continues from its newest checkpoint
     (to the bit), and one that had none yet is replaced. Between chunks the run polls the Dask
-    event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: its checkpoint}``."""
+    event ``stop_event``: set, the run checkpoints and returns ``{STOPPED: its checkpoint}``.
+    With ``ranks`` > 1 the run is an MPI job of its own, ``mpiexec -n ranks wavebed run``
+    (:func:`run_on_ranks`), and the worker waits for it."""
 
     warnings.simplefilter("ignore")
     case = case_from_dict(tomllib.loads(case_text))
@@ -122,11 +127,48 @@ def run_one(case_text: str, bed_path: str, output: str, stop_event: str | None =
         return read_summary(folder)
     if state == "other":
         raise OutputError(f"{folder} holds the run of another case, which this study did not write; move it away, or rerun with --overwrite")
+    if ranks > 1:
+        return run_on_ranks(case, folder, ranks, state, poll)
     try:
         simulation = run_case(case, folder, restart=folder if state == "stopped" else None, overwrite=state == "unfinished", stop_request=poll)
     except RunInterrupted as interrupted:
         return {STOPPED: interrupted.checkpoint and str(interrupted.checkpoint)}
     return write_summary(case, folder, simulation.wall_time)
+
+
+def run_on_ranks(case: Case, folder: Path, ranks: int, state: str, poll) -> dict:
+    """The run of ``case`` into ``folder`` as ``mpiexec -n ranks wavebed run``, from its state
+    (:func:`wavebed.run.run_state`): continued from its checkpoint where it was stopped, replaced
+    where it was unfinished. A set stop event sends the job SIGTERM, which every rank meets at
+    its next chunk (it checkpoints and exits with 143, as a serial run does). Returns the
+    summary, or ``{STOPPED: the newest checkpoint}``; a job that fails otherwise raises its
+    own error line."""
+    from wavebed.parallel.communicator import mpiexec_command
+
+    case_file = folder.with_name(f".{folder.name}.case.toml")  # beside the run: every rank's node sees it
+    case_file.write_text(render_case(case))
+    arguments = ["run", str(case_file), "-o", str(folder), "-q"]
+    arguments += ["--restart"] if state == "stopped" else ["--overwrite"] if state == "unfinished" else []
+    try:
+        job = subprocess.Popen(mpiexec_command(ranks, arguments), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        while True:
+            try:
+                said, error = job.communicate(timeout=STOP_POLL_INTERVAL)
+                break
+            except subprocess.TimeoutExpired:
+                if poll is not None and poll() is not None:
+                    job.send_signal(signal.SIGTERM)
+    finally:
+        case_file.unlink(missing_ok=True)
+    if job.returncode in (EXIT_SIGNAL_BASE + signal.SIGTERM, EXIT_SIGNAL_BASE + signal.SIGINT):
+        kept = latest_checkpoint(folder)
+        return {STOPPED: kept and str(kept)}
+    if job.returncode != 0:
+        said = [line.removeprefix("error: ") for line in error.splitlines() if line.startswith("error: ")]
+        raise WavebedError(f"{folder.name} on {ranks} ranks: " + (said[0] if said else f"mpiexec exited with {job.returncode}: {error.strip()[-500:]}"))
+    # the run's own stepping time, as a serial run's summary has it ("done: ... N steps in T s ...")
+    stepping = re.search(r" steps in ([0-9.]+) s", said)
+    return write_summary(case, folder, float(stepping.group(1)) if stepping else math.nan)
 
 
 def write_summary(case: Case, folder: Path, wall_time: float) -> dict:
@@ -177,7 +219,7 @@ def _stop_poll(name: str | None):
 
 def run_sweep(case: Case, sets: dict[str, list[str]], output: Path, *, scheduler: str | None = None, workers: int | None = None, **options) -> list[dict]:
     """Make the shared bed, run every variant on Dask, write ``summary.csv`` and ``summary.nc``;
-    ``options`` go to :func:`run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
+    ``options`` go to :func:`run_jobs` (overwrite, resume, scheduler_timeout, progress, ranks_per_run)."""
     output = Path(output)
     runs = variants(case, sets)
     jobs = [(v.case, output / "bed.nc", output / v.name) for v in runs]
@@ -257,10 +299,13 @@ def check_job_folders(jobs: list[tuple[Case, Path, Path]], *, overwrite: bool, r
 
 
 def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = None, workers: int | None = None,
-             overwrite: bool = False, resume: bool = False, scheduler_timeout: float = SCHEDULER_TIMEOUT, progress: bool = False) -> list[dict]:
+             overwrite: bool = False, resume: bool = False, scheduler_timeout: float = SCHEDULER_TIMEOUT, progress: bool = False,
+             ranks_per_run: int = 1) -> list[dict]:
     """Run (case, bed file, output folder) jobs on Dask and return their summaries in order:
     on a local cluster of single-threaded worker processes (``workers``, default one per core
-    up to 2), or on the scheduler at ``scheduler``. Folders holding runs are refused before any
+    up to 2, or per ``ranks_per_run`` cores), or on the scheduler at ``scheduler``. With
+    ``ranks_per_run`` > 1 each job is an MPI job of that many ranks that its task starts and
+    waits for (:func:`run_on_ranks`; docs/parallel.md, *Sweeps*). Folders holding runs are refused before any
     job starts, unless ``overwrite`` (replace them) or ``resume`` (keep the finished runs, continue
     the stopped ones). ``progress`` shows one bar over the jobs.
 
@@ -273,7 +318,7 @@ def run_jobs(jobs: list[tuple[Case, Path, Path]], *, scheduler: str | None = Non
     if not todo:
         return results
     try:
-        return _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress)
+        return _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress, ranks_per_run)
     except StudyInterrupted:
         raise
     except (KeyboardInterrupt, RunInterrupted) as interrupt:  # before the runs were submitted
@@ -286,14 +331,14 @@ def _signal_of(interrupt: BaseException) -> int:
     return interrupt.signal_number if isinstance(interrupt, RunInterrupted) else signal.SIGINT
 
 
-def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress) -> list[dict]:
+def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, progress, ranks_per_run=1) -> list[dict]:
     """Run the jobs numbered ``todo`` on Dask into ``results``, stopping them all on a signal."""
 
 
     cluster = None
     try:
         if scheduler is None:
-            cluster = _local_cluster(workers or max(1, min(2, os.cpu_count() or 1)), jobs)
+            cluster = _local_cluster(workers or max(1, min(2, (os.cpu_count() or 1) // ranks_per_run)), jobs)
         try:
             client = Client(cluster if cluster is not None else scheduler, timeout=scheduler_timeout)
         except (OSError, TimeoutError) as error:
@@ -306,7 +351,7 @@ def _run_on_dask(jobs, todo, results, scheduler, workers, scheduler_timeout, pro
             stop = Event(f"wavebed-stop-{uuid.uuid4().hex}", client=client)
             futures = [
                 client.submit(run_one, render_case(jobs[i][0]), str(Path(jobs[i][1]).resolve()), str(Path(jobs[i][2]).resolve()), stop.name,
-                              key=f"wavebed-{Path(jobs[i][2]).name}-{i}", pure=False)
+                              ranks_per_run, key=f"wavebed-{Path(jobs[i][2]).name}-{i}", pure=False)
                 for i in todo
             ]
             try:

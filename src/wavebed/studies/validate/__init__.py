@@ -48,7 +48,7 @@ __all__ = ["CRITICAL_SHIELDS_SCATTER", "GRAIN_MODELS", "ONSET_SHARE", "Settings"
 
 def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | None = None, workers: int | None = None, **options) -> Path:
     """Run the validation cases into ``output``; returns the report's path. ``options`` go to
-    :func:`wavebed.studies.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress)."""
+    :func:`wavebed.studies.sweep.run_jobs` (overwrite, resume, scheduler_timeout, progress, ranks_per_run)."""
     output = Path(output)
     with study_folder(output):
         warnings.simplefilter("ignore")
