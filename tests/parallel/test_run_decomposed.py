@@ -6,6 +6,7 @@ test_grains_decomposed.py)."""
 
 from __future__ import annotations
 
+import shutil
 import signal
 import subprocess
 import time
@@ -65,10 +66,10 @@ def test_run_ranks_launches_mpiexec(case, tmp_path):
 
 
 def test_a_rank_count_that_cannot_tile_the_box_is_one_line(case, tmp_path):
-    failed = wavebed(12, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
+    failed = wavebed(10, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
     lines = [line for line in failed.stderr.splitlines() if line.startswith("error")]
     assert failed.returncode == 2 and len(lines) == 1, failed.stderr
-    assert "12 ranks cannot tile the box 0.01 m × 0.01 m" in lines[0] and "9 ranks tile it" in lines[0]
+    assert "10 ranks cannot tile the box 0.01 m × 0.01 m" in lines[0] and "9 ranks tile it" in lines[0]
 
 
 def test_a_command_other_than_run_is_refused_on_several_ranks(case):
@@ -144,30 +145,40 @@ def same_runs(serial, ranks) -> bool:
     return all(same_particles(serial / name, ranks / name) for name in ("particles.nc", "fluid.nc"))
 
 
-def test_coupled_to_the_extended_grid_two_and_three_ranks_give_the_serial_run(tunnel, tmp_path):
-    """Every rank holds the grid whole and solves the same pressure system; the grains' deposits
-    (porosity, and the exchange's drag on the nodes) are summed exactly over the ranks, so the
-    run is the serial one to the bit, and a 2-rank checkpoint continues on 3."""
+@pytest.fixture(scope="module")
+def grid_case(tunnel):
+    """The tunnel on the extended grid (the column's per-grain parts off), with its serial run."""
     text = tunnel.read_text().replace('fluid = "column"', 'fluid = "grid"')
     for column_only in ("lift_coefficient = 0.2", "added_mass_coefficient = 0.5", "velocity_fluctuations = true"):
         text = text.replace(column_only, "")
-    text = text.replace('file = "case.bed.nc"', f'file = "{tunnel.parent / "case.bed.nc"}"')
-    case = tmp_path / "grid.toml"
+    case = tunnel.parent / "grid.toml"
     case.write_text(text)
-    serial = tmp_path / "serial"
-    wavebed(0, "run", str(case), "-o", str(serial), "-q")
-    for ranks in (2, 3):
-        wavebed(ranks, "run", str(case), "-o", str(tmp_path / f"ranks{ranks}"), "-q")
-        assert same_runs(serial, tmp_path / f"ranks{ranks}"), ranks
-    wavebed(0, "run", str(case), "-o", str(serial), "--restart", "--end-time", "0.13", "-q")
-    wavebed(3, "run", str(case), "-o", str(tmp_path / "ranks2"), "--restart", "--end-time", "0.13", "-q")
-    assert same_runs(serial, tmp_path / "ranks2")
+    wavebed(0, "run", str(case), "-o", str(tunnel.parent / "grid-serial"), "-q")
+    return case, tunnel.parent / "grid-serial"
 
 
-def test_coupled_to_the_in_bed_grid_two_and_three_ranks_give_the_serial_run(tmp_path):
-    """The paper's 2D bed under its waves in the in-bed grid (cut along x only): the grid's cells
-    and faces take the grains' deposits exactly, on any number of ranks."""
-    case = tmp_path / "case.toml"
+@pytest.mark.parametrize("ranks", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_coupled_to_the_extended_grid_two_and_three_ranks_give_the_serial_run(grid_case, tmp_path, ranks):
+    """Every rank holds the grid whole and solves the same pressure system; the grains' deposits
+    (porosity, and the exchange's drag on the nodes) are summed exactly over the ranks, so the
+    run is the serial one to the bit, and a 2-rank checkpoint continues on 3."""
+    case, serial = grid_case
+    out = tmp_path / f"ranks{ranks}"
+    wavebed(ranks, "run", str(case), "-o", str(out), "-q")
+    assert same_runs(serial, out), ranks
+    if ranks == 2:
+        continued = tmp_path / "serial"
+        shutil.copytree(serial, continued)
+        wavebed(0, "run", str(case), "-o", str(continued), "--restart", "--end-time", "0.13", "-q")
+        wavebed(3, "run", str(case), "-o", str(out), "--restart", "--end-time", "0.13", "-q")
+        assert same_runs(continued, out)
+
+
+@pytest.fixture(scope="module")
+def in_bed_case(tmp_path_factory):
+    """The paper's 2D bed under its waves in the in-bed grid, 0.05 s, with its serial run."""
+    folder = tmp_path_factory.mktemp("in_bed")
+    case = folder / "case.toml"
     wavebed(0, "init", "oda1995-a", str(case))
     text = case.read_text()
     for old, new in (("end_time = 2.0", "end_time = 0.05"), ("ordered_sums = false", "ordered_sums = true")):
@@ -175,11 +186,17 @@ def test_coupled_to_the_in_bed_grid_two_and_three_ranks_give_the_serial_run(tmp_
         text = text.replace(old, new)
     case.write_text(text)
     wavebed(0, "bed", str(case), "-q")
-    serial = tmp_path / "serial"
-    wavebed(0, "run", str(case), "-o", str(serial), "-q")
-    for ranks in (2, 3):
-        wavebed(ranks, "run", str(case), "-o", str(tmp_path / f"ranks{ranks}"), "-q")
-        assert same_runs(serial, tmp_path / f"ranks{ranks}"), ranks
+    wavebed(0, "run", str(case), "-o", str(folder / "serial"), "-q")
+    return case, folder / "serial"
+
+
+@pytest.mark.parametrize("ranks", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_coupled_to_the_in_bed_grid_two_and_three_ranks_give_the_serial_run(in_bed_case, tmp_path, ranks):
+    """The in-bed grid (cut along x only): its cells and faces take the grains' deposits
+    exactly, on any number of ranks."""
+    case, serial = in_bed_case
+    wavebed(ranks, "run", str(case), "-o", str(tmp_path / "out"), "-q")
+    assert same_runs(serial, tmp_path / "out"), ranks
 
 
 def test_clear_water_is_refused_on_several_ranks_in_one_line(tmp_path):

@@ -50,6 +50,7 @@ from wavebed.run import run_case
 from wavebed.run import run_fingerprint
 from wavebed.studies import worker_signals
 from wavebed.studies.worker_signals import LocalWorkerSignals
+from wavebed.parallel.communicator import mpiexec_command
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,6 @@ def run_on_ranks(case: Case, folder: Path, ranks: int, state: str, poll) -> dict
     its next chunk (it checkpoints and exits with 143, as a serial run does). Returns the
     summary, or ``{STOPPED: the newest checkpoint}``; a job that fails otherwise raises its
     own error line."""
-    from wavebed.parallel.communicator import mpiexec_command
 
     case_file = folder.with_name(f".{folder.name}.case.toml")  # beside the run: every rank's node sees it
     case_file.write_text(render_case(case))
