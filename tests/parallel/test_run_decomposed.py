@@ -111,7 +111,7 @@ def tunnel(tmp_path_factory):
     text = (folder / "case.toml").read_text()
     for old, new in (("layers = 40.0", "layers = 6.0"), ("lift_coefficient = 0.0", "lift_coefficient = 0.2"),
                      ("added_mass_coefficient = 0.0", "added_mass_coefficient = 0.5"),
-                     ("velocity_fluctuations = false", "velocity_fluctuations = true"),
+                     ('velocity_fluctuations = "none"', 'velocity_fluctuations = "langevin"'),
                      ("end_time = 10.0", "end_time = 0.1"), ("interval = 0.078125", "interval = 0.05"),
                      ("ordered_sums = false", "ordered_sums = true")):
         assert old in text, old
@@ -149,7 +149,7 @@ def same_runs(serial, ranks) -> bool:
 def grid_case(tunnel):
     """The tunnel on the extended grid (the column's per-grain parts off), with its serial run."""
     text = tunnel.read_text().replace('fluid = "column"', 'fluid = "grid"')
-    for column_only in ("lift_coefficient = 0.2", "added_mass_coefficient = 0.5", "velocity_fluctuations = true"):
+    for column_only in ("lift_coefficient = 0.2", "added_mass_coefficient = 0.5", 'velocity_fluctuations = "langevin"'):
         text = text.replace(column_only, "")
     case = tunnel.parent / "grid.toml"
     case.write_text(text)

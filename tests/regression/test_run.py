@@ -22,7 +22,7 @@ FLUIDS = {
     # the water column under a tunnel's free stream strong enough to move the surface grains, with
     # every option on (fluctuations, lift, added mass), so that they restart to the bit too
     "column": {"coupling": {"fluid": "column"}, "forcing": {"kind": "tunnel", "velocity_amplitude": 0.5, "period": 0.5},
-               "column": {"closure": "mixing_length", "velocity_fluctuations": True, "lift_coefficient": 0.2,
+               "column": {"closure": "mixing_length", "velocity_fluctuations": "random_walk", "lift_coefficient": 0.2,
                           "added_mass_coefficient": 0.5}},
     # the extended grid, four columns along the bed, under the same free stream
     "grid": {"coupling": {"fluid": "grid"}, "forcing": {"kind": "tunnel", "velocity_amplitude": 0.5, "period": 0.5},

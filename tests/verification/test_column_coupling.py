@@ -13,6 +13,7 @@ from wavebed.dem.bodies import Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
 from wavebed.fluid.coupled import CoupledModel
+from wavebed.physics.fluctuations import fluctuation_models
 from wavebed.physics.forcing import oscillation, steady
 
 RHO, NU, RHO_S, G = 1000.0, 1.0e-6, 2650.0, 9.81
@@ -240,12 +241,15 @@ def test_shear_lift_on_a_grain_in_couette_flow():
     assert model.granular.external_force.numpy()[0, 2] == pytest.approx(lift, rel=0.03)
 
 
-def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum():
-    """With the discrete random walk on, a grain held in the log layer of a current sees u_f + u′
+@pytest.mark.parametrize("model_name", [name for name in fluctuation_models.names() if name != "none"])
+def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum(model_name):
+    """With a fluctuation model on, a grain held in the log layer of a current sees u_f + u′
     with u′ Gaussian of variance ν_t |∂u/∂z| (the Reynolds stress over ρ; Gosman & Ioannides
-    1983): its variance over many renewals within 15 % of the column's own ν_t |∂u/∂z| there, its
-    mean within 3 standard errors of u_f; and the drag the grains receive is still what the fluid
-    gives up."""
+    1983; for the Langevin models the stationary law of the Ornstein–Uhlenbeck process): its
+    variance over many memory times within 15 % of the column's own ν_t |∂u/∂z| there, its mean
+    within 3 standard errors of u_f (the samples independent once per memory time: 0.33/|∂u/∂z|
+    held, or 2/|∂u/∂z| for an exponential memory of 1/|∂u/∂z|); and the drag the grains receive
+    is still what the fluid gives up."""
     from wavebed.physics.forcing import with_current
 
     # five grains in a 4 m long slab: their wake in the mean flow is small
@@ -253,15 +257,16 @@ def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum(
                             density=RHO_S, fixed=np.full(5, True))
     forcing = with_current(steady(), bed_slope=1e-3)
     model = column_over(particles, 4.0, forcing, top=0.06, cell=DIAMETER / 2, closure="mixing_length",
-                        floor_roughness=DIAMETER, velocity_fluctuations=True)
-    dt = 1e-3
+                        floor_roughness=DIAMETER, velocity_fluctuations=model_name)
+    # samples over about 100 memory times (0.33/|∂u/∂z| held; 1/|∂u/∂z|, about 0.5 s here, for Langevin)
+    dt = 1e-3 if model_name == "random_walk" else 2e-2
     model.compute_forces(dt)
-    for n in range(1, 4001):  # the current, slowed by the grains' drag
-        model.fluid.step(0.01, n * 0.01)
+    for n in range(1, 8001):  # the current, slowed by the grains' drag, to steady (h²/ν_t is about 40 s)
+        model.fluid.step(0.02, n * 0.02)
         model.fluid.exchange()
     samples = []
     for n in range(1, 3001):
-        model.fluid.step(dt, 40.0 + n * dt)
+        model.fluid.step(dt, 160.0 + n * dt)
         model.fluid.exchange()
         samples.append(model.granular.fluid_velocity.numpy()[:, 0].copy())
         if n % 500 == 0:
@@ -274,7 +279,8 @@ def test_velocity_fluctuations_have_the_reynolds_stress_scale_and_keep_momentum(
     shear = np.abs(np.gradient(u, z))
     variance = np.interp(0.03, z, 0.5 * (nu_t[1:] + nu_t[:-1]) * shear)
     assert samples.var() == pytest.approx(variance, rel=0.15)
-    renewals = 3000 * dt * np.interp(0.03, z, shear) / 0.33 * 5  # independent draws over all grains
+    memory = 0.33 if model_name == "random_walk" else 2.0  # in units of 1/|∂u/∂z|
+    renewals = 3000 * dt * np.interp(0.03, z, shear) / memory * 5  # independent draws over all grains
     assert abs(samples.mean() - np.interp(0.03, z, fluid.velocity())) < 3 * np.sqrt(variance / renewals)
 
 

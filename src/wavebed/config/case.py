@@ -109,7 +109,7 @@ class Case(Section):
                         f"domain.length = {self.domain.length:g} m: under waves the extended grid (coupling.fluid = 'grid') is periodic "
                         f"along a whole number of wavelengths (L = {length:.4g} m), within 1 %; allowed e.g. {nearest}, "
                         "or coupling.fluid = 'column' for a domain shorter than a wavelength")
-            column_only = {"channel_width": None, "side_wall_friction": walls.DEFAULT, "lift_coefficient": 0.0, "added_mass_coefficient": 0.0, "velocity_fluctuations": False}
+            column_only = {"channel_width": None, "side_wall_friction": walls.DEFAULT, "lift_coefficient": 0.0, "added_mass_coefficient": 0.0, "velocity_fluctuations": "none"}
             for key, default in column_only.items():
                 if getattr(self.column, key) != default:
                     raise ValueError(f"column.{key} = {getattr(self.column, key)!r} is not read by the extended grid (coupling.fluid = 'grid'); "

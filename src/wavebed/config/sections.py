@@ -8,7 +8,7 @@ import math
 import numpy as np
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, field_serializer, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, create_model, field_serializer, model_validator
 
 from wavebed import units
 from wavebed.quantities import (
@@ -30,6 +30,7 @@ from wavebed.fluid.discretisations import fluid_discretisations
 from wavebed.physics.closures import closures
 from wavebed.physics.contact import LAW_KEYS, SLOTS, ContactLaw, damping_models, incompatibility, normal_models, parameters_of_every_model, rolling_models, tangential_models
 from wavebed.physics.drag import drag_laws
+from wavebed.physics.fluctuations import fluctuation_models
 from wavebed.physics.forcing import SERIES_KEYS, forcing_kinds, free_stream_laws
 from wavebed.physics.porosity import porosity_schemes
 from wavebed.physics.sizes import size_distributions
@@ -348,6 +349,14 @@ class ForcingConfig(Section):
         return self
 
 
+def older_fluctuation_switch(value):
+    """column.velocity_fluctuations as a switch, as case files wrote it before the models had names: refused with the names to write."""
+    if isinstance(value, bool):
+        raise ValueError(f"{str(value).lower()} is the older switch; write \"{'random_walk' if value else 'none'}\" for it "
+                         f"(known: {', '.join(fluctuation_models.names())})")
+    return value
+
+
 class ColumnConfig(Section):
     """The water column (coupling.fluid = "column"): its cells, its top and its turbulence closure."""
 
@@ -377,8 +386,8 @@ class ColumnConfig(Section):
     """Shear lift on the grains, F_L = ½ ρ C_L (π d²/4)(u_r,top² − u_r,bottom²) (Wiberg & Smith 1985 use 0.2); 0: none."""
     added_mass_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.0
     """Added mass C_A ρ V (∂u_f/∂t − du_p/dt) on the grains (a sphere: 0.5); 0: none. Its reaction on the fluid is left out."""
-    velocity_fluctuations: bool = False
-    """Grains see turbulent velocity fluctuations: a discrete random walk of the Reynolds stress's scale √(ν_t |∂u/∂z|), renewed after the eddy time 0.33/|∂u/∂z|, at most 1 s (Maurin et al. 2015); seeded by bed.seed, so runs repeat and restart to the bit."""
+    velocity_fluctuations: Annotated[str, registered(fluctuation_models), fluctuation_models, BeforeValidator(older_fluctuation_switch)] = "none"
+    """How grains see the closure's turbulent fluctuations, of variance ν_t |∂u/∂z|: "none"; "random_walk", a draw held for 0.33/|∂u/∂z| (Maurin et al. 2015), whose eddy diffusivity is 0.165 ν_t; "langevin", an Ornstein–Uhlenbeck process with memory 1/|∂u/∂z|, whose diffusivity is ν_t (Wilson, Legg & Thomson 1983); "langevin_well_mixed", the same with Thomson's (1987) drift, which keeps tracers well mixed where σ varies, for suspensions over a fixed floor (a grain at rest on a bed sees the drift as an upward w′ of about κ u*). Seeded by bed.seed, so runs repeat and restart to the bit. The older switch (true, false) is refused with the name to write for it."""
     kappa: Annotated[float, Field(gt=0.2, lt=0.6)] = 0.41
     """von Kármán's constant κ of the mixing length."""
     implicitness: Annotated[float, Field(ge=0.5, le=1)] = 1.0

@@ -31,6 +31,7 @@ from wavebed.fluid.exchange import exchange_kernel, exchanged
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
 from wavebed.physics import walls
+from wavebed.physics.fluctuations import fluctuation_models
 from wavebed.physics.forcing import Forcing
 
 vec3 = wp.vec3d
@@ -90,7 +91,7 @@ class ColumnSettings(ColumnLaws):
     side_wall_friction: str = walls.DEFAULT  # the walls' friction law, a name of walls.side_wall_laws
     lift_coefficient: float = 0.0  # C_L of the shear lift on grains (Wiberg & Smith 1985: 0.2); 0: none
     added_mass_coefficient: float = 0.0  # C_A of the grains' added mass (a sphere: 0.5); 0: none
-    velocity_fluctuations: bool = False  # grains see turbulent fluctuations (discrete random walk)
+    velocity_fluctuations: str = "none"  # how grains see turbulent fluctuations, a name of physics.fluctuations.fluctuation_models
     seed: int = 1  # of the fluctuations
 
 
@@ -186,7 +187,7 @@ class ColumnModel(RecordedFluid):
         constants.channel_width = settings.channel_width
         constants.lift_coefficient = settings.lift_coefficient
         constants.added_mass_coefficient = settings.added_mass_coefficient
-        constants.fluctuations = int(settings.velocity_fluctuations)
+        constants.fluctuations = fluctuation_models[settings.velocity_fluctuations].code
         constants.seed = int(settings.seed)
         self.constants = constants
         self.table = forcing_table(forcing, gravity, d)

@@ -36,7 +36,7 @@ import math
 import warp as wp
 
 from wavebed.dem.kernels import MODULE_OPTIONS
-from wavebed.physics import closures
+from wavebed.physics import closures, fluctuations
 from wavebed.fluid.exact_sums import add_exactly
 from wavebed.fluid.exchange import Sampling, samplings
 from wavebed.fluid.slabs import locate, volume_below
@@ -77,7 +77,7 @@ class ColumnConstants:
     channel_width: f64  # W of a narrow flume whose side walls rub on the water [m]; 0: no side walls
     lift_coefficient: f64  # C_L of the shear lift (0: none)
     added_mass_coefficient: f64  # C_A of the added mass (0: none)
-    fluctuations: wp.int32  # 1: grains see turbulent velocity fluctuations (discrete random walk)
+    fluctuations: wp.int32  # how grains see turbulent fluctuations: a code of physics/fluctuations.py
     seed: wp.int32  # of the fluctuations' random numbers
 
 
@@ -490,8 +490,8 @@ class ColumnView:
     u: wp.array(dtype=f64)
     fluid_acceleration: wp.array(dtype=f64)
     exchange_count: wp.array(dtype=wp.int32)
-    fluctuation: wp.array(dtype=vec3)
-    renewal: wp.array(dtype=f64)
+    fluctuation: wp.array(dtype=vec3)  # u′ (random walk) or u′/σ (the Langevin models)
+    renewal: wp.array(dtype=f64)  # when the random walk draws again; when a Langevin model last stepped
     global_id: wp.array(dtype=wp.int32)  # each grain's id in the run: its stream of random numbers
     # the exchange's deposits on the nodes, summed exactly (fluid/exact_sums.py)
     node_drag: wp.array2d(dtype=wp.int64)
@@ -519,6 +519,32 @@ def column_instant(view: ColumnView) -> f64:
 
 
 @wp.func
+def langevin_fluctuation(view: ColumnView, g: wp.int32, lo: wp.int32, hi: wp.int32, t: f64, clock: f64) -> vec3:
+    """u′ = σ ω of grain g between the nodes lo and hi (weight t of hi), σ² = ν_t |∂u/∂z| there:
+    ω = (u′, w′)/σ (in view.fluctuation) advanced from the time of its last update (view.renewal)
+    to ``clock`` by the Ornstein–Uhlenbeck step of physics/fluctuations.py, with Thomson's drift
+    ∂σ/∂z on w′/σ for the well-mixed model."""
+    interval = clock - view.renewal[g]
+    omega = view.fluctuation[g]
+    seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
+    sigma = wp.sqrt(wp.max(seen[1], f64(0.0)))
+    if interval > f64(0.0):
+        memory = fluctuations.langevin_memory(seen[0])
+        drift = f64(0.0)
+        if view.constants.fluctuations == fluctuations.LANGEVIN_WELL_MIXED and hi > lo:
+            below = wp.sqrt(wp.max(view.seen_shear[lo][1], f64(0.0)))
+            above = wp.sqrt(wp.max(view.seen_shear[hi][1], f64(0.0)))
+            drift = (above - below) / (view.z_centre[hi] - view.z_centre[lo])
+        state = wp.rand_init(view.constants.seed + view.exchange_count[0], view.global_id[g])
+        along = fluctuations.ornstein_uhlenbeck(omega[0], f64(0.0), memory, interval, f64(wp.randn(state)))
+        up = fluctuations.ornstein_uhlenbeck(omega[2], drift, memory, interval, f64(wp.randn(state)))
+        omega = vec3(along, f64(0.0), up)
+        view.fluctuation[g] = omega
+        view.renewal[g] = clock
+    return sigma * omega
+
+
+@wp.func
 def column_sees(view: ColumnView, acceleration: f64, g: wp.int32, pos: vec3, vg: vec3, r: f64, volume: f64):
     """What a grain sees (smooth_bed) at its height, linear between the two cell centres around
     it: u_f, ε, the solid flux and f_z; w_f = (q − φ w̄_p)/ε and ∂p'/∂z = f_z/ε; the pressure
@@ -543,20 +569,17 @@ def column_sees(view: ColumnView, acceleration: f64, g: wp.int32, pos: vec3, vg:
     force = (f64(1.0) - t) * view.seen_force[lo] + t * view.seen_force[hi]
     fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
     clock = view.clock[0]
-    if constants.fluctuations != 0:
-        # a discrete random walk (Maurin et al. 2015, after Gosman & Ioannides 1983): each
-        # grain sees a Gaussian fluctuation of the Reynolds stress's scale √(ν_t |∂u/∂z|),
-        # renewed after the eddy time 0.33/|∂u/∂z| (0.33 κz/u* in the log layer), at most
-        # 1 s, so that a fluctuation drawn while the flow spins up does not outlast it
+    if constants.fluctuations == fluctuations.RANDOM_WALK:
         if clock >= view.renewal[g]:
             seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
-            shear = seen[0]
             scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
             state = wp.rand_init(constants.seed + view.exchange_count[0], view.global_id[g])
             view.fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
             # without turbulence there is nothing to draw: look again at the next exchange
-            view.renewal[g] = wp.where(scale > f64(0.0), clock + wp.min(f64(0.33) / wp.max(shear, f64(1.0e-6)), f64(1.0)), clock)
+            view.renewal[g] = wp.where(scale > f64(0.0), clock + fluctuations.random_walk_hold(seen[0]), clock)
         fluid = fluid + view.fluctuation[g]
+    elif constants.fluctuations >= fluctuations.LANGEVIN:
+        fluid = fluid + langevin_fluctuation(view, g, lo, hi, t, clock)
     along = volume * constants.density * acceleration
     lift = f64(0.0)
     if constants.lift_coefficient > f64(0.0):
