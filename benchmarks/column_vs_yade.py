@@ -69,7 +69,7 @@ def peer_choices(case) -> dict:
         "contact.normal_damping": 2.0 * zeta * math.sqrt(k_n * pair_mass),
         "contact.tangential_damping": 2.0 * math.sqrt(k_s * pair_mass),
         "column.side_wall_friction": "hydroforceengine",
-        "column.velocity_fluctuations": True,
+        "column.velocity_fluctuations": "random_walk",
         # the critical tangential dashpot needs a finer step than the preset's 10 steps a contact: there its
         # beads ran at 13.6x the measured rate (December 2026); 1e-5 s, as these choices were compared before
         "time.dt": 1.0e-5,
