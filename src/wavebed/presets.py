@@ -288,6 +288,32 @@ def describe_forcing(case: Case) -> str:
             f"Shields number (Swart f_w, 1/2 f_w U1^2) {shields:.3g} against Soulsby-Whitehouse's critical {critical:.3g}; "
             f"an estimate for a fixed bed of k_s = 2.5 d: the column resolves its grains' own roughness (θ about 2x this in the validation)"
         )
+        text += describe_suspension(case, u1, period)
+    return text
+
+
+def describe_suspension(case: Case, velocity: float, period: float) -> str:
+    """Whether the case's grains go into suspension at the peak of the free stream: their settling
+    velocity (Schiller–Naumann, the spheres the run moves), the peak shear velocity (Swart's f_w),
+    Bagnold's criterion w_s/u* < 1 and Rouse's number P = w_s/(κ u*); and, where they do, whether
+    the water column's fluctuation model carries them with the closure's eddy diffusivity."""
+    from wavebed.physics import drag, thresholds
+    from wavebed.physics.fluctuations import fluctuation_models
+
+    g, f = case.grains, case.fluid
+    settling = drag.terminal_velocity(g.diameter, g.density, f.density, f.density * f.kinematic_viscosity, f.gravity)
+    shear = thresholds.peak_shear_velocity(velocity, period, g.diameter, f.kinematic_viscosity)
+    ratio = settling / shear
+    text = (f"\n  suspension: w_s = {settling:.3g} m/s (Schiller-Naumann), peak u* = {shear:.3g} m/s (Swart f_w), "
+            f"w_s/u* = {ratio:.2g}, Rouse number P = w_s/(kappa u*) = {ratio / case.column.kappa:.2g}: ")
+    if ratio >= thresholds.BAGNOLD_SUSPENSION_RATIO:
+        return text + "the grains stay near the bed (Bagnold: suspension below w_s/u* = 1)"
+    text += ("the turbulence can carry the grains (Bagnold: w_s/u* < 1); under waves they stay within a few "
+             "boundary-layer thicknesses, where the column's eddy viscosity lives")
+    model = case.column.velocity_fluctuations
+    if case.coupling.fluid == "column" and fluctuation_models[model].diffusivity_ratio < 1.0:
+        text += (f"\n  note: column.velocity_fluctuations = {model!r} gives the grains an eddy diffusivity of "
+                 f"{fluctuation_models[model].diffusivity_ratio:g} nu_t, so they settle back too soon; \"langevin\" gives nu_t, the closure's own (docs/model.md)")
     return text
 
 
