@@ -34,7 +34,7 @@ def draw(path, z, measured, equilibrium, rouse, depth, model_name, fitted, expon
     axes.semilogx(rouse, z / depth, "--", label=f"Rouse, P = w_s/(κu*) = {exponent:.2f}")
     axes.set_xlabel("c / c(z₀)")
     axes.set_ylabel("z / h")
-    axes.legend(fontsize=7, loc="upper right")
+    axes.legend(fontsize=7, loc="lower left")
     figure.tight_layout()
     figure.savefig(path, dpi=150)
     plt.close(figure)
