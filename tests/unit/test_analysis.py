@@ -196,3 +196,16 @@ def test_concentration_profiles_conserve_the_grains_and_follow_the_phase_of_the_
     # the grains' velocity where they are: the phase's mean speed, at every occupied height
     occupied = profiles.phase_concentration.values[3] > 0
     assert np.allclose(profiles.phase_grain_velocity.values[3][occupied], by_hand[3])
+
+
+def test_a_sparse_profile_merges_its_bins_upwards_to_the_samples_asked():
+    """Bins of 1 d holding 5, 1, 1, 1, 1, 1 grains: with at least 3 samples a bin, the first stays
+    (5 grains, their mean), the next three merge (the mean of their three grains), and the last
+    two, too few, join them: one bin of five grains from 1 d to 6 d."""
+    heights = np.array([0.5] * 5 + [1.5, 2.5, 3.5, 4.5, 5.5]) * D
+    speeds = np.array([0.0] * 5 + [0.1, 0.2, 0.3, 0.4, 0.5])
+    x = np.arange(10) * 2 * D + 1e-3
+    ds = synthetic(np.stack([x, x]), np.stack([heights, heights]), u=np.stack([speeds, speeds]))
+    centres, mean = velocity_profile(ds, bin_d=1.0, min_samples=3)
+    assert np.allclose(centres, [0.5, 3.5]) and np.allclose(mean, [0.0, 0.3])
+    assert np.allclose(velocity_profile(ds, bin_d=1.0)[1][:6], [0.0, 0.1, 0.2, 0.3, 0.4, 0.5])

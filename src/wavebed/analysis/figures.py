@@ -215,14 +215,20 @@ def trajectory_figure(path, runs: dict[str, object]):
     return Path(path)
 
 
+PROFILE_SAMPLES = 100
+"""Grain positions a bin of the drawn velocity profile holds at least."""
+
+
 def profile_figure(path, runs: dict[str, object], *, phase: float | None = None, period: float | None = None):
     """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7): a time
-    average, or with ``phase`` and ``period`` a phase average over t/T = phase ± 1/16."""
+    average, or with ``phase`` and ``period`` a phase average over t/T = phase ± 1/16. Bins of
+    0.5 d, merged upwards where they hold fewer than PROFILE_SAMPLES grain positions, so that a
+    suspension's sparse grains show their mean."""
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(4.8, 4.2), constrained_layout=True)
     for label, ds in runs.items():
         times = phase_snapshots(ds, phase, period) if phase is not None else None
-        z, u = velocity_profile(ds, times=times)
+        z, u = velocity_profile(ds, times=times, min_samples=PROFILE_SAMPLES)
         axes.plot(u * 100, z, marker=".", label=label)
     axes.axvline(0, color="0.5", lw=0.5)
     axes.set_xlabel("mean horizontal grain velocity [cm/s]")

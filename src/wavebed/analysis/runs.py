@@ -137,10 +137,12 @@ def _track_diameter(ds: xr.Dataset) -> float:
     return float(case.get("grains", {}).get("diameter", 2e-3))
 
 
-def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple[np.ndarray, np.ndarray]:
+def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None, min_samples: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """(z/d at bin centres, mean horizontal grain velocity [m/s]) of the mobile grains, binned in
     z/d and averaged over the snapshots ``times`` (a slice or indices; default all but the
-    first, a time average; ``phase_snapshots`` gives a phase average): Fig. 7."""
+    first, a time average; ``phase_snapshots`` gives a phase average): Fig. 7. With
+    ``min_samples`` > 1, bins are merged upwards until each holds that many grain positions
+    (a sparse suspension then shows its mean, not one grain's velocity per bin)."""
     m = mobile(ds)
     d = median_diameter(m)
     sel = m.isel(time=times if times is not None else slice(1, None))
@@ -152,9 +154,29 @@ def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None) -> tuple
     index = np.digitize(z, edges) - 1
     sums = np.bincount(index, weights=u, minlength=len(edges))[: len(edges) - 1]
     counts = np.bincount(index, minlength=len(edges))[: len(edges) - 1]
+    if min_samples > 1:
+        return merged_bins(edges, sums, counts, min_samples)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
     return 0.5 * (edges[:-1] + edges[1:]), mean
+
+
+def merged_bins(edges: np.ndarray, sums: np.ndarray, counts: np.ndarray, least: int) -> tuple[np.ndarray, np.ndarray]:
+    """(centres, means) of consecutive bins merged from the bottom until each holds ``least``
+    samples; what is left at the top joins the last merged bin."""
+    merged = []  # [lowest bin, highest bin + 1, sum, count]
+    low, total, count = 0, 0.0, 0
+    for k in range(len(counts)):
+        total, count = total + sums[k], count + counts[k]
+        if count >= least:
+            merged.append([low, k + 1, total, count])
+            low, total, count = k + 1, 0.0, 0
+    if count and merged:
+        merged[-1][1:] = [len(counts), merged[-1][2] + total, merged[-1][3] + count]
+    elif count:
+        merged.append([low, len(counts), total, count])
+    centres = np.array([0.5 * (edges[a] + edges[b]) for a, b, _, _ in merged])
+    return centres, np.array([total / count for _, _, total, count in merged])
 
 
 def phase_snapshots(ds: xr.Dataset, phase: float, period: float, width: float = 1 / 16) -> np.ndarray:
