@@ -306,14 +306,18 @@ def describe_suspension(case: Case, velocity: float, period: float) -> str:
     ratio = settling / shear
     text = (f"\n  suspension: w_s = {settling:.3g} m/s (Schiller-Naumann), peak u* = {shear:.3g} m/s (Swart f_w), "
             f"w_s/u* = {ratio:.2g}, Rouse number P = w_s/(kappa u*) = {ratio / case.column.kappa:.2g}: ")
-    if ratio >= thresholds.BAGNOLD_SUSPENSION_RATIO:
-        return text + "the grains stay near the bed (Bagnold: suspension below w_s/u* = 1)"
-    text += ("the turbulence can carry the grains (Bagnold: w_s/u* < 1); under waves they stay within a few "
-             "boundary-layer thicknesses, where the column's eddy viscosity lives")
     model = case.column.velocity_fluctuations
-    if case.coupling.fluid == "column" and fluctuation_models[model].diffusivity_ratio < 1.0:
-        text += (f"\n  note: column.velocity_fluctuations = {model!r} gives the grains an eddy diffusivity of "
-                 f"{fluctuation_models[model].diffusivity_ratio:g} nu_t, so they settle back too soon; \"langevin\" gives nu_t, the closure's own (docs/model.md)")
+    entry = fluctuation_models[model]
+    if ratio >= thresholds.BAGNOLD_SUSPENSION_RATIO:
+        text += "the grains stay near the bed (Bagnold: suspension below w_s/u* = 1)"
+    else:
+        text += ("the turbulence can carry the grains (Bagnold: w_s/u* < 1); under waves they stay within a few "
+                 "boundary-layer thicknesses, where the column's eddy viscosity lives")
+        if case.coupling.fluid == "column" and entry.diffusivity_ratio < 1.0:
+            text += (f"\n  note: column.velocity_fluctuations = {model!r} gives the grains an eddy diffusivity of "
+                     f"{entry.diffusivity_ratio:g} nu_t, so they settle back too soon; \"langevin\" gives nu_t, the closure's own (docs/model.md)")
+    if case.coupling.fluid == "column" and entry.caveat:
+        text += f"\n  note: column.velocity_fluctuations = {model!r}: {entry.caveat}"
     return text
 
 

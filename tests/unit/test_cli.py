@@ -213,3 +213,8 @@ def test_check_says_whether_the_grains_go_into_suspension(tmp_path, capsys, diam
     assert f"w_s = {settling:.3g} m/s" in line, line
     assert ("the turbulence can carry the grains" in line) == carried
     assert ("\"langevin\" gives nu_t" in out) == carried
+    if carried:  # the well-mixed model's warning over a mobile bed
+        case.write_text(case.read_text().replace('velocity_fluctuations = "none"', 'velocity_fluctuations = "langevin_well_mixed"'))
+        assert main(["check", str(case)]) == 0
+        out = capsys.readouterr().out
+        assert "gives the grains an eddy diffusivity" not in out and "upward w' of about kappa u*" in out

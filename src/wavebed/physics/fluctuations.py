@@ -53,12 +53,13 @@ SHORTEST_SHEAR = 1.0e-6
 
 @dataclass(frozen=True)
 class FluctuationModel:
-    """A way grains see turbulent fluctuations: its kernel code, what it is, and the eddy
-    diffusivity D/ν_t a tracer gets from it in homogeneous turbulence."""
+    """A way grains see turbulent fluctuations: its kernel code, what it is, the eddy diffusivity
+    D/ν_t a tracer gets from it in homogeneous turbulence, and what to know using it over a mobile bed."""
 
     code: int
     description: str
     diffusivity_ratio: float
+    caveat: str = ""  # what a user of this model over a mobile bed should know
 
 
 fluctuation_models: Registry[FluctuationModel] = Registry("velocity-fluctuation model")
@@ -68,7 +69,9 @@ fluctuation_models.register("random_walk")(FluctuationModel(
 fluctuation_models.register("langevin")(FluctuationModel(
     LANGEVIN, "Ornstein-Uhlenbeck process of u'/sigma with memory nu_t/sigma^2 (Wilson, Legg & Thomson 1983): D = nu_t", 1.0))
 fluctuation_models.register("langevin_well_mixed")(FluctuationModel(
-    LANGEVIN_WELL_MIXED, "the Langevin model with Thomson's (1987) well-mixed drift on w': for suspensions over a fixed floor", 1.0))
+    LANGEVIN_WELL_MIXED, "the Langevin model with Thomson's (1987) well-mixed drift on w': for suspensions over a fixed floor", 1.0,
+    "Thomson's drift belongs to a fluid particle: a grain resting on the bed sees it as an upward w' of about kappa u*, "
+    "which lifts grains the drift-free \"langevin\" leaves (0.15 mm sand in the tunnel: 31 % above 5 d at the crest against 17 %)"))
 
 
 @wp.func
