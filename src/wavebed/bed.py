@@ -294,9 +294,12 @@ def _creep_hint(case: Case) -> str:
             f"use contact.rolling = {spring!r}, whose spring holds them, or a larger bed.kinetic_energy_tolerance")
 
 
-def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, width: float | None = None) -> float:
+def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, width: float | None = None,
+                       *, detached_gap: float | None = None) -> float:
     """Mean over grain-wide bins (along x; x–y cells for a 3D bed of ``width``) of the highest
-    grain top z + d/2 [m]: the bed surface. With no mobile grain (clear water) the floor's: its
+    grain top z + d/2 [m]: the bed surface. With ``detached_gap`` [m], a grain whose bottom lies
+    more than that above the top of the grain below it in its bin, and every grain above it, is
+    aloft, not bed (saltation, suspension). With no mobile grain (clear water) the floor's: its
     fixed grains' tops, or 0 over a plane floor."""
     if not mobile.any():
         if not len(diameter):
@@ -309,9 +312,29 @@ def bed_surface_height(position: np.ndarray, diameter: np.ndarray, mobile: np.nd
         bins_y = max(1, int(width // d))
         index = index * bins_y + np.clip((position[mobile, 1] / width * bins_y).astype(int), 0, bins_y - 1)
         bins *= bins_y
+    z, size = position[mobile, 2], diameter[mobile]
+    if detached_gap is not None:
+        resting = resting_stack(index, z, size, detached_gap)
+        index, z, size = index[resting], z[resting], size[resting]
     tops = np.full(bins, -np.inf)
-    np.maximum.at(tops, index, position[mobile, 2] + 0.5 * diameter[mobile])
+    np.maximum.at(tops, index, z + 0.5 * size)
     return float(np.mean(tops[np.isfinite(tops)]))
+
+
+def resting_stack(index: np.ndarray, z: np.ndarray, diameter: np.ndarray, gap: float) -> np.ndarray:
+    """Whether each grain belongs to the stack rising from the bottom of its bin (``index``):
+    none of the grains below it in the bin, itself included, has a clear gap over ``gap`` [m]
+    between its bottom and the top of the grain beneath."""
+    order = np.lexsort((z, index))
+    sorted_bins, low, high = index[order], z[order] - 0.5 * diameter[order], z[order] + 0.5 * diameter[order]
+    same_bin = sorted_bins[1:] == sorted_bins[:-1]
+    detached = np.concatenate([[False], same_bin & (low[1:] - high[:-1] > gap)]).astype(int)
+    count = np.cumsum(detached)
+    starts = np.concatenate([[True], ~same_bin])
+    before_bin = np.maximum.accumulate(np.where(starts, count - detached, 0))
+    resting = np.empty(len(z), bool)
+    resting[order] = count - before_bin == 0
+    return resting
 
 
 def solid_fraction(position: np.ndarray, diameter: np.ndarray, mobile: np.ndarray, length: float, z_low: float, z_high: float,

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from wavebed.analysis.runs import REGIMES, moving_layer_thickness, summarize, trajectory, transport, unwrapped_x, velocity_profile
+from wavebed.analysis.runs import (REGIMES, bed_surface, compaction, moving_layer_thickness, summarize, trajectory, transport, unwrapped_x,
+                                   velocity_profile)
 
 D, L = 2e-3, 0.04
 
@@ -209,3 +210,16 @@ def test_a_sparse_profile_merges_its_bins_upwards_to_the_samples_asked():
     centres, mean = velocity_profile(ds, bin_d=1.0, min_samples=3)
     assert np.allclose(centres, [0.5, 3.5]) and np.allclose(mean, [0.0, 0.3])
     assert np.allclose(velocity_profile(ds, bin_d=1.0)[1][:6], [0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+
+
+def test_grains_aloft_are_not_the_bed_surface_of_the_compaction():
+    """Four layers of touching grains, then the top layer lifted 10 d (suspension): the bed that
+    is left ends at 3 d, so the surface dropped by the layer that left (compaction 1 d); the
+    highest-top surface, which the bed file measures, would have risen to 14 d."""
+    x0, z0 = rows(4)
+    lifted = z0.copy()
+    lifted[z0 > 3 * D] += 10 * D
+    ds = synthetic(np.stack([x0, x0]), np.stack([z0, lifted]))
+    assert bed_surface(ds, 1, resting=True) == pytest.approx(3 * D)
+    assert bed_surface(ds, 1) == pytest.approx(14 * D)
+    assert compaction(ds) == pytest.approx(1.0)

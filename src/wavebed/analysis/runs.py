@@ -73,12 +73,15 @@ def unwrapped_x(ds: xr.Dataset) -> np.ndarray:
     return np.unwrap(ds.x.values, axis=0, period=length)
 
 
-def bed_surface(ds: xr.Dataset, time_index: int = 0) -> float:
-    """Mean over grain-wide x-bins of the highest grain top [m] at a snapshot (as the bed file)."""
+def bed_surface(ds: xr.Dataset, time_index: int = 0, *, resting: bool = False) -> float:
+    """Mean over grain-wide x-bins of the highest grain top [m] at a snapshot (as the bed file);
+    with ``resting``, of the stack that rises from the bottom of each bin, without the grains
+    aloft (more than :data:`ALOFT_GAP` d clear of the grain below them)."""
 
     m = ds.fixed.values == 0
     position = np.stack([ds.x.values[time_index], ds.y.values[time_index], ds.z.values[time_index]], axis=1)
-    return bed_surface_height(position, ds.diameter.values, m, domain_length(ds), domain_width(ds))
+    gap = ALOFT_GAP * median_diameter(mobile(ds)) if resting else None
+    return bed_surface_height(position, ds.diameter.values, m, domain_length(ds), domain_width(ds), detached_gap=gap)
 
 
 def surface_grain(ds: xr.Dataset) -> int:
@@ -262,10 +265,17 @@ class RunSummary:
     regime: str
 
 
+ALOFT_GAP = 1.5
+"""A grain whose bottom is more than this many diameters above the top of the grain below it in
+its grain-wide bin is aloft (in a packed bed, two grains one above the other in a bin are at most
+√3 d apart centre to centre: a gap of 0.73 d)."""
+
+
 def compaction(ds: xr.Dataset) -> float:
-    """How far the bed surface dropped from the first to the last snapshot [d]."""
+    """How far the bed surface dropped from the first to the last snapshot [d]: the surface of
+    the grains at rest on the bed, not of those aloft (``bed_surface(resting=True)``)."""
     d = median_diameter(mobile(ds))
-    return (bed_surface(ds, 0) - bed_surface(ds, ds.sizes["time"] - 1)) / d
+    return (bed_surface(ds, 0, resting=True) - bed_surface(ds, ds.sizes["time"] - 1, resting=True)) / d
 
 
 def dense_moving_layer(ds: xr.Dataset, width: float | None = None, *, speed: float = MOVING_SPEED, bin_d: float = 0.25) -> float:
