@@ -294,17 +294,17 @@ def describe_forcing(case: Case) -> str:
 
 def describe_suspension(case: Case, velocity: float, period: float) -> str:
     """Whether the case's grains go into suspension at the peak of the free stream: their settling
-    velocity (Schiller–Naumann, the spheres the run moves), the peak shear velocity (Swart's f_w),
-    Bagnold's criterion w_s/u* < 1 and Rouse's number P = w_s/(κ u*); and, where they do, whether
-    the water column's fluctuation model carries them with the closure's eddy diffusivity."""
-    from wavebed.physics import drag, thresholds
+    velocity and the peak shear velocity (``settling_and_shear``, as ``analyze`` measures its
+    settling_ratio), Bagnold's criterion w_s/u* < 1 and Rouse's number P = w_s/(κ u*); and, where
+    they do, whether the water column's fluctuation model carries them with the closure's eddy
+    diffusivity."""
+    from wavebed.build.forcing import settling_and_shear
+    from wavebed.physics import thresholds
     from wavebed.physics.fluctuations import fluctuation_models
 
-    g, f = case.grains, case.fluid
-    settling = drag.terminal_velocity(g.diameter, g.density, f.density, f.density * f.kinematic_viscosity, f.gravity)
-    shear = thresholds.peak_shear_velocity(velocity, period, g.diameter, f.kinematic_viscosity)
+    settling, shear = settling_and_shear(case, velocity, period)
     ratio = settling / shear
-    text = (f"\n  suspension: w_s = {settling:.3g} m/s (Schiller-Naumann), peak u* = {shear:.3g} m/s (Swart f_w), "
+    text = (f"\n  suspension: w_s = {settling:.3g} m/s (Soulsby 1997), peak u* = {shear:.3g} m/s (Swart f_w), "
             f"w_s/u* = {ratio:.2g}, Rouse number P = w_s/(kappa u*) = {ratio / case.column.kappa:.2g}: ")
     model = case.column.velocity_fluctuations
     entry = fluctuation_models[model]

@@ -195,20 +195,19 @@ def test_a_reader_that_goes_away_stops_the_command_quietly(tmp_path):
 @pytest.mark.parametrize("diameter,carried", [(2.0e-3, False), (0.15e-3, True)])
 def test_check_says_whether_the_grains_go_into_suspension(tmp_path, capsys, diameter, carried):
     """The tunnel's peak shear velocity is u* = (½ f_w)^½ U₁ with Swart's (1974) f_w at k_s = 2.5 d;
-    a sphere settles at Schiller & Naumann's w_s (solved again here). Bagnold (1966): the
-    turbulence carries grains where w_s/u* < 1 (0.15 mm sand here, not 2 mm). Then, with no
-    fluctuation model, check points to the one that carries them (Langevin's, D = ν_t)."""
-    from scipy.optimize import brentq
-
+    sand settles at Soulsby's (1997, eq. 102) w_s = (ν/d)[(10.36² + 1.049 D*³)^½ − 10.36], D* =
+    d (g(s − 1)/ν²)^⅓ (written out here). Bagnold (1966): the turbulence carries grains where
+    w_s/u* < 1 (0.15 mm sand here, not 2 mm). Then, with no fluctuation model, check points to
+    the one that carries them (Langevin's, D = ν_t)."""
     assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
     case = tmp_path / "case.toml"
     case.write_text(case.read_text().replace("diameter = 0.002\n", f"diameter = {diameter}\n", 1))
     capsys.readouterr()
     assert main(["check", str(case)]) == 0
     out = capsys.readouterr().out
-    weight = 1650.0 * 9.81 * math.pi * diameter**3 / 6.0
-    settling = brentq(lambda w: 0.5 * 1000.0 * 24.0 / (w * diameter / 1e-6) * (1.0 + 0.15 * (w * diameter / 1e-6) ** 0.687)
-                      * math.pi * diameter**2 / 4.0 * w * w - weight, 1e-6, 10.0)
+    nu = 1e-6
+    d_star = diameter * (9.81 * 1.65 / nu**2) ** (1 / 3)
+    settling = nu / diameter * (math.sqrt(10.36**2 + 1.049 * d_star**3) - 10.36)
     line = next(line for line in out.splitlines() if "suspension:" in line)
     assert f"w_s = {settling:.3g} m/s" in line, line
     assert ("the turbulence can carry the grains" in line) == carried

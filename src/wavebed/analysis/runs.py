@@ -15,11 +15,10 @@ import numpy as np
 import xarray as xr
 
 from wavebed.bed import bed_surface_height
-from wavebed.build.forcing import free_stream
+from wavebed.build.forcing import free_stream, settling_and_shear
 from wavebed.config import Case, case_from_dict
 from wavebed.output.table import Column
 from wavebed.physics.sizes import mass_percentiles
-from wavebed.physics import thresholds
 from wavebed.physics.thresholds import BAGNOLD_SUSPENSION_RATIO
 
 MOVING_SPEED = 0.01
@@ -362,14 +361,8 @@ def lift_heights(ds: xr.Dataset) -> np.ndarray:
 def settling_ratio(ds: xr.Dataset) -> float:
     """w_s/u* of the run's case: Soulsby's settling velocity over the peak shear velocity of its
     forcing (Swart's friction factor at the free stream's largest |U∞|). NaN for a current alone."""
-    case = run_case(ds)
-    g, s = case.fluid, case.grains.density / case.fluid.density
-    stream = free_stream(case)
-    velocity, period = stream.peak_velocity, stream.period
-    if not math.isfinite(period):
-        return float("nan")
-    u_star = thresholds.peak_shear_velocity(velocity, period, case.grains.diameter, g.kinematic_viscosity)
-    return thresholds.settling_velocity(case.grains.diameter, s, g.kinematic_viscosity, g.gravity) / u_star
+    settling, shear = settling_and_shear(run_case(ds))
+    return settling / shear
 
 
 def summarize(ds: xr.Dataset) -> RunSummary:

@@ -58,6 +58,21 @@ def free_stream_period(case: Case) -> float:
     return free_stream(case).period
 
 
+def settling_and_shear(case: Case, velocity: float | None = None, period: float | None = None) -> tuple[float, float]:
+    """(w_s, u*) [m/s] of the case's grains: Soulsby's (1997, eq. 102) settling velocity, and the
+    peak shear velocity (½ f_w)^½ U of a free stream of amplitude ``velocity`` and ``period``, by
+    default the case's own, with Swart's (1974) f_w at k_s = 2.5 d; u* NaN for a current alone.
+    Their ratio is Bagnold's suspension criterion."""
+    if velocity is None or period is None:
+        stream = free_stream(case)
+        velocity, period = stream.peak_velocity, stream.period
+    g, f = case.grains, case.fluid
+    settling = thresholds.settling_velocity(g.diameter, g.density / f.density, f.kinematic_viscosity, f.gravity)
+    if not math.isfinite(period):
+        return settling, math.nan
+    return settling, thresholds.peak_shear_velocity(velocity, period, g.diameter, f.kinematic_viscosity)
+
+
 def swart_shields(case: Case, velocity: float | None = None, period: float | None = None) -> float:
     """θ = ½ f_w U²/((s − 1) g d) of the case's grains under a free stream of amplitude
     ``velocity`` [m/s] and ``period`` [s], by default the case's own (:func:`free_stream_amplitude`),
