@@ -221,9 +221,6 @@ class ColumnModel(RecordedFluid):
         self._step = step_kernel(settings.closure, settings.side_wall_friction)
         self._exchange = exchange_kernel(settings.drag, kernels.column_sampling)
         self._grains = None
-        self.reduce = None
-        """Where the grains are spread over ranks, what sums their deposits over all of them
-        (``reduce(arrays)``, in place): the column is then the same on every rank."""
 
     # --- the state the output and the tests read ------------------------------------------------
 
@@ -282,8 +279,7 @@ class ColumnModel(RecordedFluid):
             inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread],
             outputs=[fixed_sums.sums, unused.sums], device=d,
         )
-        self._reduce(fixed_sums.sums)
-        fixed_sums.resolve()
+        self._total(fixed_sums)
         self._launches["deposit"] = record_launch(
             slabs.deposit_solid, dim=threads,
             inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
@@ -337,16 +333,10 @@ class ColumnModel(RecordedFluid):
             return {}
         return {"fluctuation": self.fluctuation, "renewal": self.renewal, "lift": self.lift}
 
-    def _reduce(self, *arrays) -> None:
-        if self.reduce is not None:
-            self.reduce(arrays)
-
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and w̄_p from the attached grains (the column needs no previous ε)."""
         self._launches["deposit"].launch()
-        self._reduce(self._solid_sums.sums, self._momentum_sums.sums)
-        self._solid_sums.resolve()
-        self._momentum_sums.resolve()
+        self._total(self._solid_sums, self._momentum_sums)
         self._launches["finish"].launch()
         self._launches["top"].launch()
 
@@ -354,9 +344,7 @@ class ColumnModel(RecordedFluid):
         """What the grains see of the bed, then the exchange with every grain."""
         self._launches["smooth"].launch()
         self._launches["exchange"].launch()
-        self._reduce(*(sums.sums for sums in self._node_sums))
-        for sums in self._node_sums:
-            sums.resolve()
+        self._total(*self._node_sums)
 
     def drag_on_fluid(self) -> np.ndarray:
         """Σ_k A Δz_k (S_k − K_k u_k, 0, f_z,k) [N]: the grains' drag (and lift) on the fluid as the last

@@ -176,9 +176,6 @@ class GridModel(RecordedFluid):
         self._grains = None
         # the grains' deposits are summed exactly, in any order (fluid/exact_sums.py)
         self._node_sums = [ExactSum(self.node_drag), ExactSum(self.node_source)]
-        self.reduce = None
-        """Where the grains are spread over ranks, what sums their deposits over all of them
-        (``reduce(arrays)``, in place): the grid is then the same on every rank, which solves it whole."""
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -244,8 +241,7 @@ class GridModel(RecordedFluid):
         fixed, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(slabs.deposit_solid, dim=threads, inputs=[
             x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, fixed.sums, unused.sums], device=d)
-        self._reduce(fixed.sums)
-        fixed.resolve()
+        self._total(fixed)
         self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
         if g.count and not self.settings.spread_radius:
             self.constants.spread_radius = g.run_mean_radius
@@ -277,9 +273,7 @@ class GridModel(RecordedFluid):
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and the solid flux from the attached grains (the grid needs no previous ε)."""
         self._launches["deposit"].launch()
-        self._reduce(self._solid_sums.sums, self._momentum_sums.sums)
-        self._solid_sums.resolve()
-        self._momentum_sums.resolve()
+        self._total(self._solid_sums, self._momentum_sums)
         self._launches["finish"].launch()
         self._launches["bed"].launch()
         if self._recorded_dt is None:
@@ -292,18 +286,7 @@ class GridModel(RecordedFluid):
         """What the grains see of the flow at every node, then the exchange."""
         self._launches["flow"].launch()
         self._launches["exchange"].launch()
-        self._reduce(*(sums.sums for sums in self._node_sums))
-        for sums in self._node_sums:
-            sums.resolve()
-
-    def grain_arrays(self) -> dict[str, wp.array]:
-        """The grid's state of each attached grain, which would move with a grain to another
-        rank: none (what a grain sees is remade from the grid at each exchange)."""
-        return {}
-
-    def _reduce(self, *arrays) -> None:
-        if self.reduce is not None:
-            self.reduce(arrays)
+        self._total(*self._node_sums)
 
     def drag_on_fluid(self) -> np.ndarray:
         """Σ_n (S_n − K_n ū_n) [N]: the grains' drag on the fluid as the last exchange left it on the

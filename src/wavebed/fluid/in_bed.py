@@ -218,9 +218,6 @@ class FluidModel(RecordedFluid):
         # the grains' deposits are summed exactly, in any order (fluid/exact_sums.py)
         self._solid_sums = [ExactSum(array) for array in (self.solid, self.mobile_solid, self.solid_momentum)]
         self._face_sums = [ExactSum(array) for array in (self.drag_u, self.source_u, self.drag_w, self.source_w)]
-        self.reduce = None
-        """Where the grains are spread over ranks, what sums their deposits over all of them
-        (``reduce(arrays)``, in place): the grid is then the same on every rank, which solves it whole."""
         self.pressure_solver = PRESSURE_SOLVERS[settings.pressure_solver](settings, nx, nz, grid.periodic != 0, d)
         self.mobility_u = wp.zeros(u_faces, dtype=wp.float64, device=d)
         self.mobility_w = wp.zeros(w_faces, dtype=wp.float64, device=d)
@@ -262,18 +259,7 @@ class FluidModel(RecordedFluid):
     def exchange(self) -> None:
         """Sample the fluid at every grain (at the clock's time) and deposit the grains' drag."""
         self._launches["exchange"].launch()
-        self._reduce(*(sums.sums for sums in self._face_sums))
-        for sums in self._face_sums:
-            sums.resolve()
-
-    def grain_arrays(self) -> dict[str, wp.array]:
-        """The grid's state of each attached grain, which would move with a grain to another
-        rank: none (what a grain sees is remade from the grid at each exchange)."""
-        return {}
-
-    def _reduce(self, *arrays) -> None:
-        if self.reduce is not None:
-            self.reduce(arrays)
+        self._total(*self._face_sums)
 
     def _record_porosity(self) -> None:
         d, (x, v, radius, fixed) = self.device, self._grains
@@ -284,8 +270,7 @@ class FluidModel(RecordedFluid):
         unused = [ExactSum(wp.zeros_like(array)) for array in (self.mobile_solid, self.solid_momentum)]
         wp.launch(self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_FIXED],
                   outputs=[fixed.sums, *(sums.sums for sums in unused), self._per_thread], device=d)
-        self._reduce(fixed.sums)
-        fixed.resolve()
+        self._total(fixed)
         self._launches["deposit"] = record_launch(
             self._porosity_kernel, dim=threads, inputs=grains + [kernels.DEPOSIT_MOBILE],
             outputs=[*(sums.sums for sums in self._solid_sums), self._per_thread], device=d,
@@ -299,9 +284,7 @@ class FluidModel(RecordedFluid):
     def update_porosity(self, *, keep_old: bool = True) -> None:
         """ε and ū_p from the attached grains; the previous ε is kept for ∂ε/∂t."""
         self._launches["deposit"].launch()
-        self._reduce(*(sums.sums for sums in self._solid_sums))
-        for sums in self._solid_sums:
-            sums.resolve()
+        self._total(*self._solid_sums)
         finish = self._launches["finish"]
         if not keep_old:
             finish.set_param_by_name("keep_old", 0)

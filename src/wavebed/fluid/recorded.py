@@ -3,8 +3,12 @@ made of recorded launches replayed in a fixed order, and a checkpoint of its sta
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 import warp as wp
+
+from wavebed.fluid.exact_sums import ExactSum
 
 
 class RecordedFluid:
@@ -13,6 +17,23 @@ class RecordedFluid:
     device, so a recorded graph follows it."""
 
     STEP_LAUNCHES: tuple[str, ...] = ()
+
+    reduce: Callable[[Sequence[wp.array]], None] | None = None
+    """Where the grains are spread over ranks, what sums their deposits over all of them
+    (``reduce(arrays)``, in place): the fluid is then the same on every rank, which solves it whole."""
+
+    def _total(self, *sums: ExactSum) -> None:
+        """Write each exact sum's total to its target and clear it, summed over the ranks first
+        where the grains are spread over them."""
+        if self.reduce is not None:
+            self.reduce([exact.sums for exact in sums])
+        for exact in sums:
+            exact.resolve()
+
+    def grain_arrays(self) -> dict[str, wp.array]:
+        """The fluid's state of each attached grain, which moves with a grain to another rank:
+        none unless a discretisation keeps some (what a grain sees is remade at each exchange)."""
+        return {}
 
     def _make_clock(self, device) -> None:
         self.clock = wp.zeros(1, dtype=wp.float64, device=device)
