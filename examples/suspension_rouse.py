@@ -15,12 +15,10 @@ import numpy as np
 
 from wavebed.analysis.suspension import (OpenChannel, column_equilibrium, concentration_counts, fitted_rouse_exponent,
                                          open_channel_suspension, rouse_profile)
+from wavebed.physics.closures import KAPPA
 from wavebed.physics.drag import terminal_velocity
 from wavebed.physics.fluctuations import fluctuation_models
 from wavebed.short_run import VARIABLE, short_run_time
-
-KAPPA = 0.41
-
 
 def draw(path, z, measured, equilibrium, rouse, depth, model_name, fitted, exponent):
     import matplotlib

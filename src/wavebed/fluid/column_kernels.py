@@ -519,14 +519,13 @@ def column_instant(view: ColumnView) -> f64:
 
 
 @wp.func
-def langevin_fluctuation(view: ColumnView, g: wp.int32, lo: wp.int32, hi: wp.int32, t: f64, clock: f64) -> vec3:
-    """u′ = σ ω of grain g between the nodes lo and hi (weight t of hi), σ² = ν_t |∂u/∂z| there:
+def langevin_fluctuation(view: ColumnView, g: wp.int32, lo: wp.int32, hi: wp.int32, seen: wp.vec2d, clock: f64) -> vec3:
+    """u′ = σ ω of grain g between the nodes lo and hi, where it sees (|∂u/∂z|, σ²) = ``seen``:
     ω = (u′, w′)/σ (in view.fluctuation) advanced from the time of its last update (view.renewal)
     to ``clock`` by the Ornstein–Uhlenbeck step of physics/fluctuations.py, with Thomson's drift
     ∂σ/∂z on w′/σ for the well-mixed model."""
     interval = clock - view.renewal[g]
     omega = view.fluctuation[g]
-    seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
     sigma = wp.sqrt(wp.max(seen[1], f64(0.0)))
     if interval > f64(0.0):
         memory = fluctuations.langevin_memory(seen[0])
@@ -569,17 +568,19 @@ def column_sees(view: ColumnView, acceleration: f64, g: wp.int32, pos: vec3, vg:
     force = (f64(1.0) - t) * view.seen_force[lo] + t * view.seen_force[hi]
     fluid = vec3(u_f, f64(0.0), (constants.inflow - solid_flux) / eps)
     clock = view.clock[0]
-    if constants.fluctuations == fluctuations.RANDOM_WALK:
-        if clock >= view.renewal[g]:
-            seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
-            scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
-            state = wp.rand_init(constants.seed + view.exchange_count[0], view.global_id[g])
-            view.fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
-            # without turbulence there is nothing to draw: look again at the next exchange
-            view.renewal[g] = wp.where(scale > f64(0.0), clock + fluctuations.random_walk_hold(seen[0]), clock)
-        fluid = fluid + view.fluctuation[g]
-    elif constants.fluctuations >= fluctuations.LANGEVIN:
-        fluid = fluid + langevin_fluctuation(view, g, lo, hi, t, clock)
+    if constants.fluctuations != fluctuations.NONE:
+        # (|∂u/∂z|, σ² = ν_t |∂u/∂z|) at the grain
+        seen = (f64(1.0) - t) * view.seen_shear[lo] + t * view.seen_shear[hi]
+        if constants.fluctuations == fluctuations.RANDOM_WALK:
+            if clock >= view.renewal[g]:
+                scale = wp.sqrt(wp.max(seen[1], f64(0.0)))
+                state = wp.rand_init(constants.seed + view.exchange_count[0], view.global_id[g])
+                view.fluctuation[g] = vec3(scale * f64(wp.randn(state)), f64(0.0), scale * f64(wp.randn(state)))
+                # without turbulence there is nothing to draw: look again at the next exchange
+                view.renewal[g] = wp.where(scale > f64(0.0), clock + fluctuations.random_walk_hold(seen[0]), clock)
+            fluid = fluid + view.fluctuation[g]
+        else:
+            fluid = fluid + langevin_fluctuation(view, g, lo, hi, seen, clock)
     along = volume * constants.density * acceleration
     lift = f64(0.0)
     if constants.lift_coefficient > f64(0.0):
