@@ -215,20 +215,21 @@ def trajectory_figure(path, runs: dict[str, object]):
     return Path(path)
 
 
-PROFILE_SAMPLES = 100
-"""Grain positions a bin of the drawn velocity profile holds at least."""
+PROFILE_SHARE = 0.1
+"""The share of the fullest bin's grain positions each bin of the drawn velocity profile holds at
+least (in a packed bed every bin is about as full; above it, sparse bins merge)."""
 
 
 def profile_figure(path, runs: dict[str, object], *, phase: float | None = None, period: float | None = None):
     """Vertical profile of the mean horizontal grain velocity, height in z/d (Fig. 7): a time
     average, or with ``phase`` and ``period`` a phase average over t/T = phase ± 1/16. Bins of
-    0.5 d, merged upwards where they hold fewer than PROFILE_SAMPLES grain positions, so that a
-    suspension's sparse grains show their mean."""
+    0.5 d, merged upwards where they hold less than PROFILE_SHARE of the fullest bin's grain
+    positions, so that a suspension's sparse grains show their mean."""
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(4.8, 4.2), constrained_layout=True)
     for label, ds in runs.items():
         times = phase_snapshots(ds, phase, period) if phase is not None else None
-        z, u = velocity_profile(ds, times=times, min_samples=PROFILE_SAMPLES)
+        z, u = velocity_profile(ds, times=times, min_share=PROFILE_SHARE)
         axes.plot(u * 100, z, marker=".", label=label)
     axes.axvline(0, color="0.5", lw=0.5)
     axes.set_xlabel("mean horizontal grain velocity [cm/s]")

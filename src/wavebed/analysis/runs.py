@@ -139,12 +139,13 @@ def _track_diameter(ds: xr.Dataset) -> float:
     return float(case.get("grains", {}).get("diameter", 2e-3))
 
 
-def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None, min_samples: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None, min_share: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(z/d at bin centres, mean horizontal grain velocity [m/s]) of the mobile grains, binned in
     z/d and averaged over the snapshots ``times`` (a slice or indices; default all but the
     first, a time average; ``phase_snapshots`` gives a phase average): Fig. 7. With
-    ``min_samples`` > 1, bins are merged upwards until each holds that many grain positions
-    (a sparse suspension then shows its mean, not one grain's velocity per bin)."""
+    ``min_share`` > 0, bins are merged upwards until each holds that share of the fullest bin's
+    grain positions (a sparse suspension then shows its mean, not one grain's velocity per bin,
+    and the bed keeps its bins)."""
     m = mobile(ds)
     d = median_diameter(m)
     sel = m.isel(time=times if times is not None else slice(1, None))
@@ -156,8 +157,8 @@ def velocity_profile(ds: xr.Dataset, *, bin_d: float = 0.5, times=None, min_samp
     index = np.digitize(z, edges) - 1
     sums = np.bincount(index, weights=u, minlength=len(edges))[: len(edges) - 1]
     counts = np.bincount(index, minlength=len(edges))[: len(edges) - 1]
-    if min_samples > 1:
-        return merged_bins(edges, sums, counts, min_samples)
+    if min_share > 0.0:
+        return merged_bins(edges, sums, counts, max(1, math.ceil(min_share * counts.max())))
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
     return 0.5 * (edges[:-1] + edges[1:]), mean
