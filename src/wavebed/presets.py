@@ -125,28 +125,41 @@ presets.register("oda1995-a-3d")(
     }
 )
 
-presets.register("frey2014")(
-    {
-        "name": "frey2014",
+FREY_EXPERIMENTS = {6: (0.053, 7.08), 14: (0.057, 7.37), 20: (0.059, 7.30)}
+"""Frey's (2014) experiments that Maurin et al. (2015) simulated: (flow depth from the channel bottom [m],
+layers of beads), as Yade's validation of that paper (``validMaurin2015.py``) sets them up. Their measured
+profiles are ``wavebed/data/frey2014_exp{N}.csv``."""
+
+
+def frey_flume(experiment: int) -> dict:
+    """One of Frey's experiments (``FREY_EXPERIMENTS``) as a case: the same beads, channel and slope,
+    its own flow depth and bead count."""
+    top, layers = FREY_EXPERIMENTS[experiment]
+    return {
+        "name": "frey2014" if experiment == 6 else f"frey2014-exp{experiment}",
         "description": (
-            "Frey (2014) experiment 6, as Maurin et al. (2015) simulated it: 6 mm glass beads rolling and saltating "
-            "down a 10 % slope in a 6.5 mm wide channel (one bead wide), water 5.3 cm deep from the channel bottom; "
-            "measured bead velocity and concentration profiles in src/wavebed/data/frey2014_exp6.csv."
+            f"Frey (2014) experiment {experiment}, as Maurin et al. (2015) simulated it: 6 mm glass beads rolling and "
+            f"saltating down a 10 % slope in a 6.5 mm wide channel (one bead wide), water {100 * top:g} cm deep from the "
+            f"channel bottom; measured bead velocity and concentration profiles in "
+            f"src/wavebed/data/frey2014_exp{experiment}.csv."
         ),
         "domain": {"length": 0.6, "height": 0.25},
-        "grains": {"diameter": 6.0e-3, "density": 2500.0, "layers": 7.08},
+        "grains": {"diameter": 6.0e-3, "density": 2500.0, "layers": layers},
         # near the rigid limit of Roux & Combe (2002), k_n = 1e4 d × the static pressure at the bed's base (Maurin
         # et al. 2015); η_n gives restitution 0.50 grain–grain (0.62 on the floor), friction 0.4
         "contact": {"normal_stiffness": 1.9e4, "tangential_stiffness": 4.75e3, "normal_damping": 0.7062,
                     "tangential_damping": 0.3531, "friction": 0.4},
         "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 10},
         "forcing": {"kind": "current", "bed_slope": math.sin(0.1)},
-        "column": {"closure": "mixing_length", "top": 0.053, "channel_width": 6.5e-3, "max_solid_fraction": 0.51},
+        "column": {"closure": "mixing_length", "top": top, "channel_width": 6.5e-3, "max_solid_fraction": 0.51},
         # 10 steps a contact: the flume's transport and bed surface hold there (docs/model.md, "The time step")
         "time": {"dt": "auto", "steps_per_contact": 10.0, "end_time": 20.0},
         "output": {"interval": 0.1, "checkpoint": {"interval": 5.0}},
     }
-)
+
+
+for _experiment in FREY_EXPERIMENTS:
+    presets.register(frey_flume(_experiment)["name"])(frey_flume(_experiment))
 
 
 def preset_case(name: str, steepness: float | None = None, scale: float | None = None) -> Case:

@@ -42,7 +42,7 @@ def test_quick_validation_finds_the_onset_inside_the_experimental_scatter(tmp_pa
     # the flume's bed settles to the measured surface (Frey 2014, exp. 6: 7.06 d) within one bead
     import json
 
-    flume = json.loads((tmp_path / "flume.json").read_text())
+    flume = json.loads((tmp_path / "flume.json").read_text())["exp6"]
     assert abs(flume["surface_simulated"] - flume["surface_measured"]) < 1.0
     assert flume["transport_simulated"] > 0.0
     # sheet flow: the quick runs (plane grains, 16 layers, T = 1 s), one per grain model, carry sand

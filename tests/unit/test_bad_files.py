@@ -135,7 +135,7 @@ def test_the_estimated_grain_state_is_what_a_built_model_holds():
 
 def test_a_preset_typo_and_an_output_that_is_a_file_are_one_line(tmp_path, capsys):
     assert main(["init", "oda1995a", str(tmp_path / "x.toml")]) == EXIT_INPUT
-    assert capsys.readouterr().err.strip() == ("error: unknown preset 'oda1995a'; known: frey2014, oda1995-a, oda1995-a-3d, "
+    assert capsys.readouterr().err.strip() == ("error: unknown preset 'oda1995a'; known: frey2014, frey2014-exp14, frey2014-exp20, oda1995-a, oda1995-a-3d, "
                                                "oda1995-b, tunnel, tunnel-3d, tunnel-clear-water")
     (tmp_path / "afile").write_text("")
     for command in (["validate", "--quick"], ["reproduce", "oda1995", "--quick"]):

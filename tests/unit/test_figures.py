@@ -133,6 +133,7 @@ def test_trajectory_and_profile(tmp_path, drawn):
 def test_validation_figures(tmp_path, drawn):
     """The onset, sweep, flume and sheet-flow figures, with one run per grain model as the quick
     validation gives them."""
+    from wavebed.presets import FREY_EXPERIMENTS
     from wavebed.studies.validate.flume import flume_data
 
     tunnel = [{"grains": g, "period_s": 5.0, "shields_swart": t, "surface_share": s}
@@ -142,10 +143,9 @@ def test_validation_figures(tmp_path, drawn):
     rows = [{"shields_swart": t, "surface_moved_fraction": s, "moved_fraction": s / 2, "forcing.velocity_amplitude": u}
             for t, s, u in ((0.02, 0.0, 0.3), (0.05, 0.2, 0.5), (0.1, 0.7, 0.7))]
     figures.sweep_figure(tmp_path / "sweep.png", rows, "forcing.velocity_amplitude", critical=0.037, initial=0.01, general=0.5)
-    data = flume_data()
-    flume = {"data": data, "z_over_d": data["z_over_d"], "solid_fraction": data["solid_fraction"] * 0.9,
-             "particle_velocity": data["particle_velocity"] * 1.1}
-    figures.flume_figure(tmp_path / "flume.png", flume)
+    flumes = [{"experiment": n, "data": flume_data(n), "z_over_d": flume_data(n)["z_over_d"], "solid_fraction": flume_data(n)["solid_fraction"] * 0.9,
+               "particle_velocity": flume_data(n)["particle_velocity"] * 1.1} for n in FREY_EXPERIMENTS]
+    figures.flume_figure(tmp_path / "flume.png", flumes)
     sheet = [{"grains": g, "theta_max": 1.0, "transport_positive_m2_s": 2e-5, "transport_negative_m2_s": -1.8e-5,
               "sheet_layer_d": 12.0, "dohmen_janssen_d": 13.0, "ribberink1998_m2_s": 1.5e-5, "nielsen1992_m2_s": 1.7e-5,
               "meyer_peter_muller_m2_s": 2.2e-5, "santoss2013_m2_s": 1.6e-5} for g in ("plane", "sand-like")]

@@ -326,28 +326,31 @@ def sweep_figure(path, rows: list[dict], key: str, *, critical: float, initial: 
     return Path(path)
 
 
-def flume_figure(path, flume: dict) -> None:
-    """Solid fraction and bead velocity against height: the simulation beside Frey's (2014) data."""
+def flume_figure(path, flumes: list[dict]) -> None:
+    """Solid fraction, bead velocity and transport density against height, one row of panels per
+    experiment: the simulation beside Frey's (2014) data."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    data = flume["data"]
-    fig, axes = plt.subplots(1, 3, figsize=(11, 4.5), sharey=True)
-    panels = (
-        (flume["solid_fraction"], data["solid_fraction"], "solid fraction φ"),
-        (flume["particle_velocity"], data["particle_velocity"], "bead velocity ⟨u_p⟩ [m/s]"),
-        (flume["solid_fraction"] * np.nan_to_num(flume["particle_velocity"]), data["solid_fraction"] * data["particle_velocity"], "transport density φ⟨u_p⟩ [m/s]"),
-    )
-    for ax, (simulated, measured, label) in zip(axes, panels):
-        ax.plot(measured, data["z_over_d"], "o", ms=3, color="k", label="Frey (2014), exp. 6")
-        ax.plot(simulated, flume["z_over_d"], "-", color="tab:blue", label="wavebed, water column")
-        ax.set_xlabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("height above the channel bottom z/d")
-    axes[0].set_ylim(max(0.0, data["z_over_d"].min() - 1.0), data["z_over_d"].max() + 1.0)
-    axes[0].legend(fontsize=8)
+    fig, axes = plt.subplots(len(flumes), 3, figsize=(11, 3.6 * len(flumes)), sharey="row", squeeze=False)
+    for row, flume in zip(axes, flumes):
+        data = flume["data"]
+        panels = (
+            (flume["solid_fraction"], data["solid_fraction"], "solid fraction φ"),
+            (flume["particle_velocity"], data["particle_velocity"], "bead velocity ⟨u_p⟩ [m/s]"),
+            (flume["solid_fraction"] * np.nan_to_num(flume["particle_velocity"]), data["solid_fraction"] * data["particle_velocity"],
+             "transport density φ⟨u_p⟩ [m/s]"),
+        )
+        for ax, (simulated, measured, label) in zip(row, panels):
+            ax.plot(measured, data["z_over_d"], "o", ms=3, color="k", label=f"Frey (2014), exp. {flume['experiment']}")
+            ax.plot(simulated, flume["z_over_d"], "-", color="tab:blue", label="wavebed, water column")
+            ax.set_xlabel(label)
+            ax.grid(alpha=0.3)
+        row[0].set_ylabel("height above the channel bottom z/d")
+        row[0].set_ylim(max(0.0, data["z_over_d"].min() - 1.0), data["z_over_d"].max() + 1.0)
+        row[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -15,10 +15,11 @@ Four validation cases:
   T = 2 s), two periods from one bed, with the paper's imposed wave (``in_bed``) and with the
   water column driven by the same waves (``column``), by the same criterion: where does the
   onset move?
-* **Bedload in a quasi-2D flume**: Frey (2014), experiment 6, as Maurin et al. (2015) simulated
-  it (the ``frey2014`` preset): 6 mm glass beads one bead wide down a 10 % slope. The
-  time-averaged solid fraction and bead velocity profiles against the measured ones
-  (``wavebed/data/frey2014_exp6.csv``), and the transport rate q = ∫ φ u dz.
+* **Bedload in a quasi-2D flume**: Frey (2014), experiments 6, 14 and 20, as Maurin et al. (2015)
+  simulated them (the ``frey2014`` presets): 6 mm glass beads one bead wide down a 10 % slope
+  under three flow depths. The time-averaged solid fraction and bead velocity profiles against
+  the measured ones (``wavebed/data/frey2014_exp{6,14,20}.csv``), the bed surface and the
+  transport rate q = ∫ φ u dz.
 * **Sheet flow in an oscillating water tunnel.** 2 mm quartz at θ_max = 0.5, 1 and 2, a 3D bed
   40 layers deep: the half-cycle transport against Ribberink (1998), Nielsen (1992) and
   Meyer-Peter–Müller, the sheet layer against Dohmen-Janssen et al.'s 13 θ d.
@@ -36,7 +37,7 @@ from pathlib import Path
 from wavebed.config import set_value
 from wavebed.output.table import write_table
 from wavebed.studies.sweep import run_jobs, study_folder
-from wavebed.studies.validate.cases import GRAIN_MODELS, case_a, flume_case, shared_bed, sheet_flow_cases, tunnel_cases, tunnel_preset
+from wavebed.studies.validate.cases import GRAIN_MODELS, case_a, flume_cases, shared_bed, sheet_flow_cases, tunnel_cases, tunnel_preset
 from wavebed.studies.validate.flume import measure_flume
 from wavebed.studies.validate.onset import CRITICAL_SHIELDS_SCATTER, ONSET_SHARE, ROW_COLUMNS, measure, onset
 from wavebed.studies.validate.report import write_report
@@ -69,21 +70,21 @@ def validate(output: Path, *, settings: Settings = Settings(), scheduler: str | 
                 name = f"case_a_{fluid}_HL={steepness.replace('/', '-')}"
                 jobs.append((case, bed, output / name))
                 labels.append(("case_a", "spheres", name, case))
-        flume = flume_case(settings)
-        bed = shared_bed(flume, output / "flume_bed.nc")
+        flumes = {experiment: (case, shared_bed(case, output / f"flume_exp{experiment}_bed.nc"), output / f"flume_frey2014_exp{experiment}")
+                  for experiment, case in flume_cases(settings).items()}
         sheet_runs = []  # (grain model, θ_max, case, bed file, output folder)
         for grains, (sheet_base, runs) in sheet_flow_cases(settings).items():
             bed_sheet = shared_bed(sheet_base, output / f"sheet_flow_{grains}_bed.nc")
             sheet_runs += [(grains, theta, case, bed_sheet, output / f"sheet_flow_{grains}_theta={theta:g}") for theta, case in runs.items()]
         # the longest runs (the highest θ) first, so that the others fill the workers around them
         jobs[:0] = [(case, bed_file, folder) for _, _, case, bed_file, folder in sorted(sheet_runs, key=lambda run: -run[1])]
-        jobs.insert(len(sheet_runs), (flume, bed, output / "flume_frey2014_exp6"))
+        jobs[len(sheet_runs):len(sheet_runs)] = list(flumes.values())
         run_jobs(jobs, scheduler=scheduler, workers=workers, **options)
         rows = [measure(kind, output / name, case, grains) for kind, grains, name, case in labels]
         write_table(output, rows, ROW_COLUMNS, title="wavebed validation of the water column",
                     summary="One row per validation run: onset of motion in a tunnel and under case A's waves.")
-        measured = measure_flume(output / "flume_frey2014_exp6", flume)
-        scalars = {key: value for key, value in measured.items() if isinstance(value, float)}
+        measured = [measure_flume(folder, case, experiment) for experiment, (case, _, folder) in flumes.items()]
+        scalars = {f"exp{f['experiment']}": {key: value for key, value in f.items() if isinstance(value, float)} for f in measured}
         (output / "flume.json").write_text(json.dumps(scalars, indent=2))
         sheet = [measure_sheet_flow(folder, case, theta, grains) for grains, theta, case, _, folder in sheet_runs]
         write_table(output, sheet, SHEET_COLUMNS, title="wavebed validation: sheet flow in a tunnel", stem="sheet_flow",

@@ -8,7 +8,7 @@ from pathlib import Path
 from wavebed.bed import make_bed
 from wavebed.build.forcing import swart_shields
 from wavebed.config import Case, set_value
-from wavebed.presets import preset_case
+from wavebed.presets import frey_flume, preset_case
 from wavebed.studies.validate.settings import Settings
 
 
@@ -60,8 +60,14 @@ def case_a(settings: Settings) -> Case:
     return set_value(case, "output.checkpoint.interval", 2 * period)
 
 
-def flume_case(settings: Settings) -> Case:
-    case = preset_case("frey2014")
+def flume_cases(settings: Settings) -> dict[int, Case]:
+    """Frey's flume for each of ``settings.flume_experiments``: the experiment's preset, the settings'
+    length and time, NetCDF output only."""
+    return {experiment: flume_case(settings, experiment) for experiment in settings.flume_experiments}
+
+
+def flume_case(settings: Settings, experiment: int = 6) -> Case:
+    case = preset_case(frey_flume(experiment)["name"])
     case = set_value(case, "domain.length", settings.flume_length)
     case = set_value(case, "time.end_time", settings.flume_time)
     case = set_value(case, "output.formats", ["netcdf"])

@@ -1,5 +1,5 @@
-"""Bedload in a quasi-2D flume, Frey (2014) experiment 6: the measured profiles, the run's, the
-report's section."""
+"""Bedload in a quasi-2D flume, Frey's (2014) experiments 6, 14 and 20: the measured profiles, the
+runs', the report's section."""
 
 from __future__ import annotations
 
@@ -10,71 +10,118 @@ from pathlib import Path
 import numpy as np
 
 from wavebed.analysis import figures
-from wavebed.analysis.runs import (
-    grain_profiles,
-)
+from wavebed.analysis.runs import grain_profiles
 from wavebed.config import Case
 from wavebed.output.netcdf import open_particles
+from wavebed.presets import FREY_EXPERIMENTS
 
 
-FLUME_DATA = "frey2014_exp6.csv"
+FLUME_TRANSPORT_FACTOR = 1.5
+"""The simulated transport rate is asked to be within this factor of the measured one (issue 22's
+target for Frey's three experiments; bedload formulas are usually judged within 2)."""
+
+FLUME_VELOCITY_ERROR = 0.25
+"""The bead-velocity profile is asked for an RMS relative error at most this, over the heights where
+the measured velocity exceeds ``FLUME_MOVING_VELOCITY`` (what Yade's HydroForceEngine reaches on
+experiment 6: 0.24)."""
+
+FLUME_MOVING_VELOCITY = 0.05
+"""[m/s]: the heights whose measured bead velocity exceeds this count in the velocity error (below it
+the beads creep, and a relative error of a velocity near zero says nothing)."""
+
+FLUME_SURFACE_TOLERANCE = 0.5
+"""The bed surface is asked within this many bead diameters of the measured one."""
 
 
-FLUME_TRANSPORT_FACTOR = 2.0
-"""The simulated transport rate is asked to be within this factor of the measured one (the band
-within which bedload formulas are usually judged, e.g. Ribberink 1998)."""
-
-
-def flume_data() -> dict[str, np.ndarray]:
-    """Frey's (2014) measured profiles of experiment 6: z/d, solid fraction, bead velocity [m/s]."""
-    lines = [line for line in files("wavebed.data").joinpath(FLUME_DATA).read_text().splitlines() if line and not line.startswith("#")]
+def flume_data(experiment: int = 6) -> dict[str, np.ndarray]:
+    """Frey's (2014) measured profiles of one experiment: z/d, solid fraction, bead velocity [m/s]."""
+    if experiment not in FREY_EXPERIMENTS:
+        raise ValueError(f"Frey (2014) experiment {experiment}: the shipped ones are {', '.join(map(str, FREY_EXPERIMENTS))}")
+    text = files("wavebed.data").joinpath(f"frey2014_exp{experiment}.csv").read_text()
+    lines = [line for line in text.splitlines() if line and not line.startswith("#")]
     table = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])  # below its header line
     return {"z_over_d": table[:, 0], "solid_fraction": table[:, 1], "particle_velocity": table[:, 2]}
 
 
-def measure_flume(folder: Path, case: Case) -> dict:
-    """The flume's time-averaged profiles over the second half, beside the data, and the
-    transport rates q = ∫ φ u dz [m²/s] of both."""
+def bed_surface(z_over_d: np.ndarray, solid_fraction: np.ndarray) -> float:
+    """The bed surface [d]: the highest height where the solid fraction is still 0.25."""
+    above = np.flatnonzero(solid_fraction >= 0.25)
+    return float(z_over_d[above[-1]]) if above.size else math.nan
+
+
+def profile_errors(z_over_d: np.ndarray, solid_fraction: np.ndarray, velocity: np.ndarray, data: dict) -> tuple[float, float]:
+    """(RMS relative error of the bead velocity over the heights where the measured one exceeds
+    ``FLUME_MOVING_VELOCITY``, RMS error of the solid fraction over all measured heights), the
+    simulated profiles interpolated to the measured heights."""
+    moving = data["particle_velocity"] > FLUME_MOVING_VELOCITY
+    simulated = np.interp(data["z_over_d"][moving], z_over_d, np.nan_to_num(velocity))
+    measured = data["particle_velocity"][moving]
+    velocity_error = float(np.sqrt(np.mean(((simulated - measured) / measured) ** 2))) if moving.any() else math.nan
+    fraction = np.interp(data["z_over_d"], z_over_d, solid_fraction)
+    return velocity_error, float(np.sqrt(np.mean((fraction - data["solid_fraction"]) ** 2)))
+
+
+def measure_flume(folder: Path, case: Case, experiment: int = 6) -> dict:
+    """A flume run's time-averaged profiles over the second half of what it holds, beside the data
+    of its experiment, the transport rates q = ∫ φ u dz [m²/s] of both, the bed surfaces and the
+    profiles' errors."""
     d = case.grains.diameter
     with open_particles(folder) as ds:
-        # the second half of what the run holds (all of it, or less when cut short)
         z, fraction, velocity = grain_profiles(ds.load(), case.column.channel_width, start_time=0.5 * float(ds.time.values[-1]))
-    data = flume_data()
+    data = flume_data(experiment)
     simulated = float(np.nansum(fraction * np.nan_to_num(velocity)) * (z[1] - z[0]))
     measured = float(np.trapezoid(data["solid_fraction"] * data["particle_velocity"], data["z_over_d"] * d))
-
-    def surface(z_over_d, phi):
-        """The bed surface: the highest height where the solid fraction is still 0.25."""
-        above = np.flatnonzero(phi >= 0.25)
-        return float(z_over_d[above[-1]]) if above.size else math.nan
-
+    velocity_error, fraction_error = profile_errors(z / d, fraction, velocity, data)
     return {
-        "z_over_d": z / d, "solid_fraction": fraction, "particle_velocity": velocity, "data": data,
+        "experiment": experiment, "z_over_d": z / d, "solid_fraction": fraction, "particle_velocity": velocity, "data": data,
         "transport_simulated": simulated, "transport_measured": measured,
-        "surface_simulated": surface(z / d, fraction), "surface_measured": surface(data["z_over_d"], data["solid_fraction"]),
-        "time": case.time.end_time,
+        "surface_simulated": bed_surface(z / d, fraction), "surface_measured": bed_surface(data["z_over_d"], data["solid_fraction"]),
+        "velocity_error": velocity_error, "solid_fraction_error": fraction_error, "time": case.time.end_time,
     }
 
 
-def flume_section(flume: dict, figures_dir: Path, *, verdicts: bool = True) -> list[str]:
-    """The report's section on Frey's flume: transport and surface beside the data, the figure."""
+def flume_verdicts(flume: dict) -> dict[str, bool]:
+    """Whether one experiment's run meets each target: transport, surface, velocity profile."""
     ratio = flume["transport_simulated"] / flume["transport_measured"]
-    within = 1.0 / FLUME_TRANSPORT_FACTOR <= ratio <= FLUME_TRANSPORT_FACTOR
+    return {
+        "transport": 1.0 / FLUME_TRANSPORT_FACTOR <= ratio <= FLUME_TRANSPORT_FACTOR,
+        "surface": abs(flume["surface_simulated"] - flume["surface_measured"]) <= FLUME_SURFACE_TOLERANCE,
+        "velocity": flume["velocity_error"] <= FLUME_VELOCITY_ERROR,
+    }
+
+
+def flume_section(flumes: list[dict], figures_dir: Path, *, verdicts: bool = True) -> list[str]:
+    """The report's section on Frey's flume: for each experiment its transport, surface and profile
+    errors beside the data, and the figure."""
+    names = ", ".join(str(f["experiment"]) for f in flumes)
     lines = [
-        "## Bedload in a quasi-2D flume: Frey (2014), experiment 6",
+        f"## Bedload in a quasi-2D flume: Frey (2014), experiment{'s' if len(flumes) > 1 else ''} {names}",
         "",
-        "6 mm glass beads in a 6.5 mm wide channel, slope 10 %, flow depth 5.3 cm (the `frey2014` preset, as Maurin et al.",
-        f"2015 set it up). {flume['time']:g} s simulated; profiles averaged over the second half.",
+        "6 mm glass beads in a 6.5 mm wide channel, slope 10 %, each experiment's flow depth and bead count (the `frey2014`",
+        f"presets, as Maurin et al. 2015 set them up). {flumes[0]['time']:g} s simulated; profiles averaged over the second half.",
+        f"Velocity error: RMS of (u_sim − u_meas)/u_meas where u_meas > {FLUME_MOVING_VELOCITY:g} m/s; φ error: RMS over the measured heights.",
         "",
-        "| | simulated | measured |",
-        "| --- | --- | --- |",
-        f"| transport rate q = ∫ φ u dz [m²/s] | {flume['transport_simulated']:.3g} | {flume['transport_measured']:.3g} |",
-        f"| bed surface (highest φ ≥ 0.25) [d] | {flume['surface_simulated']:.2f} | {flume['surface_measured']:.2f} |",
-        "",
-        f"- Transport {ratio:.2f} × the measured rate" + (f": {'within' if within else 'outside'} a factor {FLUME_TRANSPORT_FACTOR:g}." if verdicts else "."),
-        "",
-        "![flume](figures/flume.png)",
-        "",
+        "| experiment | q simulated [m²/s] | q measured | ratio | surface simulated [d] | measured | velocity error | φ error |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    figures.flume_figure(figures_dir / "flume.png", flume)
+    for f in flumes:
+        lines.append(
+            f"| {f['experiment']} | {f['transport_simulated']:.3g} | {f['transport_measured']:.3g} | "
+            f"{f['transport_simulated'] / f['transport_measured']:.2f} | {f['surface_simulated']:.2f} | {f['surface_measured']:.2f} | "
+            f"{f['velocity_error']:.2f} | {f['solid_fraction_error']:.3f} |"
+        )
+    lines.append("")
+    if verdicts:
+        met = [flume_verdicts(f) for f in flumes]
+        targets = (
+            ("transport", f"transport within a factor {FLUME_TRANSPORT_FACTOR:g} of the measured rate"),
+            ("surface", f"bed surface within {FLUME_SURFACE_TOLERANCE:g} d"),
+            ("velocity", f"velocity error at most {FLUME_VELOCITY_ERROR:g}"),
+        )
+        for key, text in targets:
+            hits = [str(f["experiment"]) for f, m in zip(flumes, met) if m[key]]
+            lines.append(f"- {text.capitalize()}: met in {len(hits)} of {len(flumes)}" + (f" (experiment {', '.join(hits)})." if hits else "."))
+        lines.append("")
+    lines += ["![flume](figures/flume.png)", ""]
+    figures.flume_figure(figures_dir / "flume.png", flumes)
     return lines

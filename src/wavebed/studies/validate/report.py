@@ -13,15 +13,15 @@ from wavebed.studies.validate.sheet_flow import sheet_flow_section
 
 QUICK_NOTE = [
     "**A check of the machinery, not a validation** (`wavebed validate --quick`): beds of 16 layers and 4 cm, plane grains,",
-    "a sheet-flow period of 1 s, three tunnel velocities, two seconds of Frey's flume. Every case runs end to end, but these",
-    "runs are too small and short to compare with the experiments, and no verdict is drawn. `wavebed validate` runs the",
-    "validation (see the README for how long it takes).",
+    "a sheet-flow period of 1 s, three tunnel velocities, two seconds of Frey's flume (experiment 6 alone). Every case runs",
+    "end to end, but these runs are too small and short to compare with the experiments, and no verdict is drawn.",
+    "`wavebed validate` runs the validation (see the README for how long it takes).",
     "",
 ]
 
 
-def write_report(output: Path, rows: list[dict], flume: dict, sheet: list[dict], *, quick: bool = False) -> Path:
-    """report.md and its figures, from the validation's rows, the flume's profiles and the sheet-flow rows;
+def write_report(output: Path, rows: list[dict], flumes: list[dict], sheet: list[dict], *, quick: bool = False) -> Path:
+    """report.md and its figures, from the validation's rows, the flume's runs (one per experiment) and the sheet-flow rows;
     ``quick``: the report of ``--quick``, which says what it is and draws no verdict."""
     figures_dir = output / "figures"
     figures_dir.mkdir(exist_ok=True)
@@ -41,7 +41,7 @@ def write_report(output: Path, rows: list[dict], flume: dict, sheet: list[dict],
     ]
     figures.onset_figure(figures_dir / "onset.png", tunnel, paper, critical, ONSET_SHARE)
     lines += ["", "![onset](figures/onset.png)", ""]
-    lines += flume_section(flume, figures_dir, verdicts=not quick)
+    lines += flume_section(flumes, figures_dir, verdicts=not quick)
     lines += sheet_flow_section(sheet, figures_dir, verdicts=not quick)
     report = output / "report.md"
     report.write_text("\n".join(lines) + "\n")

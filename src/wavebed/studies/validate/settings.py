@@ -20,6 +20,8 @@ class Settings:
     flume_time: float = 20.0
     """Simulated seconds of the flume; its profiles are averaged over the second half."""
     flume_length: float = 0.6
+    flume_experiments: tuple[int, ...] = (6, 14, 20)
+    """Frey's (2014) experiments the flume runs (``wavebed.presets.FREY_EXPERIMENTS``)."""
     sheet_shields: tuple[float, ...] = (0.5, 1.0, 2.0)
     """θ_max (Swart, k_s = 2.5 d) of the sheet-flow runs in the tunnel."""
     sheet_period: float = 5.0
@@ -36,6 +38,6 @@ class Settings:
     def quick(cls) -> "Settings":
         return cls(
             length=0.04, periods=(2.0,), velocities={2.0: (0.15, 0.25, 0.4)}, steepness=("1/100", "1/40"), case_a_length=0.04,
-            flume_time=2.0, flume_length=0.18, sheet_shields=(1.0,), sheet_period=1.0, sheet_layers=16.0, sheet_width=None,
+            flume_time=2.0, flume_length=0.18, flume_experiments=(6,), sheet_shields=(1.0,), sheet_period=1.0, sheet_layers=16.0, sheet_width=None,
             machinery_check=True,
         )
