@@ -8,7 +8,7 @@ step: wavebed at the preset's (``time.dt = "auto"``, its ``time.steps_per_contac
 beside the measured one, and how far each code's time-averaged profiles lie from the measured ones. The beds are made (wavebed) or deposited (Yade) outside the timing.
 
 wavebed runs twice: the ``frey2014`` preset, and the same case with the peer's modelling choices
-(``peer_choices``: its floor, drag law, contact constants, side-wall friction and fluctuations, and a
+(``peer_choices``: its drag law, contact constants, side-wall friction, fluctuations and no lift, and a
 bed settled to its packing), so that the profiles can be compared like for like.
 
     python benchmarks/column_vs_yade.py            # 100 d of channel, 5 s coupled (about 10 minutes)
@@ -48,20 +48,19 @@ YADE_RESTITUTION, YADE_POISSON = 0.5, 0.5  # ViscElMat's en (et = 0) and poisson
 
 def peer_choices(case) -> dict:
     """What Yade's Frey case (peers/yade_frey2014.py, after Maurin et al. 2015) models differently
-    from the preset ``case``: the beads of its floor glued at random heights; its drag law;
-    ViscElMat's contact, whose "normal stiffness" 1e4 d × the bed's static pressure (the preset's
-    k_n) is a Young's modulus E = k/d, so k_n = E R = k/2 between two beads, k_s = ν k_n,
+    from the preset ``case`` (whose floor is already the same, beads glued at random heights): its
+    drag law; ViscElMat's contact, whose "normal stiffness" 1e4 d × the bed's static pressure (the
+    preset's k_n) is a Young's modulus E = k/d, so k_n = E R = k/2 between two beads, k_s = ν k_n,
     e_n = 0.5 and e_t = 0 (critical tangential damping), for the pair's m/2; its wall friction;
-    velocity fluctuations (Yade draws one per bead; wavebed's discrete random walk, after the
-    same Maurin et al., stands in). Its rained beads pack to a surface at 7.07 d; wavebed's settle
-    there without friction."""
+    its velocity fluctuations (Yade draws one per bead; wavebed's discrete random walk, after the
+    same Maurin et al., stands in for the preset's Langevin model); no lift (its ``lift=False``).
+    Its rained beads pack to a surface at 7.07 d; wavebed's settle there without friction."""
     k_n = case.contact.normal_stiffness / 2.0
     k_s = YADE_POISSON * k_n
     pair_mass = case.grains.density * math.pi * case.grains.diameter**3 / 12.0
     log_e = math.log(YADE_RESTITUTION)
     zeta = -log_e / math.sqrt(math.pi**2 + log_e**2)  # inverts restitution_coefficient's e(ζ)
     return {
-        "bed.roughness": "stepped",
         "bed.settling_friction": 0.0,
         "coupling.drag": "richardson_zaki",
         "contact.normal_stiffness": k_n,
@@ -70,6 +69,7 @@ def peer_choices(case) -> dict:
         "contact.tangential_damping": 2.0 * math.sqrt(k_s * pair_mass),
         "column.side_wall_friction": "hydroforceengine",
         "column.velocity_fluctuations": "random_walk",
+        "column.lift_coefficient": 0.0,
         # the critical tangential dashpot needs a finer step than the preset's 10 steps a contact: there its
         # beads ran at 13.6x the measured rate (December 2026); 1e-5 s, as these choices were compared before
         "time.dt": 1.0e-5,

@@ -149,9 +149,15 @@ def frey_flume(experiment: int) -> dict:
         # et al. 2015); η_n gives restitution 0.50 grain–grain (0.62 on the floor), friction 0.4
         "contact": {"normal_stiffness": 1.9e4, "tangential_stiffness": 4.75e3, "normal_damping": 0.7062,
                     "tangential_damping": 0.3531, "friction": 0.4},
+        # the flume's own floor: beads glued at random heights in d/12 steps (Frey 2014), which keeps the plane beds
+        # from crystallising into layers that slide as blocks
+        "bed": {"roughness": "stepped"},
         "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 10},
         "forcing": {"kind": "current", "bed_slope": math.sin(0.1)},
-        "column": {"closure": "mixing_length", "top": top, "channel_width": 6.5e-3, "max_solid_fraction": 0.51},
+        # the beads see the closure's turbulence (a Langevin model whose diffusivity is ν_t, Wilson, Legg & Thomson
+        # 1983) and the shear lift of Wiberg & Smith (1985) at their C_L = 0.2 (docs/model.md, "Frey's three experiments")
+        "column": {"closure": "mixing_length", "top": top, "channel_width": 6.5e-3, "max_solid_fraction": 0.51,
+                   "velocity_fluctuations": "langevin", "lift_coefficient": 0.2},
         # 10 steps a contact: the flume's transport and bed surface hold there (docs/model.md, "The time step")
         "time": {"dt": "auto", "steps_per_contact": 10.0, "end_time": 20.0},
         "output": {"interval": 0.1, "checkpoint": {"interval": 5.0}},

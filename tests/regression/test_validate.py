@@ -97,3 +97,32 @@ def test_each_grain_model_runs_every_tunnel_case_with_its_own_contact_law():
     # the same free stream for both models, so that their transport compares like for like
     assert {t: c.forcing.velocity_amplitude for t, c in cases["spheres"][1].items()} == \
         {t: c.forcing.velocity_amplitude for t, c in cases["sand_like"][1].items()}
+
+
+@pytest.mark.slow
+def test_frey_s_three_experiments_keep_their_profiles_surface_and_transport(tmp_path):
+    """The validation's flume (the frey2014 presets, 100 d of channel, 20 s, the second half
+    averaged) against Frey's (2014) measured profiles of experiments 6, 14 and 20 (the data Maurin
+    et al. 2015 distribute, wavebed/data/frey2014_exp*.csv; the measured rates are their ∫ φ u dz).
+    Measured here (December 2026, bed seed 1 / seed 2): q = 1.67/1.51, 1.32/2.12, 1.60/2.43 × the
+    measured rate; surface 7.15/7.25, 7.45/7.45, 7.35/7.45 d against 7.06, 7.25, 7.19; bead-velocity
+    error 0.25/0.27, 0.38/0.35, 0.30/0.38; φ error 0.039/0.048, 0.042/0.047, 0.039/0.043. Asked, with the
+    seeds' spread as the band: the surface within 0.5 d and φ within 0.06 RMS (issue 22's
+    targets and about the data's own layering), the velocity error at most 0.45 and the transport
+    within a factor 2.5 (issue 22 asks 0.25 and 1.5: not met on all three, docs/model.md)."""
+    from wavebed.studies.sweep import run_jobs
+    from wavebed.studies.validate.cases import flume_cases, shared_bed
+    from wavebed.studies.validate.flume import measure_flume
+
+    settings = Settings()
+    jobs = [(case, shared_bed(case, tmp_path / f"bed_{n}.nc"), tmp_path / f"exp{n}") for n, case in flume_cases(settings).items()]
+    run_jobs(jobs, workers=2)
+    for (n, case), (_, _, folder) in zip(flume_cases(settings).items(), jobs):
+        flume = measure_flume(folder, case, n)
+        ratio = flume["transport_simulated"] / flume["transport_measured"]
+        print(f"exp {n}: q {ratio:.2f} x measured, surface {flume['surface_simulated']:.2f} d (measured {flume['surface_measured']:.2f}), "
+              f"velocity error {flume['velocity_error']:.2f}, phi error {flume['solid_fraction_error']:.3f}")
+        assert abs(flume["surface_simulated"] - flume["surface_measured"]) <= 0.5, n
+        assert flume["solid_fraction_error"] <= 0.06, n
+        assert flume["velocity_error"] <= 0.45, n
+        assert 1 / 2.5 <= ratio <= 2.5, n
