@@ -78,10 +78,11 @@ def flume(tmp_path, steps: float) -> dict:
 @pytest.mark.slow
 def test_frey_flume_transport_and_surface_hold_from_ten_steps_a_contact(tmp_path):
     """Frey's (2014) experiment 6 (the frey2014 preset, 20 s) at 10, 20 and 27.8 steps a contact.
-    One 20 s run of 708 beads scatters: measured q = 1.32, 1.75 and 1.36e-4 m²/s at 10, 20 and
-    27.8 steps, not monotonic in the step, so the spread is the run's own, not a convergence (10
-    steps and 27.8 agree within 3 %). Asked: each within 35 % of the three's mean, and the bed
-    surface within 0.3 d."""
+    One 20 s run of 708 beads scatters: measured q = 1.97, 1.51 and 1.68e-4 m²/s at 10, 20 and
+    27.8 steps (December 2026; the former preset, over the hemisphere floor without lift: 1.32,
+    1.75 and 1.36e-4), not monotonic in the step, so the spread is the run's own, not a
+    convergence; a second bed seed moves the rate as much (docs/model.md). Asked: each within 35 %
+    of the three's mean, and the bed surface within 0.3 d (7.15 d at all three)."""
     rows = {steps: flume(tmp_path, steps) for steps in FLUME_STEPS}
     for steps, row in rows.items():
         print(f"{steps:g} steps: q {row['transport_simulated']:.3e} (measured {row['transport_measured']:.3e}), surface {row['surface_simulated']:.2f} d")
