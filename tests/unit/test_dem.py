@@ -178,3 +178,21 @@ def test_an_unknown_or_missing_device_is_a_clear_error():
 
     with pytest.raises(InitialStateError, match=r"device 'tpu' is not available here .* available: cpu"):
         resolve_device("tpu")
+
+
+def test_the_neighbour_search_grid_spans_the_grains_height_within_its_cell_budget():
+    """A tall, narrow bed (10 d × 5 d, 40 d deep, as the validation's sheet-flow tunnel) gets a cell
+    a search radius high through its whole depth, not z folded onto the x count (which made each
+    query walk ~4 grains' cells for one); a bed whose full grid would exceed the budget folds z."""
+    from wavebed.dem.model import HASH_GRID_CELLS_PER_GRAIN, hash_grid_dims
+
+    radius = 2.4e-3
+    box = Box(length_x=0.02, length_y=0.01)
+    tall = np.zeros((2000, 3))
+    tall[:, 2] = np.linspace(0.0, 0.08, 2000)
+    assert hash_grid_dims(box, tall, radius) == (9, 5, math.ceil(0.08 / radius) + 2)
+    wide = Box(length_x=2.0, length_y=2.0)
+    cells_x, cells_y, cells_z = hash_grid_dims(wide, tall, radius)
+    assert (cells_x, cells_y) == (834, 834) and cells_z == 1
+    assert cells_x * cells_y * 1 > HASH_GRID_CELLS_PER_GRAIN * len(tall)  # x and y are never folded to save cells
+    assert hash_grid_dims(box, np.zeros((0, 3)), radius) == (9, 5, 2)

@@ -46,6 +46,27 @@ MAX_WALLS = 31
 """Walls a grain may touch are flagged in the bits of one int32 per grain."""
 
 
+HASH_GRID_CELLS_PER_GRAIN = 4
+"""The neighbour search's hash grid holds at most this many cells a grain (two int32 each, cleared
+at every build), and never fewer than 4096."""
+
+
+def hash_grid_dims(box: Box, positions: np.ndarray, search_radius: float) -> tuple[int, int, int]:
+    """Cells of the neighbour search's hash grid along x, y and z, each ``search_radius`` wide: the
+    box's length and width, and the height the grains span with a cell to spare at each end. Fewer
+    cells than that along an axis fold distant cells onto one (Warp hashes cell indices modulo
+    the grid's dims), and a query then walks every grain of each folded column: a 3D tunnel bed
+    40 grains deep on a grid as tall as it is long (9 cells) built its list 3.7× slower. Where the
+    whole grid would exceed ``HASH_GRID_CELLS_PER_GRAIN`` cells a grain, z folds first, as the
+    grains' height is the one extent that changes."""
+    cells_x = max(1, min(1024, int(math.ceil(box.length_x / search_radius))))
+    cells_y = max(1, min(1024, int(math.ceil(box.length_y / search_radius)))) if box.length_y > 0 else 1
+    span = float(np.ptp(positions[:, 2])) if len(positions) else 0.0
+    cells_z = int(math.ceil(span / search_radius)) + 2
+    most = max(4096, HASH_GRID_CELLS_PER_GRAIN * len(positions))
+    return cells_x, cells_y, max(1, min(1024, cells_z, most // (cells_x * cells_y)))
+
+
 class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
     """State of all grains on one device and the step that advances it.
 
@@ -220,9 +241,7 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         # a GPU replays the loop with conditional graph nodes, which need CUDA 12.4+
         self.capture = bool(capture) and (d.is_cpu or wp.is_conditional_graph_supported())
         self._most_neighbors = wp.zeros(1, dtype=wp.int32, device=d)
-        cells = max(1, min(1024, int(math.ceil(box.length_x / self.search_radius))))
-        cells_y = max(1, min(1024, int(math.ceil(box.length_y / self.search_radius)))) if box.length_y > 0 else 1
-        self._grid = wp.HashGrid(cells, cells_y, cells, device=d, dtype=wp.float64)
+        self._grid = wp.HashGrid(*hash_grid_dims(box, particles.position, self.search_radius), device=d, dtype=wp.float64)
         self._allocate_lists(self.capacity)
         self._force_kernel = force_kernel(contact, motion, self.ordered_sums)
         self._kick_drift_kernel = kick_drift_kernel(motion)
