@@ -131,12 +131,17 @@ layers of beads), as Yade's validation of that paper (``validMaurin2015.py``) se
 profiles are ``wavebed/data/frey2014_exp{N}.csv``."""
 
 
+def frey_preset_name(experiment: int) -> str:
+    """The preset of one of Frey's experiments: ``frey2014`` (experiment 6), ``frey2014-exp14``, ..."""
+    return "frey2014" if experiment == 6 else f"frey2014-exp{experiment}"
+
+
 def frey_flume(experiment: int) -> dict:
     """One of Frey's experiments (``FREY_EXPERIMENTS``) as a case: the same beads, channel and slope,
     its own flow depth and bead count."""
     top, layers = FREY_EXPERIMENTS[experiment]
     return {
-        "name": "frey2014" if experiment == 6 else f"frey2014-exp{experiment}",
+        "name": frey_preset_name(experiment),
         "description": (
             f"Frey (2014) experiment {experiment}, as Maurin et al. (2015) simulated it: 6 mm glass beads rolling and "
             f"saltating down a 10 % slope in a 6.5 mm wide channel (one bead wide), water {100 * top:g} cm deep from the "
@@ -165,7 +170,7 @@ def frey_flume(experiment: int) -> dict:
 
 
 for _experiment in FREY_EXPERIMENTS:
-    presets.register(frey_flume(_experiment)["name"])(frey_flume(_experiment))
+    presets.register(frey_preset_name(_experiment))(frey_flume(_experiment))
 
 
 def preset_case(name: str, steepness: float | None = None, scale: float | None = None) -> Case:

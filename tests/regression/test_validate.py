@@ -105,7 +105,7 @@ def test_frey_s_three_experiments_keep_their_profiles_surface_and_transport(tmp_
     averaged) against Frey's (2014) measured profiles of experiments 6, 14 and 20 (the data Maurin
     et al. 2015 distribute, wavebed/data/frey2014_exp*.csv; the measured rates are their ∫ φ u dz).
     Measured here (December 2026, bed seed 1 / seed 2): q = 1.67/1.51, 1.32/2.12, 1.60/2.43 × the
-    measured rate; surface 7.15/7.25, 7.45/7.45, 7.35/7.45 d against 7.06, 7.25, 7.19; bead-velocity
+    measured rate; surface 7.15/7.25, 7.45/7.45, 7.45/7.45 d against 7.06, 7.25, 7.19; bead-velocity
     error 0.25/0.27, 0.38/0.35, 0.30/0.38; φ error 0.039/0.048, 0.042/0.047, 0.039/0.043. Asked, with the
     seeds' spread as the band: the surface within 0.5 d and φ within 0.06 RMS (issue 22's
     targets and about the data's own layering), the velocity error at most 0.45 and the transport

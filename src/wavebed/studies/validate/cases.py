@@ -8,7 +8,7 @@ from pathlib import Path
 from wavebed.bed import make_bed
 from wavebed.build.forcing import swart_shields
 from wavebed.config import Case, set_value
-from wavebed.presets import frey_flume, preset_case
+from wavebed.presets import frey_preset_name, preset_case
 from wavebed.studies.validate.settings import Settings
 
 
@@ -67,7 +67,7 @@ def flume_cases(settings: Settings) -> dict[int, Case]:
 
 
 def flume_case(settings: Settings, experiment: int = 6) -> Case:
-    case = preset_case(frey_flume(experiment)["name"])
+    case = preset_case(frey_preset_name(experiment))
     case = set_value(case, "domain.length", settings.flume_length)
     case = set_value(case, "time.end_time", settings.flume_time)
     case = set_value(case, "output.formats", ["netcdf"])
