@@ -14,7 +14,7 @@ from wavebed.analysis.repose import GLASS_BEADS_STOP_ANGLE, inclined_layer, stop
 from wavebed.config import load_case
 from wavebed.physics.contact import ContactLaw
 from wavebed.physics.contact import rolling_models
-from wavebed.short_run import VARIABLE, short_run_time
+from wavebed.short_run import study_shortened
 
 
 def main(argv=None):
@@ -28,9 +28,7 @@ def main(argv=None):
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--short", action="store_true", help="a layer 8 grains deep, to 8°")
     args = parser.parse_args(argv)
-    if short_run_time() is not None and not args.short:
-        print(f"{VARIABLE} is set: the --short layer", flush=True)
-        args.short = True
+    args.short = args.short or study_shortened("the angle-of-repose example", flag="--short")
     # soft DEM springs: k_n = 1000 N/m for 2 mm grains, as d² for others, so that the overlap under 20
     # layers stays ~0.1 % of d; dashpots as d^2.5 keep the restitution 0.64; k_t = k_n/4
     ratio = args.diameter / 2e-3

@@ -18,7 +18,7 @@ from wavebed.analysis.suspension import (OpenChannel, column_equilibrium, concen
 from wavebed.physics.closures import KAPPA
 from wavebed.physics.drag import terminal_velocity
 from wavebed.physics.fluctuations import fluctuation_models
-from wavebed.short_run import VARIABLE, short_run_time
+from wavebed.short_run import study_shortened
 
 def draw(path, z, measured, equilibrium, rouse, depth, model_name, fitted, exponent):
     import matplotlib
@@ -52,9 +52,7 @@ def main(argv=None):
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--short", action="store_true", help="300 grains, 0.1 s, no figure: a check that it runs")
     args = parser.parse_args(argv)
-    if short_run_time() is not None and not args.short:
-        print(f"{VARIABLE} is set: the --short run", flush=True)
-        args.short = True
+    args.short = args.short or study_shortened("the suspension example", flag="--short")
     if args.short:
         args.grains, args.settle, args.sample, args.figure = 300, 0.05, 0.05, ""
     depth = args.depth

@@ -43,9 +43,10 @@ def shortened(time: float, what: str) -> float:
     return limit
 
 
-def study_shortened(what: str) -> bool:
-    """Whether a study takes its ``--quick`` settings under ``WAVEBED_SHORT_RUN``, said in a warning."""
+def study_shortened(what: str, flag: str = "--quick") -> bool:
+    """Whether a study (or an example script: ``flag="--short"``) takes its ``flag`` settings under
+    ``WAVEBED_SHORT_RUN``, said in a warning."""
     limit = short_run_time()
     if limit is not None:
-        warnings.warn(f"{VARIABLE} = {limit:g} s: {what} takes its --quick settings", ShortRunWarning, stacklevel=2)
+        warnings.warn(f"{VARIABLE} = {limit:g} s: {what} takes its {flag} settings", ShortRunWarning, stacklevel=2)
     return limit is not None

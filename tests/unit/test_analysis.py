@@ -201,9 +201,8 @@ def test_concentration_profiles_conserve_the_grains_and_follow_the_phase_of_the_
 
 def test_a_sparse_profile_merges_its_bins_upwards_to_the_samples_asked():
     """Bins of 1 d holding 5, 1, 1, 1, 1, 1 grains: with at least 0.6 of the fullest bin's samples
-    (3) a bin, the first stays
-    (5 grains, their mean), the next three merge (the mean of their three grains), and the last
-    two, too few, join them: one bin of five grains from 1 d to 6 d."""
+    (3) a bin, the first stays (5 grains, their mean), the next three merge (the mean of their
+    three grains), and the last two, too few, join them: one bin of five grains from 1 d to 6 d."""
     heights = np.array([0.5] * 5 + [1.5, 2.5, 3.5, 4.5, 5.5]) * D
     speeds = np.array([0.0] * 5 + [0.1, 0.2, 0.3, 0.4, 0.5])
     x = np.arange(10) * 2 * D + 1e-3

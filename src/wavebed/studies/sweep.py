@@ -144,7 +144,6 @@ def run_on_ranks(case: Case, folder: Path, ranks: int, state: str, poll) -> dict
     its next chunk (it checkpoints and exits with 143, as a serial run does). Returns the
     summary, or ``{STOPPED: the newest checkpoint}``; a job that fails otherwise raises its
     own error line."""
-
     case_file = folder.with_name(f".{folder.name}.case.toml")  # beside the run: every rank's node sees it
     case_file.write_text(render_case(case))
     arguments = ["run", str(case_file), "-o", str(folder), "-q"]

@@ -43,8 +43,9 @@ def flume_data(experiment: int = 6) -> dict[str, np.ndarray]:
     return {"z_over_d": table[:, 0], "solid_fraction": table[:, 1], "particle_velocity": table[:, 2]}
 
 
-def bed_surface(z_over_d: np.ndarray, solid_fraction: np.ndarray) -> float:
-    """The bed surface [d]: the highest height where the solid fraction is still 0.25."""
+def profile_surface(z_over_d: np.ndarray, solid_fraction: np.ndarray) -> float:
+    """The bed surface of a solid-fraction profile [d]: the highest height where it is still 0.25 (the
+    data have no grain positions for ``analysis.runs.bed_surface``)."""
     above = np.flatnonzero(solid_fraction >= 0.25)
     return float(z_over_d[above[-1]]) if above.size else math.nan
 
@@ -75,7 +76,7 @@ def measure_flume(folder: Path, case: Case, experiment: int = 6) -> dict:
     return {
         "experiment": experiment, "z_over_d": z / d, "solid_fraction": fraction, "particle_velocity": velocity, "data": data,
         "transport_simulated": simulated, "transport_measured": measured,
-        "surface_simulated": bed_surface(z / d, fraction), "surface_measured": bed_surface(data["z_over_d"], data["solid_fraction"]),
+        "surface_simulated": profile_surface(z / d, fraction), "surface_measured": profile_surface(data["z_over_d"], data["solid_fraction"]),
         "velocity_error": velocity_error, "solid_fraction_error": fraction_error, "time": case.time.end_time,
     }
 
