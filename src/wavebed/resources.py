@@ -20,10 +20,10 @@ from wavebed.config import key_value
 from wavebed.errors import CaseFileError
 from wavebed.fluid.discretisations import fluid_discretisations
 
-GRAIN_BYTES = 327
+GRAIN_BYTES = 331
 """Bytes of the grain model's state per grain besides its neighbour list: positions, velocities,
-spins, forces, the fluid's inputs, one wall's springs (the sum of a built model's arrays over its
-grains, less its list; a test checks it)."""
+spins, forces, the fluid's inputs, one wall's springs, the flags of the slots holding springs (the
+sum of a built model's arrays over its grains, less its list; a test checks it)."""
 
 NEIGHBOR_SLOT_BYTES = 28
 """Bytes of one slot of a grain's neighbour list: the partner (int32) and the tangential spring

@@ -127,6 +127,55 @@ def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng):
     assert all(np.all(np.diff(rows[i, : count[i]]) > 0) for i in range(small.count))
 
 
+@pytest.mark.parametrize("ordered", [True, False], ids=["ordered", "unordered"])
+def test_every_slot_holding_a_spring_is_flagged_and_an_ended_contact_holds_none(rng, ordered):
+    """The force kernel reads a listed partner's spring only where its slot is flagged
+    (kernels.may_hold_spring). Skipping the rest is exact only if every slot that holds a spring
+    is flagged, and a contact that ends is cleared: both checked through collisions against a
+    floor, and on a model restarted from this one's state."""
+    particles = gas(rng, count=150, length=0.04, speed=0.3)
+    box = Box(0.04, True, [Wall((0, 0, 0), (0, 0, 1))])
+
+    def model_of():
+        return GranularModel(particles, PAPER_LAW, box, gravity=(0, 0, -9.81), skin=0.5 * DIAMETER, ordered_sums=ordered)
+
+    def slots(model):
+        count = model.neighbor_count.numpy()
+        partner = model.neighbors.numpy().reshape(model.count, model.capacity)
+        listed = np.arange(model.capacity)[None, :] < count[:, None]
+        held = listed & np.any(model.history.numpy().reshape(model.count, model.capacity, 3) != 0.0, axis=2)
+        flagged = ((model.spring_flags.numpy()[:, None] >> np.arange(model.capacity)[None, :]) & 1) == 1
+        return partner, listed, held, flagged
+
+    model = model_of()
+    dt = 1e-5
+    model.compute_forces(dt)
+    springs_seen = ended_seen = 0
+    held_before: set[tuple[int, int]] = set()
+    for _ in range(20):
+        model.step(dt, 50)
+        partner, listed, held, flagged = slots(model)
+        assert not np.any(held & ~flagged)
+        x = model.positions()
+        gap = x[partner] - x[:, None, :]
+        gap[..., 0] -= 0.04 * np.round(gap[..., 0] / 0.04)
+        apart = listed & (np.linalg.norm(gap, axis=2) > DIAMETER)
+        evaluating = np.ones_like(listed) if ordered else partner > np.arange(model.count)[:, None]
+        assert not np.any(held & apart & evaluating)
+        springs_seen += int(held.sum())
+        ended = apart & evaluating
+        ended_seen += len(held_before & set(zip(np.nonzero(ended)[0].tolist(), partner[ended].tolist())))
+        held_before = set(zip(np.nonzero(held)[0].tolist(), partner[held].tolist()))
+    assert springs_seen > 0 and ended_seen > 0
+    restarted = model_of()
+    restarted.load_state_dict(model.state_dict())
+    partner, listed, held, flagged = slots(restarted)
+    assert np.array_equal(held, flagged)  # recomputed exactly from the springs read back
+    for each in (model, restarted):
+        each.step(dt, 200)
+    assert np.array_equal(model.positions(), restarted.positions())
+
+
 def test_overlapping_initial_grains_are_refused_by_name():
     with pytest.raises(InitialStateError, match=r"initial grains 0 at .* and 1 at .* overlap by 5\.000e-04 m \(25\.00% of d\)"):
         two_grains(0.75 * DIAMETER, [0, 0, 0], [0, 0, 0])

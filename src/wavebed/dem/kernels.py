@@ -56,14 +56,61 @@ def nearest_image(d: f64, length: f64):
     return wp.where(d >= half, d - length, wp.where(d <= -half, d + length, d))
 
 
+FLAGGED_SLOTS = 31
+"""Slots of a row whose spring is flagged in the bits of one int32 a grain (``spring_flags``);
+a slot beyond them is always taken to hold one (read, and cleared if it does)."""
+
+
+@wp.func
+def slot_flag(k: wp.int32):
+    """The bit of slot k in a grain's ``spring_flags`` (none beyond ``FLAGGED_SLOTS``)."""
+    return wp.where(k < FLAGGED_SLOTS, 1 << k, 0)
+
+
+@wp.func
+def may_hold_spring(flags: wp.int32, k: wp.int32):
+    """Whether slot k may hold a spring that is not zero: its flag is set, or it is not flagged.
+    A contact that has ended is cleared only then, so the springs of partners out of contact
+    (most of those a settled grain lists; every one in a loose bed) are not even read."""
+    return k >= FLAGGED_SLOTS or ((flags >> k) & 1) != 0
+
+
+@wp.func
+def holds_spring(spring: vec3):
+    """Whether a spring is not zero."""
+    return spring[0] != f64(0.0) or spring[1] != f64(0.0) or spring[2] != f64(0.0)
+
+
 @wp.func
 def clear_spring(springs: wp.array(dtype=vec3), slot: wp.int32):
     """Zero the spring of a contact that has ended, writing only one that is not zero already: the
     slots of partners out of contact are then only read, not written back every step (the force
     kernel of a settled 3D bed: 211 → 188 ns a grain)."""
-    spring = springs[slot]
-    if spring[0] != f64(0.0) or spring[1] != f64(0.0) or spring[2] != f64(0.0):
+    if holds_spring(springs[slot]):
         springs[slot] = vec3(f64(0.0))
+
+
+@wp.kernel
+def flag_springs(
+    count: wp.array(dtype=wp.int32),
+    history: wp.array(dtype=vec3),
+    rolling_history: wp.array(dtype=vec3),
+    capacity: wp.int32,
+    spring_flags: wp.array(dtype=wp.int32),
+):
+    """Each grain's ``spring_flags`` from its row: a slot is flagged when its tangential or rolling
+    spring is not zero (after the host has written springs: a restart, a rank's arrivals)."""
+    i = wp.tid()
+    springs = rolling_history.shape[0] == history.shape[0]
+    flags = int(0)
+    for k in range(wp.min(count[i], capacity)):
+        slot = i * capacity + k
+        held = holds_spring(history[slot])
+        if springs:
+            held = held or holds_spring(rolling_history[slot])
+        if held:
+            flags = flags | slot_flag(k)
+    spring_flags[i] = flags
 
 
 @wp.func
@@ -100,12 +147,14 @@ def build_neighbor_list(
     near_walls: wp.array(dtype=wp.int32),
     x_reference: wp.array(dtype=vec3),
     most_neighbors: wp.array(dtype=wp.int32),
+    spring_flags: wp.array(dtype=wp.int32),
     per_thread: wp.int32,
 ):
     """Full Verlet list of the ``owned`` grains: every j within R_i + R_j + skin (owned or ghost),
     sorted by ``gid``, built in place over the previous list, each pair's tangential history
     (and its rolling spring, where the rolling model keeps one: ``rolling_history`` as long as
-    ``neighbors``, else a placeholder) carried over; not both fixed.
+    ``neighbors``, else a placeholder) carried over and its slot flagged (``spring_flags``);
+    not both fixed.
 
     A grain's list is its own row of ``capacity`` slots, so it can be rebuilt in place: the new
     partners and the old row's springs wait in the thread's row of the scratch arrays (one row a
@@ -171,6 +220,7 @@ def build_neighbor_list(
         # each new slot takes its partner's spring from the old row (whose partners are still in
         # place), then the partners are written; unused slots are cleared, so a list's content is
         # a function of the positions alone
+        flags = int(0)
         for k in range(capacity):
             carried = vec3(f64(0.0))
             carried_spring = vec3(f64(0.0))
@@ -184,6 +234,9 @@ def build_neighbor_list(
             history[row + k] = carried
             if springs:
                 rolling_history[row + k] = carried_spring
+            if holds_spring(carried) or holds_spring(carried_spring):
+                flags = flags | slot_flag(k)
+        spring_flags[i] = flags
         for k in range(capacity):
             neighbors[row + k] = wp.where(k < n, scratch_neighbors[scratch + k], 0)
         count[i] = n
@@ -304,6 +357,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
         neighbors: wp.array(dtype=wp.int32),
         history: wp.array(dtype=vec3),
         capacity: wp.int32,
+        spring_flags: wp.array(dtype=wp.int32),
         near_walls: wp.array(dtype=wp.int32),
         wall_point: wp.array(dtype=vec3),
         wall_normal: wp.array(dtype=vec3),
@@ -329,11 +383,14 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
             # drag with the grain's own current velocity; F_0 and λ held from the last fluid step
             fi = local(body_force[i]) - linear_drag[i] * vi
             ti = zero_spin() - spin_drag[i] * wi
+            flags = spring_flags[i]
+            held = int(0)
             for k in range(count[i]):
                 slot = i * capacity + k
                 j = neighbors[slot]
                 if wp.static(not ordered):
                     if not computes_pair(i, j, owned):
+                        held = held | (flags & slot_flag(k))
                         continue
                 rj = radius[j]
                 dx = local(minimum_image(x[j] - x[i], domain))
@@ -348,6 +405,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
                     m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
                     f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
+                    held = held | slot_flag(k)
                     fi += f
                     arm = moment(n, f)
                     ti += ri * arm
@@ -362,10 +420,12 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
                             wp.atomic_sub(torque, j, stored_spin(rolled))
                         if wp.static(rolling_spring):
                             rolling_history[slot] = spring
-                else:
+                elif may_hold_spring(flags, k):
                     clear_spring(history, slot)
                     if wp.static(rolling_spring):
                         clear_spring(rolling_history, slot)
+            if held != flags:
+                spring_flags[i] = held
             near = near_walls[i]
             if near != 0:
                 for w in range(wall_point.shape[0]):

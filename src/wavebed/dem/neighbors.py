@@ -40,6 +40,9 @@ class NeighborLists:
     def _allocate_lists(self, capacity: int) -> None:
         """Empty lists of ``capacity`` slots a grain, and the build's scratch rows."""
         self.neighbor_count, self.neighbors, self.history, self.rolling_history = self._new_lists(capacity)
+        # bit k: slot k's spring may not be zero (kernels.may_hold_spring); a widened row keeps its
+        # slots in place, so the flags outlive it
+        self.spring_flags = wp.zeros(self.count, dtype=wp.int32, device=self.device)
         self._lists_allocated(capacity)
 
     def _lists_allocated(self, capacity: int) -> None:
@@ -59,7 +62,7 @@ class NeighborLists:
                 self.domain, self.wall_point, self.wall_normal, capacity, *self._scratch,
             ],
             outputs=[self.neighbor_count, self.neighbors, self.history, self.rolling_history, self.near_walls, self.x_reference,
-                     self._most_neighbors, self.per_thread],
+                     self._most_neighbors, self.spring_flags, self.per_thread],
             device=d,
         )
 
@@ -81,6 +84,12 @@ class NeighborLists:
         self.neighbor_count, self.neighbors, self.history, self.rolling_history = lists
         self.capacity = capacity
         self._lists_allocated(capacity)
+
+    def flag_springs(self) -> None:
+        """Flag the slots whose springs are not zero, after springs were written from the host."""
+        wp.launch(kernels.flag_springs, dim=self.count,
+                  inputs=[self.neighbor_count, self.history, self.rolling_history, self.capacity],
+                  outputs=[self.spring_flags], device=self.device)
 
     def build_neighbor_list(self) -> None:
         """Rebuild the Verlet list in place, carrying contact histories over; if a grain has more

@@ -99,6 +99,7 @@ class SavedState:
             outputs=[self.rolling_history if rolling else self.history],
             device=self.device,
         )
+        self.flag_springs()
 
     def set_wall_springs(self, springs: np.ndarray, rolling: bool = False) -> None:
         """The springs of every grain with every wall, (count, walls, 3) (a bed file's)."""
@@ -136,6 +137,7 @@ class SavedState:
         for name in names:
             target = getattr(self, name)
             wp.copy(target, wp.array(state[name], dtype=target.dtype, device=self.device))
+        self.flag_springs()
         if "full_neighbor_list" not in state:
             self._complete_half_list()
         half_step_dt, gravity, background_damping, spin_damping = read_scalar_state(state)
