@@ -176,6 +176,29 @@ def test_every_slot_holding_a_spring_is_flagged_and_an_ended_contact_holds_none(
     assert np.array_equal(model.positions(), restarted.positions())
 
 
+def test_spin_damping_decays_the_spin_exponentially_and_stops_when_switched_off():
+    """A lone grain spinning in space under the settling spin drag −c I ω: dω/dt = −c ω, so
+    ω(t) = ω0 e^(−ct), to within c Δt relative (a drag is evaluated with the half-step spin,
+    which makes it first order: the model's docstring); once c is set to zero (the force kernel
+    then no longer reads the drag), the spin stays."""
+    spin = np.array([[3.0, -2.0, 5.0]])
+    particles = ParticleSet(position=[[0.01, 0.01, 0.01]], diameter=[DIAMETER], density=2650.0, fixed=[False], angular_velocity=spin)
+    model = GranularModel(particles, PAPER_LAW, Box(0.0, False, []), gravity=(0, 0, 0), spin_damping=50.0, skin=0.2 * DIAMETER,
+                          motion="space")
+    dt = 1e-5
+    model.compute_forces(dt)
+    model.step(dt, 2000)
+    assert model.angular_velocities()[0] == pytest.approx(spin[0] * math.exp(-50.0 * 2000 * dt), rel=50.0 * dt)
+    model.set_body_force((0, 0, 0), 0.0, 0.0)
+    model.step(dt, 1)  # the kick of the torque evaluated before the switch
+    held = model.angular_velocities()[0]
+    model.step(dt, 500)
+    assert model.angular_velocities()[0] == pytest.approx(held, rel=1e-12)
+    model.set_body_force((0, 0, 0), 0.0, 50.0)
+    model.step(dt, 500)
+    assert model.angular_velocities()[0] == pytest.approx(held * math.exp(-50.0 * 500 * dt), rel=50.0 * dt)
+
+
 def test_overlapping_initial_grains_are_refused_by_name():
     with pytest.raises(InitialStateError, match=r"initial grains 0 at .* and 1 at .* overlap by 5\.000e-04 m \(25\.00% of d\)"):
         two_grains(0.75 * DIAMETER, [0, 0, 0], [0, 0, 0])

@@ -377,12 +377,14 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
         for i in range(first, wp.min(first + per_thread, owned)):
             xi = local(x[i])
             ri = radius[i]
-            mi_inverse = inverse_mass[i]
             vi = local(v[i])
             wi = local_spin(omega[i])
             # drag with the grain's own current velocity; F_0 and λ held from the last fluid step
             fi = local(body_force[i]) - linear_drag[i] * vi
-            ti = zero_spin() - spin_drag[i] * wi
+            ti = zero_spin()
+            # a placeholder when no spin is damped: the array then stays out of the cache
+            if spin_drag.shape[0] == v.shape[0]:
+                ti -= spin_drag[i] * wi
             flags = spring_flags[i]
             held = int(0)
             for k in range(count[i]):
@@ -402,7 +404,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
                     v_rel = vi - local(v[j]) + spin_cross(ri * wi + rj * local_spin(omega[j]), n)
                     # the pair's R* and m* (a fixed partner has no inverse mass)
                     r_eff = ri * rj / (ri + rj)
-                    m_eff = f64(1.0) / (mi_inverse + inverse_mass[j])
+                    m_eff = f64(1.0) / (inverse_mass[i] + inverse_mass[j])
                     f, xi_new = contact_law(delta, n, v_rel, local(history[slot]), grain_contact, r_eff, m_eff, dt)
                     history[slot] = stored(xi_new)
                     held = held | slot_flag(k)
@@ -436,7 +438,7 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
                         if delta > f64(0.0):
                             n = -wn
                             v_rel = vi + spin_cross(ri * wi, n)
-                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, ri, f64(1.0) / mi_inverse, dt)
+                            f, xi_new = contact_law(delta, n, v_rel, local(wall_history[slot]), wall_contact, ri, f64(1.0) / inverse_mass[i], dt)
                             wall_history[slot] = stored(xi_new)
                             fi += f
                             ti += ri * moment(n, f)

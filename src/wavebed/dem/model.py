@@ -259,6 +259,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
             device=d,
         )
         self.spin_drag = wp.zeros(self.count, dtype=wp.float64, device=d)
+        self._no_spin_drag = wp.zeros(1, dtype=wp.float64, device=d)
+        self.spin_damping = 0.0
         self._inertia = np.where(self.mobile, inertia, 0.0)
         self.set_body_force(gravity, background_damping, spin_damping)
         self.rebuilds = 0
@@ -293,6 +295,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         (−c I ω) from the next step on."""
         self.gravity = tuple(float(g) for g in gravity)
         self.background_damping = float(background_damping)
+        if (float(spin_damping) == 0.0) != (self.spin_damping == 0.0):
+            self._recorded_dt = None  # the force kernel reads the spin drag only where it is damped
         self.spin_damping = float(spin_damping)
         self.spin_drag.assign(self.spin_damping * self._inertia)
         self._gravity.assign(np.array([self.gravity]))

@@ -82,7 +82,7 @@ class RecordedSteps:
             dim=self.threads,
             inputs=[
                 self.x, self.v, self.omega, self.radius, self.contact_inverse_mass, self.inverse_inertia,
-                self.body_force, self.linear_drag, self.spin_drag,
+                self.body_force, self.linear_drag, self.spin_drag if self.spin_damping else self._no_spin_drag,
                 self.neighbor_count, self.neighbors, self.history, self.capacity, self.spring_flags,
                 self.near_walls, self.wall_point, self.wall_normal, self.wall_history,
                 self.rolling_history, self.wall_rolling_history, self.contact.parameters(), self.wall_contact.parameters(), self.domain, dt,
