@@ -49,3 +49,25 @@ def test_area_of_a_disc_in_one_quadrant_cell_is_exact():
     # a cell whose corner is the disc centre holds exactly a quarter
     parts = measures("area", (0.0, 0.0), 5e-3, 5e-3)
     assert parts.max() == pytest.approx(math.pi * R**2 / 4, rel=1e-13)
+
+
+def test_a_height_is_located_in_the_cell_that_brackets_it_on_uniform_and_stretched_faces():
+    """slabs.locate: the cell k with z_face[k] <= z < z_face[k+1], clamped to 0..nz-1, as numpy's
+    searchsorted finds it; heights on the faces, one ulp either side of them, in the uniform cells
+    (where locate guesses the cell from the lowest one's height) and in the stretched ones above."""
+    from wavebed.fluid.column import stretched_faces
+    from wavebed.fluid.slabs import locate
+
+    @wp.kernel(module="unique")
+    def located(z_face: wp.array(dtype=wp.float64), z: wp.array(dtype=wp.float64), cell: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        cell[i] = locate(z_face, z_face.shape[0] - 1, z[i])
+
+    faces = stretched_faces(0.2, 6e-4, uniform_height=0.05, stretching=1.1)
+    assert np.isclose(faces[1] - faces[0], 6e-4) and np.diff(faces)[-1] > 2e-3  # both kinds of cell
+    heights = np.concatenate([faces, np.nextafter(faces, -np.inf), np.nextafter(faces, np.inf),
+                              np.random.default_rng(3).uniform(-0.01, 0.21, 2000)])
+    cell = wp.zeros(len(heights), dtype=wp.int32)
+    wp.launch(located, dim=len(heights), inputs=[wp.array(faces, dtype=wp.float64), wp.array(heights, dtype=wp.float64)], outputs=[cell])
+    expected = np.clip(np.searchsorted(faces, heights, side="right") - 1, 0, len(faces) - 2)
+    assert np.array_equal(cell.numpy(), expected)

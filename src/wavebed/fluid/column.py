@@ -276,13 +276,13 @@ class ColumnModel(RecordedFluid):
         fixed_sums, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(
             slabs.deposit_solid, dim=threads,
-            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread],
+            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_FIXED, slabs.MOMENTUM_VERTICAL, g.per_thread],
             outputs=[fixed_sums.sums, unused.sums], device=d,
         )
         self._total(fixed_sums)
         self._launches["deposit"] = record_launch(
             slabs.deposit_solid, dim=threads,
-            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread],
+            inputs=[x, v, radius, fixed, self.column.z_face, self.shape, slabs.DEPOSIT_MOBILE, slabs.MOMENTUM_VERTICAL, g.per_thread],
             outputs=[self._solid_sums.sums, self._momentum_sums.sums], device=d,
         )
         self._launches["finish"] = record_launch(

@@ -240,7 +240,7 @@ class GridModel(RecordedFluid):
         threads = -(-g.owned // g.per_thread)
         fixed, unused = ExactSum(self.fixed_solid), ExactSum(wp.zeros_like(self.solid_momentum))
         wp.launch(slabs.deposit_solid, dim=threads, inputs=[
-            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_FIXED, g.per_thread, fixed.sums, unused.sums], device=d)
+            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_FIXED, slabs.MOMENTUM_ALL, g.per_thread, fixed.sums, unused.sums], device=d)
         self._total(fixed)
         self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
         if g.count and not self.settings.spread_radius:
@@ -249,7 +249,7 @@ class GridModel(RecordedFluid):
             self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
         launches = self._launches
         launches["deposit"] = record_launch(slabs.deposit_solid, dim=threads, inputs=[
-            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, g.per_thread, self._solid_sums.sums,
+            x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, slabs.MOMENTUM_ALL, g.per_thread, self._solid_sums.sums,
             self._momentum_sums.sums], device=d)
         launches["finish"] = record_launch(kernels.finish_porosity, dim=(self.columns, self.nz), inputs=[
             self.solid, self.solid_momentum, self.fixed_solid, self.z_face, self.shape, self.settings.min_porosity, self.eps,
