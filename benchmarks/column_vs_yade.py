@@ -4,7 +4,9 @@ validate``: Frey's (2014) experiment 6, 6 mm glass beads one bead wide down a 10
 codes run the same length of channel for the same coupled time on one core, each at its own time
 step: wavebed at the preset's (``time.dt = "auto"``, its ``time.steps_per_contact``), Yade at
 0.8 × its ``PWaveTimeStep()`` (6.7e-5 s here; ``--yade-dt`` gives another, in seconds or as
-``pwave:F``); printed side by side: wall time per simulated second, the transport rate over the second half
+``pwave:F``); printed side by side: wall time per simulated second (the best of ``--repeats``
+runs of each, the codes taking turns: this machine is shared, and one code's run varies by up to
+1.5x from one to the next), the transport rate over the second half
 beside the measured one, and how far each code's time-averaged profiles lie from the measured ones. The beds are made (wavebed) or deposited (Yade) outside the timing.
 
 wavebed runs twice: the ``frey2014`` preset, and the same case with the peer's modelling choices
@@ -14,6 +16,7 @@ bed settled to its packing), so that the profiles can be compared like for like.
     python benchmarks/column_vs_yade.py            # 100 d of channel, 5 s coupled (about 10 minutes)
     python benchmarks/column_vs_yade.py --short    # 30 d, 0.2 s
     python benchmarks/column_vs_yade.py --seconds 20   # the validation's 20 s (Yade: about 25 minutes)
+    python benchmarks/column_vs_yade.py --repeats 3    # each code's best of 3 (about 25 minutes)
 """
 
 from __future__ import annotations
@@ -76,7 +79,8 @@ def peer_choices(case) -> dict:
     }
 
 
-def wavebed_run(length_d: float, seconds: float, folder: Path, like_peer: bool = False) -> dict:
+def wavebed_run(length_d: float, seconds: float, folder: Path, like_peer: bool = False, profiles: bool = True) -> dict:
+    """The timed coupled run, and (``profiles``) the same run with its output for the profiles."""
     folder.mkdir(parents=True, exist_ok=True)
     case = preset_case("frey2014")
     for key, value in (peer_choices(case) if like_peer else {}).items():
@@ -96,6 +100,8 @@ def wavebed_run(length_d: float, seconds: float, folder: Path, like_peer: bool =
     start = time.perf_counter()
     model.step(case.time.dt, int(round(seconds / case.time.dt)))
     wall = time.perf_counter() - start
+    if not profiles:
+        return {"wall_s": wall}
     # the same run with its output, for the profiles (not timed)
     run_case(case, folder / "out")
     with open_particles(folder / "out") as ds:
@@ -131,6 +137,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--short", action="store_true")
     parser.add_argument("--seconds", type=float, help="coupled time of both runs (default 5 s, 0.2 s with --short)")
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each code, taking turns; the fastest counts (default 1)")
     parser.add_argument("--yade-dt", default="pwave:0.8", help="Yade's time step: seconds, or pwave:F for F x its PWaveTimeStep() (default pwave:0.8)")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
@@ -142,7 +149,17 @@ def main() -> None:
         ours = wavebed_run(length_d, seconds, Path(folder) / "preset")
         like_peer = wavebed_run(length_d, seconds, Path(folder) / "peer_choices", like_peer=True)
         peer = yade_run(length_d, seconds, Path(folder), args.yade_dt)
-    print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, each code at its own time step, one core")
+        for k in range(1, args.repeats):
+            # wavebed's runs repeat to the bit, so only their time is taken again; Yade's do not
+            # (its beads are rained at random), and its fastest run is shown whole
+            for run, like in ((ours, False), (like_peer, True)):
+                run["wall_s"] = min(run["wall_s"], wavebed_run(length_d, seconds, Path(folder) / f"again{k}{'_peer' if like else ''}", like_peer=like, profiles=False)["wall_s"])
+            (Path(folder) / f"yade{k}").mkdir()
+            again = yade_run(length_d, seconds, Path(folder) / f"yade{k}", args.yade_dt)
+            if peer and again and again["wall_s"] < peer["wall_s"]:
+                peer = again
+    best = f", best of {args.repeats} runs" if args.repeats > 1 else ""
+    print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, each code at its own time step, one core{best}")
     print(f"{'code':28s} {'grains':>6s} {'dt [s]':>8s} {'wall [s]':>9s} {'wall / sim s':>12s} {'q [m2/s]':>10s} {'q / measured':>12s} {'rms phi':>8s} {'flux miss':>9s}")
     rows = [("wavebed, frey2014 preset", ours), ("wavebed, Yade's choices", like_peer)] + ([("Yade HydroForceEngine", peer)] if peer else [])
     for label, r in rows:

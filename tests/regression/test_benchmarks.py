@@ -19,6 +19,7 @@ SLOW = {
 def test_benchmark_runs_short(path):
     options = ["--repeats", "1"] if ("lammps" in path.stem or "wave_period" in path.stem or "3d" in path.stem) else []
     options += ["--bed", "settled"] if path.stem == "dem_3d" else []  # the settled bed takes the falling one's path, and settles it first
+    options += ["--repeats", "2"] if path.stem == "column_vs_yade" else []  # its repeats take another path
     result = subprocess.run([sys.executable, str(path), "--short", *options], capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "ratio" in result.stdout
