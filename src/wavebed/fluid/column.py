@@ -297,7 +297,9 @@ class ColumnModel(RecordedFluid):
         self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
         self.renewal = wp.zeros(g.count, dtype=wp.float64, device=d)
         self.lift = wp.zeros(g.count, dtype=wp.float64, device=d)
-        if g.count and not self.settings.spread_radius:
+        # a rank's local model is attached again at every redistribution, with the run's same R̄:
+        # its stencils are kept
+        if g.count and not self.settings.spread_radius and self.constants.spread_radius != g.run_mean_radius:
             self.constants.spread_radius = g.run_mean_radius
             self.stencils = tabulate_stencils(self.column.z_face, self.column.z_centre, self.constants)
             self._recorded_dt = None  # launches carry a copy of the constants and stencils: record the step's again
