@@ -66,7 +66,7 @@ def test_a_height_is_located_in_the_cell_that_brackets_it_on_uniform_and_stretch
     faces = stretched_faces(0.2, 6e-4, uniform_height=0.05, stretching=1.1)
     assert np.isclose(faces[1] - faces[0], 6e-4) and np.diff(faces)[-1] > 2e-3  # both kinds of cell
     heights = np.concatenate([faces, np.nextafter(faces, -np.inf), np.nextafter(faces, np.inf),
-                              np.random.default_rng(3).uniform(-0.01, 0.21, 2000)])
+                              np.random.default_rng(3).uniform(-0.01, 0.21, 2000), [-1e300, 1e300]])
     cell = wp.zeros(len(heights), dtype=wp.int32)
     wp.launch(located, dim=len(heights), inputs=[wp.array(faces, dtype=wp.float64), wp.array(heights, dtype=wp.float64)], outputs=[cell])
     expected = np.clip(np.searchsorted(faces, heights, side="right") - 1, 0, len(faces) - 2)

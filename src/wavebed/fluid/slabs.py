@@ -52,9 +52,11 @@ def locate(z_face: wp.array(dtype=f64), nz: wp.int32, z: f64) -> wp.int32:
     cells as tall as the lowest (where the faces are uniform, as they are through a bed, it is
     the cell, checked against the faces: the same k), else bisection. The exchange with the lift
     on locates a grain three times a fluid step, the deposit once; on Frey's flume's 88 faces,
-    heights through the bed take 5.4 ns each this way against 35 ns by bisection (this machine)."""
-    guess = int((z - z_face[0]) / (z_face[1] - z_face[0]))
-    if guess >= 0 and guess < nz:
+    heights through the bed take 6.6 ns each this way against 37 ns by bisection (this machine)."""
+    cells = (z - z_face[0]) / (z_face[1] - z_face[0])
+    # compared before it is converted: a height far off (or NaN) never becomes an int
+    if cells >= f64(0.0) and cells < f64(float(nz)):
+        guess = int(cells)
         if z_face[guess] <= z and z < z_face[guess + 1]:
             return guess
     lo = int(0)
