@@ -156,7 +156,7 @@ def main() -> None:
                 run["wall_s"] = min(run["wall_s"], wavebed_run(length_d, seconds, Path(folder) / f"again{k}{'_peer' if like else ''}", like_peer=like, profiles=False)["wall_s"])
             (Path(folder) / f"yade{k}").mkdir()
             again = yade_run(length_d, seconds, Path(folder) / f"yade{k}", args.yade_dt)
-            if peer and again and again["wall_s"] < peer["wall_s"]:
+            if again and (peer is None or again["wall_s"] < peer["wall_s"]):
                 peer = again
     best = f", best of {args.repeats} runs" if args.repeats > 1 else ""
     print(f"Frey (2014) exp. 6, {length_d:g} d of channel, {seconds:g} s coupled, each code at its own time step, one core{best}")
