@@ -92,6 +92,21 @@ def clear_spring(springs: wp.array(dtype=vec3), slot: wp.int32):
         springs[slot] = vec3(f64(0.0))
 
 
+@wp.func
+def row_flags(history: wp.array(dtype=vec3), rolling_history: wp.array(dtype=vec3), row: wp.int32, listed: wp.int32):
+    """The ``spring_flags`` of a row's first ``listed`` slots: a slot is flagged when its tangential
+    or rolling spring (where ``rolling_history`` is as long as ``history``) is not zero."""
+    springs = rolling_history.shape[0] == history.shape[0]
+    flags = int(0)
+    for k in range(listed):
+        held = holds_spring(history[row + k])
+        if springs:
+            held = held or holds_spring(rolling_history[row + k])
+        if held:
+            flags = flags | slot_flag(k)
+    return flags
+
+
 @wp.kernel
 def flag_springs(
     count: wp.array(dtype=wp.int32),
@@ -100,19 +115,10 @@ def flag_springs(
     capacity: wp.int32,
     spring_flags: wp.array(dtype=wp.int32),
 ):
-    """Each grain's ``spring_flags`` from its row: a slot is flagged when its tangential or rolling
-    spring is not zero (after the host has written springs: a restart, a rank's arrivals)."""
+    """Each grain's ``spring_flags`` from its row, after the host has written springs (a restart,
+    a rank's arrivals)."""
     i = wp.tid()
-    springs = rolling_history.shape[0] == history.shape[0]
-    flags = int(0)
-    for k in range(wp.min(count[i], capacity)):
-        slot = i * capacity + k
-        held = holds_spring(history[slot])
-        if springs:
-            held = held or holds_spring(rolling_history[slot])
-        if held:
-            flags = flags | slot_flag(k)
-    spring_flags[i] = flags
+    spring_flags[i] = row_flags(history, rolling_history, i * capacity, wp.min(count[i], capacity))
 
 
 @wp.func
@@ -222,7 +228,6 @@ def build_neighbor_list(
         # each new slot takes its partner's spring from the old row (whose partners are still in
         # place), then the partners are written; unused slots are cleared, so a list's content is
         # a function of the positions alone
-        flags = int(0)
         for k in range(capacity):
             carried = vec3(f64(0.0))
             carried_spring = vec3(f64(0.0))
@@ -236,9 +241,7 @@ def build_neighbor_list(
             history[row + k] = carried
             if springs:
                 rolling_history[row + k] = carried_spring
-            if holds_spring(carried) or holds_spring(carried_spring):
-                flags = flags | slot_flag(k)
-        spring_flags[i] = flags
+        spring_flags[i] = row_flags(history, rolling_history, row, n)
         for k in range(capacity):
             neighbors[row + k] = wp.where(k < n, scratch_neighbors[scratch + k], 0)
         count[i] = n
