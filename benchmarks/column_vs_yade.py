@@ -127,6 +127,7 @@ def profile_errors(run: dict, data: dict) -> tuple[float, float]:
 def yade_run(length_d: float, seconds: float, folder: Path, dt: str) -> dict | None:
     if shutil.which("yade") is None:
         return None
+    folder.mkdir(parents=True, exist_ok=True)
     out = folder / "yade.json"
     env = dict(os.environ, WAVEBED_YADE_OUT=str(out), WAVEBED_YADE_LENGTH=str(length_d), WAVEBED_YADE_TIME=str(seconds), WAVEBED_YADE_DT=dt)
     subprocess.run(["yade", "-n", "-j1", "-x", str(YADE_SCRIPT)], env=env, capture_output=True, text=True, timeout=3600, check=False)
@@ -154,7 +155,6 @@ def main() -> None:
             # (its beads are rained at random), and its fastest run is shown whole
             for run, like in ((ours, False), (like_peer, True)):
                 run["wall_s"] = min(run["wall_s"], wavebed_run(length_d, seconds, Path(folder) / f"again{k}{'_peer' if like else ''}", like_peer=like, profiles=False)["wall_s"])
-            (Path(folder) / f"yade{k}").mkdir()
             again = yade_run(length_d, seconds, Path(folder) / f"yade{k}", args.yade_dt)
             if again and (peer is None or again["wall_s"] < peer["wall_s"]):
                 peer = again

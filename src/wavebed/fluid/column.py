@@ -297,12 +297,7 @@ class ColumnModel(RecordedFluid):
         self.fluctuation = wp.zeros(g.count, dtype=vec3, device=d)
         self.renewal = wp.zeros(g.count, dtype=wp.float64, device=d)
         self.lift = wp.zeros(g.count, dtype=wp.float64, device=d)
-        # a rank's local model is attached again at every redistribution, with the run's same R̄:
-        # its stencils are kept
-        if g.count and not self.settings.spread_radius and self.constants.spread_radius != g.run_mean_radius:
-            self.constants.spread_radius = g.run_mean_radius
-            self.stencils = tabulate_stencils(self.column.z_face, self.column.z_centre, self.constants)
-            self._recorded_dt = None  # launches carry a copy of the constants and stencils: record the step's again
+        spread_over_grains(self, g, self.column.z_face, self.column.z_centre)
         if self.settings.added_mass_coefficient > 0.0:
             volume = 4.0 / 3.0 * np.pi * g.radius.numpy() ** 3
             g.set_added_mass(self.settings.added_mass_coefficient * self.settings.density * volume)
@@ -430,6 +425,17 @@ class ColumnModel(RecordedFluid):
     def floor_fields(self) -> dict[str, np.ndarray]:
         """(1,) fields at the floor, keyed as in FLOOR_FIELDS: the clear-water run's bed shear."""
         return {"floor_shear_stress": np.array([self.floor_shear_stress()])}
+
+
+def spread_over_grains(fluid, granular, z_face, z_centre) -> None:
+    """Where the case sets no spreading radius, spread a fluid's drag (the water column's or the
+    extended grid's) over spheres of the attached grains' run mean radius: the stencils are
+    tabulated again only when that radius changes, since a rank's local model is attached again at
+    every redistribution with the run's same one (0.9 ms each time, under the profiler)."""
+    if granular.count and not fluid.settings.spread_radius and fluid.constants.spread_radius != granular.run_mean_radius:
+        fluid.constants.spread_radius = granular.run_mean_radius
+        fluid.stencils = tabulate_stencils(z_face, z_centre, fluid.constants)
+        fluid._recorded_dt = None  # recorded launches carry a copy of the constants and stencils
 
 
 def tabulate_stencils(z_face, z_centre, constants) -> kernels.Stencils:

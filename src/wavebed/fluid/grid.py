@@ -31,7 +31,8 @@ from wavebed.fluid import grid_pressure as pressure
 from wavebed.fluid import slabs
 from wavebed.fluid.exact_sums import ExactSum
 from wavebed.fluid.exchange import exchange_kernel, exchanged
-from wavebed.fluid.column import ColumnLaws, closure_parameters, column_constants, forcing_table, initial_turbulence, tabulate_stencils
+from wavebed.fluid.column import (ColumnLaws, closure_parameters, column_constants, forcing_table, initial_turbulence,
+                                  spread_over_grains, tabulate_stencils)
 from wavebed.fluid.recorded import RecordedFluid
 from wavebed.physics import closures as closure_laws
 from wavebed.physics.forcing import Forcing
@@ -243,10 +244,7 @@ class GridModel(RecordedFluid):
             x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_FIXED, slabs.MOMENTUM_ALL, g.per_thread, fixed.sums, unused.sums], device=d)
         self._total(fixed)
         self._solid_sums, self._momentum_sums = ExactSum(self.solid), ExactSum(self.solid_momentum)
-        if g.count and not self.settings.spread_radius:
-            self.constants.spread_radius = g.run_mean_radius
-            self.stencils = tabulate_stencils(self.z_face, self.z_centre, self.constants)
-            self._recorded_dt = None  # the spreading's stencils are a recorded launch's argument
+        spread_over_grains(self, g, self.z_face, self.z_centre)
         launches = self._launches
         launches["deposit"] = record_launch(slabs.deposit_solid, dim=threads, inputs=[
             x, v, radius, fixed_grains, self.z_face, self.shape, slabs.DEPOSIT_MOBILE, slabs.MOMENTUM_ALL, g.per_thread, self._solid_sums.sums,
