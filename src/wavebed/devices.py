@@ -49,3 +49,20 @@ def record_launch(kernel, dim, **arguments):
     step, also over no threads (clear water, ``grains.count = 0`` over a plane floor, has no grain)."""
     launch = wp.launch(kernel, dim=dim, record_cmd=True, **arguments)
     return _NoThreads() if launch is None else launch
+
+
+class ConditionalLaunches:
+    """Recorded launches replayed one after another while ``condition[0]`` (an int32 on the
+    device) is nonzero: a conditional node of a recorded graph, which skips them on the device;
+    outside a graph the host reads the flag. For a loop unrolled to its longest (the grid's
+    pressure iterations) whose later passes would only find that they have nothing to do."""
+
+    def __init__(self, condition: wp.array, launches) -> None:
+        self.condition, self.launches = condition, tuple(launches)
+
+    def _replay(self) -> None:
+        for recorded in self.launches:
+            recorded.launch()
+
+    def launch(self) -> None:
+        wp.capture_if(self.condition, self._replay)

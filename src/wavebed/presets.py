@@ -157,7 +157,10 @@ def frey_flume(experiment: int) -> dict:
         # the flume's own floor: beads glued at random heights in d/12 steps (Frey 2014), which keeps the plane beds
         # from crystallising into layers that slide as blocks
         "bed": {"roughness": "stepped"},
-        "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 10},
+        # the fluid every 20 bead steps (5.5e-4 s, a hundredth of the shortest drag relaxation time m/c): the
+        # transport, surface and profiles hold against 10 and 40 within the spread between beds (docs/model.md,
+        # "The fluid's coupling interval")
+        "coupling": {"fluid": "column", "drag": "di_felice", "fluid_every": 20},
         "forcing": {"kind": "current", "bed_slope": math.sin(0.1)},
         # the beads see the closure's turbulence (a Langevin model whose diffusivity is ν_t, Wilson, Legg & Thomson
         # 1983) and the shear lift of Wiberg & Smith (1985) at their C_L = 0.2 (docs/model.md, "Frey's three experiments")

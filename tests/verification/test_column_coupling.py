@@ -11,6 +11,7 @@ import pytest
 from conftest import DIAMETER, PAPER_LAW, small_case
 from wavebed.dem.bodies import Box, ParticleSet, Wall
 from wavebed.dem.model import GranularModel
+from wavebed.errors import InstabilityError
 from wavebed.fluid.column import ColumnModel, ColumnSettings, stretched_faces
 from wavebed.fluid.coupled import CoupledModel
 from wavebed.physics.fluctuations import fluctuation_models
@@ -68,6 +69,42 @@ def test_drag_on_every_layer_of_a_fixed_bed_is_ergun(cell):
     per_grain = ergun_force_per_grain(q, math.pi / (3.0 * math.sqrt(3.0)))
     for r in range(6):
         assert force[row == r].mean() == pytest.approx(per_grain, rel=0.10), f"layer {r}"
+
+
+def ergun_relaxation_time(phi: float) -> float:
+    """τ = m/c of a grain at rest in still water through a packed bed of solid fraction φ: Ergun's
+    viscous β = 150 φ² μ/(ε d²) (Gidaspow 1994's form of Ergun 1952), c = β V_p/φ, so
+    τ = ρ_s V_p/c = ρ_s ε d²/(150 φ μ) [s]."""
+    return RHO_S * (1.0 - phi) * DIAMETER**2 / (150.0 * phi * MU)
+
+
+def test_the_shortest_drag_relaxation_is_ergun_s_in_a_packed_bed():
+    """Six hexagonal layers of mobile grains at rest in still water: each grain's (m + m_a)/c is
+    Ergun's viscous relaxation time at the lattice's solid fraction π/(3√3) (0.046 s for 2 mm
+    quartz), the shortest within 1 %: the inner layers see the lattice's ε (they agree to 0.05 %);
+    those at the floor and the surface see the bed smoothed over 1.25 d and relax 3 % slower."""
+    particles, _ = hex_bed(10, 6, fixed=False)
+    model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")
+    model.compute_forces(1e-5)
+    tau, grain, height = model.shortest_drag_relaxation()
+    assert tau == pytest.approx(ergun_relaxation_time(math.pi / (3.0 * math.sqrt(3.0))), rel=0.01)
+    assert 0 <= grain < particles.count and 0.0 < height < 6 * DIAMETER
+
+
+def test_a_coupling_interval_beyond_a_tenth_of_the_drag_relaxation_stops_the_run():
+    """The same bed with the fluid every 500 steps of 1e-5 s: 5e-3 s, more than a tenth of the
+    0.046 s relaxation (COUPLING_LAG_LIMIT), is stopped at the health check, naming the key and what
+    it may be; every 200 steps (2e-3 s) runs."""
+    particles, _ = hex_bed(10, 6, fixed=False)
+    for every, stops in ((500, True), (200, False)):
+        model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")
+        model.fluid_every = every
+        model.compute_forces(1e-5)
+        if not stops:
+            model.check_health(1e-5, 0.0, 0, 0.05)
+            continue
+        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.005 s exceeds .*lower coupling.fluid_every \(at most 4\d\d "):
+            model.check_health(1e-5, 0.0, 0, 0.05)
 
 
 @pytest.mark.parametrize("lift", [0.0, 0.2])

@@ -7,7 +7,19 @@ from typing import Any
 
 import numpy as np
 
+from wavebed.errors import InstabilityError
 from wavebed.fluid.interface import DecomposedFluid, FluidDiscretisation
+
+COUPLING_LAG_LIMIT = 0.1
+"""How many of the shortest drag relaxation times τ = (m + m_a)/c_i of a mobile grain the coupling
+interval h = ``fluid_every`` × Δt may span. The fluid steps with the grains' velocities of the last
+exchange and the grains with the fluid's, each drag implicit in its own side. For one grain and
+the fluid around it (relaxation times τ and τ_f = M_f/c, M_f the fluid's mass per grain), the slip
+u − v is then multiplied over an interval by A = e^(−h/τ) − (h/τ_f)/(1 + h/τ_f), where the exact
+factor is e^(−h(1/τ + 1/τ_f)). A is always within (−1, 1), so the lag is stable, but it turns
+negative, a slip that flips sign at every exchange, once h is about half of τ in a packed bed
+(τ_f = ρ_f ε/(ρ_s (1 − ε)) τ ≈ 0.25–0.27 τ for quartz or glass at ε = 0.4); at h = 0.1 τ it is 0.635 against the exact 0.625,
+within 2 %. The presets keep h below a hundredth of τ."""
 
 
 class GrainsOfARun:
@@ -133,6 +145,36 @@ class CoupledModel(GrainsOfARun):
     def check_health(self, dt: float, time: float, iteration: int, max_overlap: float) -> None:
         self.granular.check_health(dt, time, iteration, max_overlap)
         self.fluid.check_health(self.fluid_every * dt, time, iteration)
+        self._check_coupling_lag(dt, time, iteration)
+
+    def shortest_drag_relaxation(self) -> tuple[float, int, float]:
+        """(τ, grain, z): the shortest drag relaxation time τ = (m + m_a)/c_i [s] among the mobile
+        grains at the last exchange (c_i the drag coefficient, m_a the added mass), the grain's
+        global id and its height [m]; (inf, −1, nan) when no grain feels a drag. On every rank of
+        a decomposed run."""
+        local = self.granular.local if self._decomposed else self.granular
+        owned = local.owned
+        rate = (local.inverse_mass.numpy()[:owned] * local.drag_coefficient.numpy()[:owned])  # 1/τ; 0 for a fixed grain
+        fastest = (float(rate.max()), int(local.global_ids[int(rate.argmax())]), float(local.x.numpy()[int(rate.argmax()), 2])) \
+            if owned and rate.max() > 0.0 else (0.0, -1, float("nan"))
+        if self._decomposed:
+            fastest = max(self.granular.comm.allgather(fastest), key=lambda found: (found[0], -found[1]))
+        rate, grain, height = fastest
+        return (1.0 / rate if rate > 0.0 else float("inf")), grain, height
+
+    def _check_coupling_lag(self, dt: float, time: float, iteration: int) -> None:
+        """Stop when the coupling interval spans more than ``COUPLING_LAG_LIMIT`` drag relaxation
+        times of some grain (a case whose grains were made finer, say, with the same fluid_every)."""
+        interval = self.fluid_every * dt
+        tau, grain, height = self.shortest_drag_relaxation()
+        if interval > COUPLING_LAG_LIMIT * tau:
+            raise InstabilityError(
+                f"t = {time:.6g} s (step {iteration}): the coupling interval coupling.fluid_every x time.dt = {interval:.3g} s "
+                f"exceeds the drag relaxation time (m + m_a)/c = {tau:.3g} s of grain {grain} at z = {height:.4g} m: the fluid "
+                f"would lag the grains it drags by more than they take to follow it; lower coupling.fluid_every "
+                f"(at most {max(1, int(COUPLING_LAG_LIMIT * tau / dt))} at this time.dt)",
+                time=time, iteration=iteration, quantity="coupling interval", index=grain,
+            )
 
     def kinetic_energy(self) -> float:
         return self.granular.kinetic_energy()

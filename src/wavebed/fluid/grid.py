@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from wavebed.devices import record_launch, resolve_device
+from wavebed.devices import ConditionalLaunches, record_launch, resolve_device
 from wavebed.errors import InstabilityError
 from wavebed.fluid import grid_kernels as kernels
 from wavebed.fluid import grid_pressure as pressure
@@ -157,6 +157,7 @@ class GridModel(RecordedFluid):
         self.correction = wp.zeros(nz, dtype=wp.float64, device=d)
         self.coarse = wp.zeros((nz, 3), dtype=wp.float64, device=d)
         self.rhs_norm = wp.zeros(1, dtype=wp.float64, device=d)
+        self.pressure_pending = wp.zeros(1, dtype=wp.int32, device=d)  # 1 until the solve of a step converges
         operator = pressure.Operator()
         operator.z_face, operator.z_centre, operator.shape = self.z_face, self.z_centre, shape
         operator.z_faces, operator.transmissibility = self.z_faces, self.transmissibility
@@ -165,7 +166,7 @@ class GridModel(RecordedFluid):
         self._make_clock(d)
         self.STEP_LAUNCHES = (
             "spread", "explicit", "predict_u", "predict_v", "predict_w", "system", "clear", "factor", "start",
-            *(f"{name}{suffix}" for _, suffix, names in pressure_iterations(settings.max_pressure_iterations) for name in names),
+            *(f"{name}_start" for name in PRESSURE_ITERATION[1:]), *(f"iteration{n}" for n in range(settings.max_pressure_iterations)),
             "project", "centres",
         )
         # the launches attach() records live beside the step's: a shared name would replace one
@@ -204,19 +205,26 @@ class GridModel(RecordedFluid):
             self.face_solid_flux, self.mobile_fraction, self.transmissibility, self.rhs])
         self.operator.grain_mobility = dt / s.grain_density
         op, table, tol = self.operator, self.solver_table, s.pressure_tolerance
-        record("clear", pressure.clear_table, table.shape[0], [table, self.rhs_norm])
+        record("clear", pressure.clear_table, table.shape[0], [table, self.rhs_norm, self.pressure_pending])
         record("factor", pressure.factor_coarse, 1, [op, self.coarse])
         record("start", pressure.start_residual, cells, [op, self.rhs, self.p, self.residual, self.rhs_norm])
         update = [self.direction, self.operator_direction, table, self.p, self.residual, self.preconditioned, self.sweep, self.pivot,
                   self.level_residual]
         for n, suffix, names in pressure_iterations(s.max_pressure_iterations):
-            if "apply" in names:
-                record(f"apply{suffix}", pressure.apply_to_direction, cells, [op, n, self.direction, table, self.operator_direction])
-            record(f"update{suffix}", pressure.update_and_precondition, self.columns, [op, n, *update])
-            record(f"coarse{suffix}", pressure.solve_coarse, 1, [op, n, self.coarse, table, self.level_residual, self.correction])
-            record(f"finish{suffix}", pressure.finish_preconditioning, self.columns, [op, n, self.correction, table, self.residual,
-                                                                                    self.preconditioned])
-            record(f"direction{suffix}", pressure.new_direction, cells, [n, tol, self.preconditioned, self.rhs_norm, table, self.direction])
+            iteration = {
+                "apply": (pressure.apply_to_direction, cells, [op, n, self.direction, table, self.operator_direction]),
+                "update": (pressure.update_and_precondition, self.columns, [op, n, *update]),
+                "coarse": (pressure.solve_coarse, 1, [op, n, self.coarse, table, self.level_residual, self.correction]),
+                "finish": (pressure.finish_preconditioning, self.columns, [op, n, self.correction, table, self.residual, self.preconditioned]),
+                "direction": (pressure.new_direction, cells, [n, tol, self.preconditioned, self.rhs_norm, table, self.direction,
+                                                              self.pressure_pending]),
+            }
+            recorded = [record_launch(kernel, dim=dim, inputs=inputs, device=d) for kernel, dim, inputs in (iteration[name] for name in names)]
+            if n < 0:
+                launches.update({f"{name}{suffix}": launch for name, launch in zip(names, recorded)})
+            else:
+                # skipped on the device once the solve has converged
+                launches[f"iteration{n}"] = ConditionalLaunches(self.pressure_pending, recorded)
         record("project", pressure.project, cells, [*z, shape, self.p, self.x_faces, self.y_faces, self.z_faces])
         record("centres", kernels.centre_fields, cells, [
             *z, shape, self.p, self.x_faces, self.y_faces, self.z_faces, self.u_centre, self.v_centre, self.w_centre,
@@ -405,7 +413,8 @@ class GridModel(RecordedFluid):
 ATTACH_LAUNCHES = ("deposit", "finish", "bed", "flow", "exchange")
 """The launches ``attach`` records (the porosity, the bed view, the exchange)."""
 PRESSURE_ITERATION = ("apply", "update", "coarse", "finish", "direction")
-"""The launches of one conjugate-gradient iteration, named NAME + its number (or "_start")."""
+"""The launches of one conjugate-gradient iteration: the first (without "apply") named NAME_start,
+each later one replayed together as "iteration" + its number while the solve is pending."""
 
 
 def pressure_iterations(count: int):

@@ -18,8 +18,9 @@ Sparse Linear Systems*, 2nd ed., alg. 9.1), started from the last step's p'.
 
 Every iteration is five launches of fixed shape, so that a step's solve is recorded once and
 replayed (a CUDA graph on a GPU). The scalars of iteration n live in row n of a small table
-(r·z, d·Ad, r·r, done); once ‖r‖ ≤ tol ‖b‖ a row is marked done and the remaining launches of
-that step return at once. The health check reads the table: a solve that used every iteration
+(r·z, d·Ad, r·r, done); once ‖r‖ ≤ tol ‖b‖ a row is marked done, the solve is no longer
+``pending``, and the remaining iterations of that step are skipped (each is a conditional node of
+the recorded step: ``devices.ConditionalLaunches``). The health check reads the table: a solve that used every iteration
 without converging stops the run.
 """
 
@@ -215,12 +216,14 @@ def apply_operator(op: Operator, p: wp.array2d(dtype=f64), col: wp.int32, k: wp.
 
 
 @wp.kernel
-def clear_table(table: wp.array2d(dtype=f64), norm: wp.array(dtype=f64)):
+def clear_table(table: wp.array2d(dtype=f64), norm: wp.array(dtype=f64), pending: wp.array(dtype=wp.int32)):
+    """A new solve: the table and ‖b‖² cleared, and the solve pending until a row is done."""
     row = wp.tid()
     for n in range(4):
         table[row, n] = f64(0.0)
     if row == 0:
         norm[0] = f64(0.0)
+        pending[0] = 1
 
 
 @wp.kernel
@@ -349,16 +352,20 @@ def new_direction(
     norm: wp.array(dtype=f64),
     table: wp.array2d(dtype=f64),
     direction: wp.array2d(dtype=f64),
+    pending: wp.array(dtype=wp.int32),
 ):
-    """Row n + 1 is done once ‖r‖ ≤ tol ‖b‖ (or row n was); else d = z + β d, β = (r·z)_{n+1}/(r·z)_n."""
+    """Row n + 1 is done once ‖r‖ ≤ tol ‖b‖ (or row n was), and the solve no longer pending (the
+    later iterations are skipped); else d = z + β d, β = (r·z)_{n+1}/(r·z)_n."""
     col, k = wp.tid()
     row = iteration + 1
     if iteration >= 0:
         if table[iteration, DONE] != f64(0.0):
             table[row, DONE] = f64(1.0)
+            pending[0] = 0
             return
     if table[row, RR] <= tolerance * tolerance * norm[0]:
         table[row, DONE] = f64(1.0)
+        pending[0] = 0
         return
     beta = f64(0.0)
     if iteration >= 0:
