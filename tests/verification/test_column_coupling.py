@@ -91,19 +91,19 @@ def test_the_shortest_drag_relaxation_is_ergun_s_in_a_packed_bed():
     assert 0 <= grain < particles.count and 0.0 < height < 6 * DIAMETER
 
 
-def test_a_coupling_interval_beyond_a_tenth_of_the_drag_relaxation_stops_the_run():
-    """The same bed with the fluid every 500 steps of 1e-5 s: 5e-3 s, more than a tenth of the
+def test_a_coupling_interval_beyond_a_quarter_of_the_drag_relaxation_stops_the_run():
+    """The same bed with the fluid every 1,500 steps of 1e-5 s: 0.015 s, more than a quarter of the
     0.046 s relaxation (COUPLING_LAG_LIMIT), is stopped at the health check, naming the key and what
-    it may be; every 200 steps (2e-3 s) runs."""
+    it may be; every 1,000 steps (0.01 s) runs."""
     particles, _ = hex_bed(10, 6, fixed=False)
-    for every, stops in ((500, True), (200, False)):
+    for every, stops in ((1500, True), (1000, False)):
         model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")
         model.fluid_every = every
         model.compute_forces(1e-5)
         if not stops:
             model.check_health(1e-5, 0.0, 0, 0.05)
             continue
-        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.005 s exceeds .*lower coupling.fluid_every \(at most 4\d\d "):
+        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.015 s exceeds .*lower coupling.fluid_every \(at most 115\d "):
             model.check_health(1e-5, 0.0, 0, 0.05)
 
 

@@ -280,7 +280,7 @@ class CouplingConfig(Section):
     computed_height: Annotated[Length, Field(le=100)] | None = None
     """Top of the computed fluid region; default: the whole cells below the bed surface of the bed file, so the surface layer feels the imposed wave (MODEL.md §1)."""
     fluid_every: int = Field(default=1, ge=1, le=10000)
-    """The fluid steps once every this many grain steps (1 reproduces the paper); limited by the fluid CFL and diffusion numbers, and a run stops when fluid_every × dt exceeds a tenth of the shortest drag relaxation time (m + m_a)/c of a grain (docs/model.md, "The fluid's coupling interval")."""
+    """The fluid steps once every this many grain steps (1 reproduces the paper); limited by the fluid CFL and diffusion numbers, and a run stops when fluid_every × dt exceeds a quarter of the shortest drag relaxation time (m + m_a)/c of a grain (docs/model.md, "The fluid's coupling interval")."""
     top: Literal["waves", "open"] = "waves"
     """Top of the computed region: wave-theory pressure and velocity, or p' = 0 with zero-gradient velocity."""
     bottom: Literal["wall", "inflow"] = "wall"

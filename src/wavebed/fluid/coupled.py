@@ -10,16 +10,18 @@ import numpy as np
 from wavebed.errors import InstabilityError
 from wavebed.fluid.interface import DecomposedFluid, FluidDiscretisation
 
-COUPLING_LAG_LIMIT = 0.1
+COUPLING_LAG_LIMIT = 0.25
 """How many of the shortest drag relaxation times τ = (m + m_a)/c_i of a mobile grain the coupling
 interval h = ``fluid_every`` × Δt may span. The fluid steps with the grains' velocities of the last
 exchange and the grains with the fluid's, each drag implicit in its own side. For one grain and
 the fluid around it (relaxation times τ and τ_f = M_f/c, M_f the fluid's mass per grain), the slip
 u − v is then multiplied over an interval by A = e^(−h/τ) − (h/τ_f)/(1 + h/τ_f), where the exact
-factor is e^(−h(1/τ + 1/τ_f)). A is always within (−1, 1), so the lag is stable, but it turns
-negative, a slip that flips sign at every exchange, once h is about half of τ in a packed bed
-(τ_f = ρ_f ε/(ρ_s (1 − ε)) τ ≈ 0.25–0.27 τ for quartz or glass at ε = 0.4); at h = 0.1 τ it is 0.635 against the exact 0.625,
-within 2 %. The presets keep h below a hundredth of τ."""
+factor is e^(−h(1/τ + 1/τ_f)). A is always within (−1, 1), so the lag is stable. In a packed bed
+(τ_f = ρ_f ε/(ρ_s (1 − ε)) τ ≈ 0.25–0.27 τ for quartz or glass at ε = 0.4) A stays within 0.013 of
+the exact factor, 1.3 % of the slip an interval starts with, up to h = τ/4; beyond, the error grows
+(0.03 at 0.3 τ, 0.08 at 0.4 τ), and near 0.45 τ the slip flips sign at every exchange. The presets
+keep h at most 0.03 τ at their own grain sizes (the tunnel's 2 mm sand under its waves, whose τ falls
+to 0.012 s; Frey's beads 0.01 τ), and about 0.18 τ with the tunnels' sand made 0.1 mm."""
 
 
 class GrainsOfARun:
@@ -163,8 +165,9 @@ class CoupledModel(GrainsOfARun):
         return (1.0 / rate if rate > 0.0 else float("inf")), grain, height
 
     def _check_coupling_lag(self, dt: float, time: float, iteration: int) -> None:
-        """Stop when the coupling interval spans more than ``COUPLING_LAG_LIMIT`` drag relaxation
-        times of some grain (a case whose grains were made finer, say, with the same fluid_every)."""
+        """Stop when the coupling interval spans more than ``COUPLING_LAG_LIMIT`` of the drag
+        relaxation time of some grain (a case whose grains were made finer, say, with the same
+        fluid_every)."""
         interval = self.fluid_every * dt
         tau, grain, height = self.shortest_drag_relaxation()
         if interval > COUPLING_LAG_LIMIT * tau:
