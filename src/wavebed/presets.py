@@ -316,6 +316,30 @@ def describe_forcing(case: Case) -> str:
             f"an estimate for a fixed bed of k_s = 2.5 d: the column resolves its grains' own roughness (θ about 2x this in the validation)"
         )
         text += describe_suspension(case, u1, period)
+    if not case.clear_water:
+        text += describe_coupling(case)
+    return text
+
+
+def describe_coupling(case: Case) -> str:
+    """The coupling interval h = fluid_every × dt against the drag relaxation time of the case's
+    smallest grains in a packed bed at rest (``physics.drag.packed_bed_relaxation_time``, Ergun's),
+    beside the share of the shortest one a run meets beyond which it is stopped
+    (``fluid.coupled.COUPLING_LAG_LIMIT``)."""
+    from wavebed.fluid.coupled import COUPLING_LAG_LIMIT
+    from wavebed.physics.drag import PACKED_BED_POROSITY, packed_bed_relaxation_time
+
+    every, dt = case.coupling.fluid_every, case.time.dt
+    added = case.column.added_mass_coefficient if case.coupling.fluid == "column" else 0.0
+    tau = packed_bed_relaxation_time(case.grains.smallest(), case.grains.density, case.fluid.density,
+                                     case.fluid.kinematic_viscosity, added)
+    interval = every * dt
+    text = (f"\n  coupling: the fluid every {every} steps, h = {interval:.3g} s = {interval / tau:.2g} of a packed bed's "
+            f"drag relaxation time at rest (Ergun, porosity {PACKED_BED_POROSITY:g}: {tau:.3g} s); a run stops where h "
+            f"exceeds {COUPLING_LAG_LIMIT:g} of the shortest it meets (docs/model.md)")
+    if interval > COUPLING_LAG_LIMIT * tau:
+        text += (f"\n  warning: h exceeds that share in a bed at rest already: lower coupling.fluid_every to at most "
+                 f"{max(1, int(COUPLING_LAG_LIMIT * tau / dt))}")
     return text
 
 

@@ -192,6 +192,27 @@ def test_a_reader_that_goes_away_stops_the_command_quietly(tmp_path):
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr
 
 
+@pytest.mark.parametrize("diameter,warned", [(2.0e-3, False), (0.1e-3, False), (0.05e-3, True)])
+def test_check_compares_the_coupling_interval_with_the_drag_relaxation_time(tmp_path, capsys, diameter, warned):
+    """The tunnel's fluid every 10 steps of its dt against a packed bed's relaxation at rest under
+    Ergun's (1952) viscous drag, β = 150 (1 − ε)² μ/(ε d²) at ε = 0.4 (written out here):
+    τ = ρ_s V/(β V/(1 − ε)) = ρ_s ε d²/(150 (1 − ε) μ); h/τ grows as 1/d (dt as d, τ as d²), and
+    the case is warned where h exceeds the quarter of τ a run is stopped at (0.05 mm sand, not
+    0.1 mm)."""
+    assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
+    case = tmp_path / "case.toml"
+    case.write_text(case.read_text().replace("diameter = 0.002\n", f"diameter = {diameter}\n", 1))
+    capsys.readouterr()
+    assert main(["check", str(case)]) == 0
+    out = capsys.readouterr().out
+    steps = tomllib.loads(case.read_text())["coupling"]["fluid_every"]
+    dt = float(next(line for line in out.splitlines() if line.startswith('time.dt = "auto"')).split(": ")[1].split(" s")[0])
+    tau = 2650.0 * 0.4 * diameter**2 / (150.0 * 0.6 * 1.0e-3)
+    line = next(line for line in out.splitlines() if "coupling:" in line)
+    assert f"h = {steps * dt:.3g} s = {steps * dt / tau:.2g} of" in line and f"{tau:.3g} s)" in line, line
+    assert ("lower coupling.fluid_every to at most" in out) == warned, out
+
+
 @pytest.mark.parametrize("diameter,carried", [(2.0e-3, False), (0.15e-3, True)])
 def test_check_says_whether_the_grains_go_into_suspension(tmp_path, capsys, diameter, carried):
     """The tunnel's peak shear velocity is u* = (½ f_w)^½ U₁ with Swart's (1974) f_w at k_s = 2.5 d;

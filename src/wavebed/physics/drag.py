@@ -25,6 +25,22 @@ drag_laws: Registry[object] = Registry("drag law")
 SMALL = 1.0e-12  # a Reynolds number floor: β stays finite (and correct: β ∝ C_D Re) at zero slip
 
 
+PACKED_BED_POROSITY = 0.4
+"""ε of a random bed of spheres at rest (random loose to close packing: 0.36–0.44)."""
+
+
+def packed_bed_relaxation_time(diameter: float, grain_density: float, fluid_density: float, kinematic_viscosity: float,
+                               added_mass_coefficient: float = 0.0, porosity: float = PACKED_BED_POROSITY) -> float:
+    """τ = (m + m_a)/c [s] of a grain at rest in a packed bed under Ergun's viscous drag (Ergun
+    1952, in Gidaspow 1994's form β = 150 (1 − ε)² μ/(ε d²)): the grain's drag coefficient is
+    c = β V_p/(1 − ε), its inertia (ρ_s + C_A ρ_f) V_p, so τ = (ρ_s + C_A ρ_f) ε d²/(150 (1 − ε) μ).
+    Diameter in m, densities in kg/m³, ν in m²/s. A slip adds Ergun's inertial term and shortens τ
+    (by about 3× under the tunnel's sheet flow of 2 mm sand, little in fine sand)."""
+    mu = fluid_density * kinematic_viscosity
+    inertia = grain_density + added_mass_coefficient * fluid_density
+    return inertia * porosity * diameter**2 / (150.0 * (1.0 - porosity) * mu)
+
+
 @wp.func
 def schiller_naumann_cd(re: f64, cap: f64) -> f64:
     """C_D = 24(1 + 0.15 Re^0.687)/Re for Re ≤ 1000, ``cap`` above (Schiller & Naumann 1933)."""
