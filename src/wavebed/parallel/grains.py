@@ -80,9 +80,10 @@ def local_index(global_ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
 
 def fill_owned(target: wp.array, values: np.ndarray, owned: int) -> None:
     """The first ``owned`` grains' entries of a per-grain array (per grain and wall: (owned, walls, 3))."""
-    array = target.numpy().reshape((-1,) + np.shape(values)[1:])
-    array[:owned] = values
-    target.assign(array.reshape(target.numpy().shape))
+    host = target.numpy()  # a contiguous array's own memory on the CPU; on a GPU a copy, sent back below
+    host.reshape((-1,) + np.shape(values)[1:])[:owned] = values
+    if not (target.device.is_cpu and target.is_contiguous):
+        target.assign(host)
 
 
 class DecomposedGranularModel(HealthChecks):
