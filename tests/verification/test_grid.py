@@ -137,7 +137,8 @@ def assembled_operator(grid: GridModel) -> sparse.csr_matrix:
 def test_the_pressure_solve_matches_a_direct_solve_of_the_assembled_equation():
     """Grains settling in a 3D box over 3 × 2 columns make a pressure equation that varies in x, y
     and z. Its conjugate-gradient solution, started from the last step's p', equals scipy's
-    direct solve (SuperLU) of the operator assembled here, within the asked tolerance."""
+    direct solve (SuperLU) of the operator assembled here, within the asked tolerance, and stops
+    iterating there."""
     particles = random_3d_bed(150, 12 * DIAMETER, 8 * DIAMETER)
     model = grid_over(particles, 12 * DIAMETER, 8 * DIAMETER, oscillation("sine", 2.0, 0.2), nx=3, ny=2, closure="laminar",
                       pressure_tolerance=1e-12, max_pressure_iterations=200)
@@ -146,6 +147,9 @@ def test_the_pressure_solve_matches_a_direct_solve_of_the_assembled_equation():
     grid = model.fluid
     taken, residual = grid.pressure_iterations()
     assert 0 < taken < 200 and residual <= 1e-12
+    # the iterations after convergence were skipped (devices.ConditionalLaunches), inside the
+    # grains' recorded loop: no later row of the solver's table was written
+    assert grid.pressure_pending.numpy()[0] == 0 and not grid.solver_table.numpy()[taken + 1:].any()
     b = grid.rhs.numpy().reshape(grid.ny, grid.nx, grid.nz).ravel()
     direct = sparse_linalg.spsolve(assembled_operator(grid).tocsc(), b)
     p = grid.p.numpy().reshape(grid.ny, grid.nx, grid.nz).ravel()
