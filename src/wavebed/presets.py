@@ -338,8 +338,10 @@ def describe_coupling(case: Case) -> str:
             f"drag relaxation time at rest (Ergun, porosity {PACKED_BED_POROSITY:g}: {tau:.3g} s); a run stops where h "
             f"exceeds {COUPLING_LAG_LIMIT:g} of the shortest it meets (docs/model.md)")
     if interval > COUPLING_LAG_LIMIT * tau:
-        text += (f"\n  warning: h exceeds that share in a bed at rest already: lower coupling.fluid_every to at most "
-                 f"{max(1, int(COUPLING_LAG_LIMIT * tau / dt))}")
+        most = int(COUPLING_LAG_LIMIT * tau / dt)
+        remedy = (f"lower coupling.fluid_every to at most {most}" if most >= 1 else
+                  f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)")
+        text += f"\n  warning: h exceeds that share in a bed at rest already: {remedy}"
     return text
 
 

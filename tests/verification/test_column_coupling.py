@@ -94,7 +94,8 @@ def test_the_shortest_drag_relaxation_is_ergun_s_in_a_packed_bed():
 def test_a_coupling_interval_beyond_a_quarter_of_the_drag_relaxation_stops_the_run():
     """The same bed with the fluid every 1,500 steps of 1e-5 s: 0.015 s, more than a quarter of the
     0.046 s relaxation (COUPLING_LAG_LIMIT), is stopped at the health check, naming the key and what
-    it may be; every 1,000 steps (0.01 s) runs."""
+    it may be; every 1,000 steps (0.01 s) runs. A grain step of 0.015 s with the fluid at every step
+    is told to lower the time step instead."""
     particles, _ = hex_bed(10, 6, fixed=False)
     for every, stops in ((1500, True), (1000, False)):
         model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")
@@ -103,8 +104,13 @@ def test_a_coupling_interval_beyond_a_quarter_of_the_drag_relaxation_stops_the_r
         if not stops:
             model.check_health(1e-5, 0.0, 0, 0.05)
             continue
-        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.015 s exceeds .*lower coupling.fluid_every \(at most 115\d "):
+        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.015 s exceeds 0.25 of .*lower coupling.fluid_every \(at most 115\d "):
             model.check_health(1e-5, 0.0, 0, 0.05)
+    # where one fluid step a grain step is already too long, the time step is what to lower
+    model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")
+    model.compute_forces(0.015)
+    with pytest.raises(InstabilityError, match=r"lower time.dt to at most 0.0116 s \(coupling.fluid_every = 1 spans too much already\)"):
+        model.check_health(0.015, 0.0, 0, 0.05)
 
 
 @pytest.mark.parametrize("lift", [0.0, 0.2])

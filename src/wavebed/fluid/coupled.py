@@ -171,11 +171,14 @@ class CoupledModel(GrainsOfARun):
         interval = self.fluid_every * dt
         tau, grain, height = self.shortest_drag_relaxation()
         if interval > COUPLING_LAG_LIMIT * tau:
+            most = int(COUPLING_LAG_LIMIT * tau / dt)
+            remedy = (f"lower coupling.fluid_every (at most {most} at this time.dt)" if most >= 1 else
+                      f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)")
             raise InstabilityError(
                 f"t = {time:.6g} s (step {iteration}): the coupling interval coupling.fluid_every x time.dt = {interval:.3g} s "
-                f"exceeds the drag relaxation time (m + m_a)/c = {tau:.3g} s of grain {grain} at z = {height:.4g} m: the fluid "
-                f"would lag the grains it drags by more than they take to follow it; lower coupling.fluid_every "
-                f"(at most {max(1, int(COUPLING_LAG_LIMIT * tau / dt))} at this time.dt)",
+                f"exceeds {COUPLING_LAG_LIMIT:g} of the drag relaxation time (m + m_a)/c = {tau:.3g} s of grain {grain} at "
+                f"z = {height:.4g} m, beyond which the fluid lags the grains it drags (docs/model.md, \"The fluid's coupling "
+                f"interval\"): {remedy}",
                 time=time, iteration=iteration, quantity="coupling interval", index=grain,
             )
 
