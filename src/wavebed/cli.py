@@ -143,7 +143,9 @@ def cmd_run(args) -> int:
     from wavebed.config import set_value
     from wavebed.output.lock import FolderLock
     from wavebed.parallel.communicator import launched_ranks, world
+    from wavebed.parallel.decomposition import few_grains_note
     from wavebed.parallel.ranks import ranks_of
+    from wavebed.resources import grain_count
     from wavebed.run import prepare_output, run_case
 
     if args.ranks and args.ranks > 1 and launched_ranks() <= 1:
@@ -157,6 +159,9 @@ def cmd_run(args) -> int:
     if args.restart is not None:
         restart = Path(args.restart) if args.restart != "latest" else output
     ranks = ranks_of(world())
+    few = None if case.clear_water else few_grains_note(grain_count(case), ranks.size)
+    if few and ranks.writes:
+        _say(few)
     # before minutes of settling; on several ranks, rank 0 alone touches the folder
     ranks.first(lambda: prepare_output(output, restart=restart is not None, overwrite=args.overwrite))
     with FolderLock(output) if ranks.writes else nullcontext():

@@ -49,6 +49,8 @@ def test_two_ranks_write_the_serial_files_and_three_continue_them(case, tmp_path
     wavebed(0, "run", str(case), "-o", str(serial), "-q")
     done = wavebed(2, "run", str(case), "-o", str(parallel), "-q")
     assert done.stdout.count("done:") == 1 and "on 2 ranks" in done.stdout, done.stdout
+    # a bed this small is told, once, that one rank may be as fast
+    assert done.stderr.count("grains a rank: below about 5,000 a rank") == 1, done.stderr
     assert same_particles(serial / "particles.nc", parallel / "particles.nc")
     last = sorted((serial / "checkpoints").glob("*.npz"))[-1].name
     with np.load(serial / "checkpoints" / last) as a, np.load(parallel / "checkpoints" / last) as b:

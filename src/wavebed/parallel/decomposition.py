@@ -11,6 +11,22 @@ import numpy as np
 from wavebed.errors import InitialStateError
 
 
+
+FEW_GRAINS_PER_RANK = 5000
+"""Below about this many grains a rank, a decomposed run gains little or loses: each step pays the
+ranks' exchanges, and each list rebuild a redistribution, whatever the rank holds
+(``docs/parallel.md``: coupled to the column, 2 ranks ran at 0.86–0.98× of one at 400–1,000 grains
+a rank and 1.71× at 10⁴)."""
+
+
+def few_grains_note(grains: int, ranks: int) -> str | None:
+    """What to tell a user who starts ``grains`` on ``ranks`` ranks, if that is too few a rank."""
+    if ranks <= 1 or grains >= FEW_GRAINS_PER_RANK * ranks:
+        return None
+    return (f"note: about {grains / ranks:,.0f} grains a rank: below about {FEW_GRAINS_PER_RANK:,} a rank the ranks' "
+            "exchanges cost about what splitting the grains saves, and one rank may be as fast "
+            "(docs/parallel.md, \"How to pick the rank count\")")
+
 @dataclass(frozen=True)
 class ProcessGrid:
     """``ranks_x`` × ``ranks_y`` sub-boxes of equal size over [0, length_x) × [0, length_y); rank r
