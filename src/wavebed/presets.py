@@ -326,7 +326,7 @@ def describe_coupling(case: Case) -> str:
     smallest grains in a packed bed at rest (``physics.drag.packed_bed_relaxation_time``, Ergun's),
     beside the share of the shortest one a run meets beyond which it is stopped
     (``fluid.coupled.COUPLING_LAG_LIMIT``)."""
-    from wavebed.fluid.coupled import COUPLING_LAG_LIMIT
+    from wavebed.fluid.coupled import COUPLING_LAG_LIMIT, coupling_lag_remedy
     from wavebed.physics.drag import PACKED_BED_POROSITY, packed_bed_relaxation_time
 
     every, dt = case.coupling.fluid_every, case.time.dt
@@ -338,10 +338,7 @@ def describe_coupling(case: Case) -> str:
             f"drag relaxation time at rest (Ergun, porosity {PACKED_BED_POROSITY:g}: {tau:.3g} s); a run stops where h "
             f"exceeds {COUPLING_LAG_LIMIT:g} of the shortest it meets (docs/model.md)")
     if interval > COUPLING_LAG_LIMIT * tau:
-        most = int(COUPLING_LAG_LIMIT * tau / dt)
-        remedy = (f"lower coupling.fluid_every to at most {most}" if most >= 1 else
-                  f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)")
-        text += f"\n  warning: h exceeds that share in a bed at rest already: {remedy}"
+        text += f"\n  warning: h exceeds that share in a bed at rest already: {coupling_lag_remedy(tau, dt)}"
     return text
 
 

@@ -104,7 +104,7 @@ def test_a_coupling_interval_beyond_a_quarter_of_the_drag_relaxation_stops_the_r
         if not stops:
             model.check_health(1e-5, 0.0, 0, 0.05)
             continue
-        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.015 s exceeds 0.25 of .*lower coupling.fluid_every \(at most 115\d "):
+        with pytest.raises(InstabilityError, match=r"coupling.fluid_every x time.dt = 0.015 s exceeds 0.25 of .*lower coupling.fluid_every to at most 115\d at this time.dt"):
             model.check_health(1e-5, 0.0, 0, 0.05)
     # where one fluid step a grain step is already too long, the time step is what to lower
     model = column_over(particles, 10 * DIAMETER, steady(), closure="laminar", drag="gidaspow")

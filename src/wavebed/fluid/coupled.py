@@ -24,6 +24,15 @@ keep h at most 0.03 τ at their own grain sizes (the tunnel's 2 mm sand under it
 to 0.012 s; Frey's beads 0.01 τ), and about 0.18 τ with the tunnels' sand made 0.1 mm."""
 
 
+
+def coupling_lag_remedy(tau: float, dt: float) -> str:
+    """What to change so that the coupling interval spans at most ``COUPLING_LAG_LIMIT`` of a drag
+    relaxation time ``tau`` [s] at a grain step ``dt`` [s]."""
+    most = int(COUPLING_LAG_LIMIT * tau / dt)
+    if most >= 1:
+        return f"lower coupling.fluid_every to at most {most} at this time.dt"
+    return f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)"
+
 class GrainsOfARun:
     """What output writers read of a coupled run, from its grains (``self.granular``)."""
 
@@ -156,9 +165,11 @@ class CoupledModel(GrainsOfARun):
         a decomposed run."""
         local = self.granular.local if self._decomposed else self.granular
         owned = local.owned
-        rate = (local.inverse_mass.numpy()[:owned] * local.drag_coefficient.numpy()[:owned])  # 1/τ; 0 for a fixed grain
-        fastest = (float(rate.max()), int(local.global_ids[int(rate.argmax())]), float(local.x.numpy()[int(rate.argmax()), 2])) \
-            if owned and rate.max() > 0.0 else (0.0, -1, float("nan"))
+        rate = local.inverse_mass.numpy()[:owned] * local.drag_coefficient.numpy()[:owned]  # 1/τ; 0 for a fixed grain
+        fastest = (0.0, -1, float("nan"))
+        if owned and rate.max() > 0.0:
+            k = int(rate.argmax())
+            fastest = (float(rate[k]), int(local.global_ids[k]), float(local.x.numpy()[k, 2]))
         if self._decomposed:
             fastest = max(self.granular.comm.allgather(fastest), key=lambda found: (found[0], -found[1]))
         rate, grain, height = fastest
@@ -171,14 +182,11 @@ class CoupledModel(GrainsOfARun):
         interval = self.fluid_every * dt
         tau, grain, height = self.shortest_drag_relaxation()
         if interval > COUPLING_LAG_LIMIT * tau:
-            most = int(COUPLING_LAG_LIMIT * tau / dt)
-            remedy = (f"lower coupling.fluid_every (at most {most} at this time.dt)" if most >= 1 else
-                      f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)")
             raise InstabilityError(
                 f"t = {time:.6g} s (step {iteration}): the coupling interval coupling.fluid_every x time.dt = {interval:.3g} s "
                 f"exceeds {COUPLING_LAG_LIMIT:g} of the drag relaxation time (m + m_a)/c = {tau:.3g} s of grain {grain} at "
                 f"z = {height:.4g} m, beyond which the fluid lags the grains it drags (docs/model.md, \"The fluid's coupling "
-                f"interval\"): {remedy}",
+                f"interval\"): {coupling_lag_remedy(tau, dt)}",
                 time=time, iteration=iteration, quantity="coupling interval", index=grain,
             )
 
