@@ -68,10 +68,11 @@ def test_run_ranks_launches_mpiexec(case, tmp_path):
 
 
 def test_a_rank_count_that_cannot_tile_the_box_is_one_line(case, tmp_path):
-    failed = wavebed(10, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
+    # 5 ranks: 5 × 1 sub-boxes 2 mm wide, under the cut-off plus skin (half the processes of 10)
+    failed = wavebed(5, "run", str(case), "-o", str(tmp_path / "out"), "-q", check=False)
     lines = [line for line in failed.stderr.splitlines() if line.startswith("error")]
     assert failed.returncode == 2 and len(lines) == 1, failed.stderr
-    assert "10 ranks cannot tile the box 0.01 m × 0.01 m" in lines[0] and "9 ranks tile it" in lines[0]
+    assert "5 ranks cannot tile the box 0.01 m × 0.01 m" in lines[0] and "4 ranks tile it, and at most 9 (3 × 3)" in lines[0], lines[0]
 
 
 def test_a_command_other_than_run_is_refused_on_several_ranks(case):
