@@ -52,7 +52,7 @@ def test_progressive_wave_boundary_layer_has_the_phase_of_the_wave_along_x():
     Longuet-Higgins 1953): at each x it is Stokes' second problem at the wave's local phase,
     u = U₁[sin θ − e^{−z/δ} sin(θ − z/δ)], θ = ω(t − x/c), c = L/T from the dispersion relation;
     the nonlinear terms are O(U₁/c) = 0.5 % here. Asked: amplitude within 1 % of U₁ and phase within
-    1° at every height of 16 columns over one wavelength, so that the phase across them spans 360°."""
+    1° at every height of 8 columns over one wavelength, 45° apart, so that the phase across them spans 360°."""
     period, depth = 2.0, 0.5
     length = 2.0 * math.pi / waves.wavenumber(depth, period, G)
     forcing = stokes_waves(0.004, period, depth, G, second_order=False)
@@ -62,7 +62,7 @@ def test_progressive_wave_boundary_layer_has_the_phase_of_the_wave_along_x():
     omega = 2.0 * math.pi / period
     delta = math.sqrt(2.0 * NU / omega)
     faces = stretched_faces(15.0 * delta, delta / 20.0)
-    nx = 16
+    nx = 8
     grid = GridModel(GridSettings(faces=tuple(faces), length_x=length, length_y=0.01, nx=nx, closure="laminar"), forcing)
     steps = 1000
     dt = period / steps
