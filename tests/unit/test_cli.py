@@ -192,6 +192,16 @@ def test_a_reader_that_goes_away_stops_the_command_quietly(tmp_path):
     assert "internal error" not in done.stderr and "Traceback" not in done.stderr
 
 
+def check_the_tunnel_with(tmp_path, capsys, diameter: float):
+    """(the case file, what `wavebed check` prints) of the tunnel preset with its sand made ``diameter``."""
+    assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
+    case = tmp_path / "case.toml"
+    case.write_text(case.read_text().replace("diameter = 0.002\n", f"diameter = {diameter}\n", 1))
+    capsys.readouterr()
+    assert main(["check", str(case)]) == 0
+    return case, capsys.readouterr().out
+
+
 @pytest.mark.parametrize("diameter,warned", [(2.0e-3, False), (0.1e-3, False), (0.05e-3, True)])
 def test_check_compares_the_coupling_interval_with_the_drag_relaxation_time(tmp_path, capsys, diameter, warned):
     """The tunnel's fluid every 10 steps of its dt against a packed bed's relaxation at rest under
@@ -199,12 +209,7 @@ def test_check_compares_the_coupling_interval_with_the_drag_relaxation_time(tmp_
     τ = ρ_s V/(β V/(1 − ε)) = ρ_s ε d²/(150 (1 − ε) μ); h/τ grows as 1/d (dt as d, τ as d²), and
     the case is warned where h exceeds the quarter of τ a run is stopped at (0.05 mm sand, not
     0.1 mm)."""
-    assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
-    case = tmp_path / "case.toml"
-    case.write_text(case.read_text().replace("diameter = 0.002\n", f"diameter = {diameter}\n", 1))
-    capsys.readouterr()
-    assert main(["check", str(case)]) == 0
-    out = capsys.readouterr().out
+    case, out = check_the_tunnel_with(tmp_path, capsys, diameter)
     steps = tomllib.loads(case.read_text())["coupling"]["fluid_every"]
     dt = float(next(line for line in out.splitlines() if line.startswith('time.dt = "auto"')).split(": ")[1].split(" s")[0])
     tau = 2650.0 * 0.4 * diameter**2 / (150.0 * 0.6 * 1.0e-3)
@@ -220,12 +225,7 @@ def test_check_says_whether_the_grains_go_into_suspension(tmp_path, capsys, diam
     d (g(s − 1)/ν²)^⅓ (written out here). Bagnold (1966): the turbulence carries grains where
     w_s/u* < 1 (0.15 mm sand here, not 2 mm). Then, with no fluctuation model, check points to
     the one that carries them (Langevin's, D = ν_t)."""
-    assert main(["init", "tunnel", str(tmp_path / "case.toml")]) == 0
-    case = tmp_path / "case.toml"
-    case.write_text(case.read_text().replace("diameter = 0.002\n", f"diameter = {diameter}\n", 1))
-    capsys.readouterr()
-    assert main(["check", str(case)]) == 0
-    out = capsys.readouterr().out
+    case, out = check_the_tunnel_with(tmp_path, capsys, diameter)
     nu = 1e-6
     d_star = diameter * (9.81 * 1.65 / nu**2) ** (1 / 3)
     settling = nu / diameter * (math.sqrt(10.36**2 + 1.049 * d_star**3) - 10.36)
