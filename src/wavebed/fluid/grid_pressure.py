@@ -256,8 +256,6 @@ def update_and_precondition(
     col = wp.tid()
     nz = op.shape.nz
     if iteration >= 0:
-        if table[iteration, DONE] != f64(0.0):
-            return
         alpha = table[iteration, RZ] / table[iteration, DQ]
         for k in range(nz):
             p[col, k] = p[col, k] + alpha * direction[col, k]
@@ -310,9 +308,6 @@ def factor_coarse(op: Operator, coarse: wp.array2d(dtype=f64)):
 def solve_coarse(op: Operator, iteration: wp.int32, coarse: wp.array2d(dtype=f64), table: wp.array2d(dtype=f64),
                  level_residual: wp.array(dtype=f64), correction: wp.array(dtype=f64)):
     """One thread: y = A_c⁻¹ R r by the Thomas factors; R r is cleared for the next iteration."""
-    if iteration >= 0:
-        if table[iteration, DONE] != f64(0.0):
-            return
     nz = op.shape.nz
     previous = f64(0.0)
     for k in range(nz):
@@ -330,9 +325,6 @@ def finish_preconditioning(op: Operator, iteration: wp.int32, correction: wp.arr
     """One column: z = M_L⁻¹ r + Rᵀ A_c⁻¹ R r (the two-level additive preconditioner, symmetric
     positive definite as the sum of two such), then r·z and r·r into the next row."""
     col = wp.tid()
-    if iteration >= 0:
-        if table[iteration, DONE] != f64(0.0):
-            return
     nz = op.shape.nz
     rz = f64(0.0)
     rr = f64(0.0)
@@ -354,15 +346,11 @@ def new_direction(
     direction: wp.array2d(dtype=f64),
     pending: wp.array(dtype=wp.int32),
 ):
-    """Row n + 1 is done once ‖r‖ ≤ tol ‖b‖ (or row n was), and the solve no longer pending (the
-    later iterations are skipped); else d = z + β d, β = (r·z)_{n+1}/(r·z)_n."""
+    """Row n + 1 is done once ‖r‖ ≤ tol ‖b‖, and the solve no longer pending (the later
+    iterations are skipped: an iteration runs only while the solve is pending, so none of them
+    finds its row done); else d = z + β d, β = (r·z)_{n+1}/(r·z)_n."""
     col, k = wp.tid()
     row = iteration + 1
-    if iteration >= 0:
-        if table[iteration, DONE] != f64(0.0):
-            table[row, DONE] = f64(1.0)
-            pending[0] = 0
-            return
     if table[row, RR] <= tolerance * tolerance * norm[0]:
         table[row, DONE] = f64(1.0)
         pending[0] = 0
@@ -377,8 +365,6 @@ def new_direction(
 def apply_to_direction(op: Operator, iteration: wp.int32, direction: wp.array2d(dtype=f64), table: wp.array2d(dtype=f64), q: wp.array2d(dtype=f64)):
     """q = A d and d·q."""
     col, k = wp.tid()
-    if table[iteration, DONE] != f64(0.0):
-        return
     value = apply_operator(op, direction, col, k)
     q[col, k] = value
     wp.atomic_add(table, iteration, DQ, value * direction[col, k])
