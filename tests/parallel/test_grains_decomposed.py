@@ -4,7 +4,9 @@ Expected value: the serial run of the same bed, made by the same script without 
 holds (and so the tolerance is zero): each grain sums its contacts in its partners' global-id
 order, from the same partner states, whatever rank or slot they sit in (wavebed.dem.kernels). The
 beds flow down a slope, so grains cross sub-boxes (migrations, counted) and the periodic ends
-(image counts), with rolling springs, walls and periodic y in 3D.
+(image counts), with rolling springs, walls and periodic y in 3D. Most list rebuilds are each
+rank's own, between the redistributions that move grains between ranks (both counted): the
+numbers do not depend on when the grains were redistributed either.
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ def test_decomposed_run_matches_serial_to_the_bit(serial, tmp_path, bed, ranks):
     assert int(run["rebuilds"]) == int(reference["rebuilds"]) > 20
     if ranks > 1:
         assert int(run["migrations"]) > 0, "no grain crossed a sub-box: the test would not see migration"
+        # most rebuilds are each rank's own, within the ghost layer (parallel.grains.GHOST_LAYER_SKINS)
+        assert 1 < int(run["redistributions"]) < int(run["rebuilds"]), (int(run["redistributions"]), int(run["rebuilds"]))
     if bed != "3d-walls":
         assert np.abs(reference["image"]).max() >= 1, "no grain crossed the periodic end"
 
@@ -70,7 +74,7 @@ def test_a_grain_crossing_two_sub_boxes_in_one_rebuild_stops_every_rank_with_its
     naming it (none waits for the others)."""
     failed = launch(4, SCRIPT, "2d", "100", str(tmp_path / "out.npz"), "--kick", check=False)
     assert failed.returncode != 0
-    assert "crossed more than one sub-box between two neighbour-list rebuilds" in failed.stderr, failed.stderr[-2000:]
+    assert "crossed more than one sub-box since the grains were last redistributed" in failed.stderr, failed.stderr[-2000:]
     assert not (tmp_path / "out.npz").exists()
 
 

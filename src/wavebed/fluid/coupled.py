@@ -90,7 +90,7 @@ class CoupledModel(GrainsOfARun):
     @property
     def _decomposed(self) -> bool:
         """Grains spread over MPI ranks (wavebed.parallel): the fluid is attached to the rank's own
-        model, again at every rebuild, and sums its deposits over the ranks."""
+        model, again at every redistribution, and sums its deposits over the ranks."""
         return hasattr(self.granular, "companions")
 
     @property

@@ -14,8 +14,8 @@ from wavebed.errors import InitialStateError
 
 FEW_GRAINS_PER_RANK = 5000
 """Below about this many grains a rank, a decomposed run gains little or loses: each step pays the
-ranks' exchanges, and each list rebuild a redistribution, whatever the rank holds
-(``docs/parallel.md``: coupled to the column, 2 ranks ran at 0.86–0.98× of one at 400–1,000 grains
+ranks' exchanges, and each redistribution of the grains its host work, whatever the rank holds
+(``docs/parallel.md``: coupled to the column, 2 ranks ran at 1.05–1.33× of one at 400–1,000 grains
 a rank and 1.71× at 10⁴)."""
 
 

@@ -3,10 +3,12 @@
 grains and its ghosts, the grains within the cut-off plus skin of its sub-box that its neighbours
 own.
 
-Every step the owners send their ghosts' positions and velocities forward. At each neighbour-list
-rebuild (when any grain anywhere has moved half the skin) the grains that left a sub-box move to
-their new owner with their contact springs (tangential and rolling, and those with the walls), and
-the ghosts are chosen again. Each grain sums its contacts in the order of its partners' global ids
+Every step the owners send their ghosts' positions and velocities forward. The ghost layer reaches
+``GHOST_LAYER_SKINS`` skins beyond the neighbour search, so most neighbour-list rebuilds (when any
+grain anywhere has moved half the skin) are each rank's own, over the grains it holds. Only once a
+grain has moved half that extra width since the last redistribution do the grains that left a
+sub-box move to their new owner with their contact springs (tangential and rolling, and those with
+the walls), and the ghosts are chosen again. Each grain sums its contacts in the order of its partners' global ids
 (:mod:`wavebed.dem.kernels`), so a decomposed run gives the serial run's numbers to the bit, on any
 number of ranks.
 
@@ -17,6 +19,7 @@ how many ranks wrote them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -41,6 +44,13 @@ GRAIN_STATE = (
 )
 """The per-grain arrays of the local model that move with a grain to its new owner (the rest
 follow from its global id, or are rebuilt with the list)."""
+
+GHOST_LAYER_SKINS = 4.0
+"""How far the ghost layer reaches beyond the neighbour search (the largest diameter plus the
+skin), in skins, where the sub-boxes are wide enough. A rank's list rebuilds need no other rank
+until some grain has moved half that far since the grains were last redistributed: on
+``tunnel-3d`` over 2 ranks the redistributions fall from one a rebuild to one in four
+(``docs/parallel.md``, "Redistributions at fewer rebuilds")."""
 
 GHOST_STATE = ("x", "v", "omega")
 """What a ghost's owner sends forward every step: what the force kernel reads of a partner that
@@ -102,7 +112,7 @@ class DecomposedGranularModel(HealthChecks):
                  wall_contact: ContactLaw | None = None, gravity=(0.0, 0.0, -9.81), background_damping: float = 0.0,
                  spin_damping: float = 0.0, skin: float, motion: str = "plane", device: str = "cpu",
                  neighbor_capacity: int = INITIAL_NEIGHBOR_CAPACITY, initial_overlap_tolerance: float = INITIAL_OVERLAP_TOLERANCE, capture: bool = True,
-                 ordered_sums: bool = True):
+                 ordered_sums: bool = True, ghost_layer_skins: float = GHOST_LAYER_SKINS):
         from mpi4py import MPI
 
         self._mpi = MPI
@@ -125,6 +135,8 @@ class DecomposedGranularModel(HealthChecks):
             self.size, box.length_x, box.length_y, periodic_x=box.periodic_x, periodic_y=box.periodic_y,
             halo=self.search_radius, ranks_x=ranks_x,
         )
+        self.ghost_halo = self._ghost_halo(float(ghost_layer_skins))
+        self._ghost_grid = dataclasses.replace(self.grid, halo=self.ghost_halo)
         self._check_initial_state(particles, initial_overlap_tolerance)
         self._check_motion(particles, gravity)
         self.gravity = tuple(float(g) for g in gravity)
@@ -134,10 +146,12 @@ class DecomposedGranularModel(HealthChecks):
         self.neighbours = self.grid.neighbours(self.rank)
         self._half_step_dt: float | None = None
         self.rebuilds = 0
+        self.redistributions = 0
+        """Rebuilds at which the grains moved between the ranks and the ghosts were chosen again."""
         self.migrations = 0
-        """Grains this rank has handed to another at rebuilds."""
+        """Grains this rank has handed to another at redistributions."""
         self.companions: list = []
-        """Fluids attached to the rank's local model: ``attach(local)`` again at every rebuild, and
+        """Fluids attached to the rank's local model: ``attach(local)`` again at every redistribution, and
         their ``grain_arrays()`` move with the grains."""
         self._coupling = None
         self._recorded = None
@@ -146,6 +160,7 @@ class DecomposedGranularModel(HealthChecks):
         self.run_largest_radius = float(np.max(0.5 * self.diameter)) if self.count else 0.0
         self._flag = np.zeros(1, np.int32)
         self._any_flag = np.zeros(1, np.int32)
+        self._moved, self._most_moved = np.zeros(1), np.zeros(1)
         mine = np.flatnonzero(self.grid.owners(particles.position) == self.rank).astype(np.int32)
         grains = {
             "gid": mine, "x": particles.position[mine], "v": particles.velocity[mine] * self.mobile[mine, None],
@@ -153,6 +168,14 @@ class DecomposedGranularModel(HealthChecks):
         }
         self._install(grains, self._no_contacts())
         self.rebuilds = 1
+
+    def _ghost_halo(self, skins: float) -> float:
+        """How far outside its sub-box a rank keeps ghosts [m]: ``skins`` skins beyond the search
+        radius, but no wider than a sub-box along a cut axis, so that ghosts still come from the
+        eight neighbours alone."""
+        grid = self.grid
+        widths = [length / ranks for length, ranks in ((grid.length_x, grid.ranks_x), (grid.length_y, grid.ranks_y)) if ranks > 1]
+        return min([self.search_radius + skins * self.skin] + widths)
 
     # --- the local model -------------------------------------------------------------------------
 
@@ -212,6 +235,7 @@ class DecomposedGranularModel(HealthChecks):
         self._recorded = None  # the graphs of the model replaced
         self.capacity = local.capacity
         self.owned = owned
+        self._installed_at = grains["x"].copy()
         self._plan_ghost_updates(local, sources, [len(g["gid"]) for g in ghosts])
 
     def _fail_together(self, failure: tuple[str, int] | None) -> None:
@@ -229,12 +253,12 @@ class DecomposedGranularModel(HealthChecks):
     def _swap_ghosts(self, grains: dict[str, np.ndarray]) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray]]:
         """Send each neighbour the owned grains it sees; return what they send (in neighbour
         order) and the indices sent to each."""
-        sources = [np.flatnonzero(self.grid.seen_by(r, grains["x"])).astype(np.int32) for r in self.neighbours]
+        sources = [np.flatnonzero(self._ghost_grid.seen_by(r, grains["x"])).astype(np.int32) for r in self.neighbours]
         outgoing = [{name: grains[name][index] for name in ("gid",) + GHOST_STATE} for index in sources]
         return self._exchange(outgoing), sources
 
     def _exchange(self, outgoing: list) -> list:
-        """Each neighbour's object for each neighbour's object (pickled; at rebuilds only)."""
+        """Each neighbour's object for each neighbour's object (pickled; at redistributions only)."""
         requests = [self.comm.isend(item, dest=r, tag=11) for r, item in zip(self.neighbours, outgoing)]
         incoming = [self.comm.recv(source=r, tag=11) for r in self.neighbours]
         self._mpi.Request.waitall(requests)
@@ -311,14 +335,43 @@ class DecomposedGranularModel(HealthChecks):
             self._flag[0] = self.local._read_counters()[0]
             self.comm.Allreduce(self._flag, self._any_flag, op=self._mpi.MAX)
             if self._any_flag[0]:
-                self._redistribute()
-                self._graphs(dt)
+                if self._left_ghost_layer():
+                    self._redistribute()
+                    self._graphs(dt)
+                else:
+                    self._rebuild_in_place()
+                    self._graphs(dt)
                 self.local._force_launch.launch()
             else:
                 self._exchange_ghosts()
                 wp.capture_launch(after)
             if self._coupling is not None:
                 self._count_coupled_step(dt)
+
+    def _left_ghost_layer(self) -> bool:
+        """Whether some grain, on any rank, has moved more than half the ghost layer's extra width
+        since the grains were last redistributed: a list built now could then miss a partner
+        that no rank sent (an owned grain and its partner have each moved at most that far)."""
+        margin = 0.5 * (self.ghost_halo - self.search_radius)
+        moved = self.local.x.numpy()[: self.owned] - self._installed_at
+        for axis, length, periodic in ((0, self.box.length_x, self.box.periodic_x), (1, self.box.length_y, self.box.periodic_y)):
+            if periodic:
+                moved[:, axis] -= length * np.round(moved[:, axis] / length)
+        self._moved[0] = float(np.sqrt(np.max(np.sum(moved**2, axis=1)))) if self.owned else 0.0
+        self.comm.Allreduce(self._moved, self._most_moved, op=self._mpi.MAX)
+        return bool(self._most_moved[0] >= margin)
+
+    def _rebuild_in_place(self) -> None:
+        """A list rebuild over the grains this rank holds, the ghosts brought up to date first."""
+        self._exchange_ghosts()
+        for _, unpack, _, _ in self._receive:
+            if unpack is not None:
+                unpack.launch()
+        self.local.build_neighbor_list()
+        if self.local.capacity != self.capacity:
+            self.capacity = self.local.capacity
+            self._recorded = None  # the rows were widened: the local model recorded its launches again
+        self.rebuilds += 1
 
     def _graphs(self, dt: float):
         """(drift and pack, unpack and forces) of the local model, recorded once per list and dt."""
@@ -376,7 +429,7 @@ class DecomposedGranularModel(HealthChecks):
 
     def _redistribute(self) -> None:
         """Move the grains that left their sub-box to their new owners, with their springs, and
-        choose the ghosts again (a neighbour-list rebuild)."""
+        choose the ghosts again (with a neighbour-list rebuild)."""
         grains, contacts = self._owned_state()
         owner = self.grid.owners(grains["x"])
         strays = ~np.isin(owner, [self.rank] + self.neighbours)
@@ -384,7 +437,7 @@ class DecomposedGranularModel(HealthChecks):
         if strays.any():
             k = int(np.flatnonzero(strays)[0])
             stray = (f"grain {int(grains['gid'][k])} at x = {grains['x'][k, 0]:.6g} m crossed more than one sub-box "
-                     f"between two neighbour-list rebuilds (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
+                     f"since the grains were last redistributed (from rank {self.rank} into rank {int(owner[k])}'s): it moved "
                      "faster than the list allows", int(grains["gid"][k]))
         self._fail_together(stray)
         leaving = [owner == r for r in self.neighbours]
@@ -401,6 +454,7 @@ class DecomposedGranularModel(HealthChecks):
         contacts = {name: np.concatenate([value[kept]] + [c[name] for _, c in incoming]) for name, value in contacts.items()}
         self._install(grains, contacts)
         self.rebuilds += 1
+        self.redistributions += 1
 
     def _owned_state(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """The owned grains' migrating state and their own springs, by global id."""
