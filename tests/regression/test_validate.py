@@ -101,16 +101,17 @@ def test_each_grain_model_runs_every_tunnel_case_with_its_own_contact_law():
 
 @pytest.mark.slow
 def test_frey_s_three_experiments_keep_their_profiles_surface_and_transport(tmp_path):
-    """The validation's flume (the frey2014 presets, 100 d of channel, 20 s, the second half
-    averaged) against Frey's (2014) measured profiles of experiments 6, 14 and 20 (the data Maurin
-    et al. 2015 distribute, wavebed/data/frey2014_exp*.csv; the measured rates are their ∫ φ u dz).
-    Measured here (December 25, 2026, the fluid every 20 bead steps, bed seed 1 / seed 2): q = 1.18/1.64,
-    1.19/1.84, 1.68/2.76 × the measured rate (seed 1's standard errors from five blocks: 0.09, 0.10, 0.09);
-    surface 7.05/7.25, 7.35/7.45, 7.45/7.45 d against 7.06, 7.25, 7.19; bead-velocity error 0.26/0.22,
-    0.36/0.35, 0.29/0.41; φ error 0.032/0.041, 0.042/0.048, 0.037/0.047. Asked, with the
-    seeds' spread as the band: the surface within 0.5 d and φ within 0.06 RMS (issue 22's
-    targets and about the data's own layering), the velocity error at most 0.45 and the transport
-    within a factor 2.5 (issue 22 asks 0.25 and 1.5: not met on all three, docs/model.md)."""
+    """The validation's flume (the frey2014 presets, 100 d of channel, 80 s, the second half
+    averaged: the bed takes about 30 s to reach its bedload) against Frey's (2014) measured
+    profiles of experiments 6, 14 and 20 (the data Maurin et al. 2015 distribute,
+    wavebed/data/frey2014_exp*.csv; the measured rates are their ∫ φ u dz). Measured here
+    (December 25, 2026, bed seed 1 / seed 2): q = 2.29/1.89, 2.22/2.12, 2.26/2.43 × the measured
+    rate (seed 1's standard errors from five 8 s blocks: 0.10, 0.19, 0.08); surface 7.15/7.25,
+    7.45/7.45, 7.45/7.45 d against 7.06, 7.25, 7.19; bead-velocity error 0.24/0.20, 0.36/0.34,
+    0.35/0.38; φ error 0.045/0.044, 0.054/0.048, 0.037/0.041. Asked, with the seeds' spread as the
+    band: the surface within 0.5 d and φ within 0.06 RMS (issue 22's targets and about the data's
+    own layering), the velocity error at most 0.45 and the transport within a factor 2.5 (issue 22
+    asks 0.25 and 1.5: not met on all three, docs/model.md)."""
     from wavebed.studies.sweep import run_jobs
     from wavebed.studies.validate.cases import flume_cases, shared_bed
     from wavebed.studies.validate.flume import measure_flume

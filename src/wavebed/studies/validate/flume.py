@@ -34,8 +34,8 @@ FLUME_SURFACE_TOLERANCE = 0.5
 
 FLUME_TRANSPORT_BLOCKS = 5
 """Blocks of the averaged half of a run whose means give the simulated transport rate's standard
-error (2 s each over the validation's 20 s: longer than the rate's correlation, a fraction of a
-second in these runs)."""
+error (8 s each over the validation's 80 s: longer than the bursts of the rate, whose 4 s means
+range over 1.5–2.9× the measured one)."""
 
 
 def flume_data(experiment: int = 6) -> dict[str, np.ndarray]:

@@ -17,8 +17,11 @@ class Settings:
     case_a_length: float = 0.1
     fluid_every: int = 10
     snapshots_per_period: int = 32
-    flume_time: float = 20.0
-    """Simulated seconds of the flume; its profiles are averaged over the second half."""
+    flume_time: float = 80.0
+    """Simulated seconds of the flume; its profiles are averaged over the second half. The settled
+    bed takes about 30 s to reach its bedload: the rate rises from 0.6 to 2–3× the measured one
+    over the first 30 s and then fluctuates about its mean (docs/model.md, "Frey's three
+    experiments"), so a run of 20 s averaged that rise."""
     flume_length: float = 0.6
     flume_experiments: tuple[int, ...] = (6, 14, 20)
     """Frey's (2014) experiments the flume runs (``wavebed.presets.FREY_EXPERIMENTS``)."""
