@@ -1,16 +1,16 @@
 """The grain model over MPI ranks: each rank owns the grains in its sub-box of a process grid
 (:mod:`wavebed.parallel.decomposition`) and steps them with a :class:`GranularModel` of its owned
-grains and its ghosts, the grains within the cut-off plus skin of its sub-box that its neighbours
-own.
+grains and its ghosts, the grains its neighbours own within a ghost layer around its sub-box.
 
 Every step the owners send their ghosts' positions and velocities forward. The ghost layer reaches
-``GHOST_LAYER_SKINS`` skins beyond the neighbour search, so most neighbour-list rebuilds (when any
-grain anywhere has moved half the skin) are each rank's own, over the grains it holds. Only once a
-grain has moved half that extra width since the last redistribution do the grains that left a
-sub-box move to their new owner with their contact springs (tangential and rolling, and those with
-the walls), and the ghosts are chosen again. Each grain sums its contacts in the order of its partners' global ids
-(:mod:`wavebed.dem.kernels`), so a decomposed run gives the serial run's numbers to the bit, on any
-number of ranks.
+``GHOST_LAYER_SKINS`` skins beyond the neighbour search (the cut-off plus skin), so most
+neighbour-list rebuilds (when any grain anywhere has moved half the skin) are each rank's own, over
+the grains it holds. Only once a grain has moved half that extra width since the last
+redistribution do the grains that left a sub-box move to their new owner with their contact springs
+(tangential and rolling, and those with the walls), and the ghosts are chosen again. Each grain
+sums its contacts in the order of its partners' global ids (:mod:`wavebed.dem.kernels`), so a
+decomposed run gives the serial run's numbers to the bit, on any number of ranks, whenever its
+grains were redistributed.
 
 What a writer reads (positions, velocities, the state of a checkpoint) is gathered to every rank in
 global-id order, as the serial model has it, so that the files and the checkpoints do not depend on
@@ -337,10 +337,9 @@ class DecomposedGranularModel(HealthChecks):
             if self._any_flag[0]:
                 if self._left_ghost_layer():
                     self._redistribute()
-                    self._graphs(dt)
                 else:
                     self._rebuild_in_place()
-                    self._graphs(dt)
+                self._graphs(dt)
                 self.local._force_launch.launch()
             else:
                 self._exchange_ghosts()
