@@ -60,8 +60,9 @@ def main() -> None:
     state = model.state_dict()
     rank = 0 if communicator is None else communicator.rank
     migrations = communicator.allreduce(model.migrations) if communicator is not None else 0
+    redistributions = model.redistributions if communicator is not None else 0
     if rank == 0:
-        np.savez(args.output, rebuilds=model.rebuilds, redistributions=getattr(model, "redistributions", 0), migrations=migrations, **result)
+        np.savez(args.output, rebuilds=model.rebuilds, redistributions=redistributions, migrations=migrations, **result)
         if args.save_state:
             np.savez(args.save_state, **state)
 

@@ -24,7 +24,6 @@ keep h at most 0.03 τ at their own grain sizes (the tunnel's 2 mm sand under it
 to 0.012 s; Frey's beads 0.01 τ), and about 0.18 τ with the tunnels' sand made 0.1 mm."""
 
 
-
 def coupling_lag_remedy(tau: float, dt: float) -> str:
     """What to change so that the coupling interval spans at most ``COUPLING_LAG_LIMIT`` of a drag
     relaxation time ``tau`` [s] at a grain step ``dt`` [s]."""
@@ -32,6 +31,7 @@ def coupling_lag_remedy(tau: float, dt: float) -> str:
     if most >= 1:
         return f"lower coupling.fluid_every to at most {most} at this time.dt"
     return f"lower time.dt to at most {COUPLING_LAG_LIMIT * tau:.3g} s (coupling.fluid_every = 1 spans too much already)"
+
 
 class GrainsOfARun:
     """What output writers read of a coupled run, from its grains (``self.granular``)."""

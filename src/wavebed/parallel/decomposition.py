@@ -11,7 +11,6 @@ import numpy as np
 from wavebed.errors import InitialStateError
 
 
-
 FEW_GRAINS_PER_RANK = 5000
 """Below about this many grains a rank, a decomposed run gains little or loses: each step pays the
 ranks' exchanges, and each redistribution of the grains its host work, whatever the rank holds
@@ -26,6 +25,7 @@ def few_grains_note(grains: int, ranks: int) -> str | None:
     return (f"note: about {grains / ranks:,.0f} grains a rank: below about {FEW_GRAINS_PER_RANK:,} a rank the ranks' "
             "exchanges cost about what splitting the grains saves, and one rank may be as fast "
             "(docs/parallel.md, \"How to pick the rank count\")")
+
 
 @dataclass(frozen=True)
 class ProcessGrid:

@@ -296,6 +296,10 @@ class DecomposedGranularModel(HealthChecks):
         for _, pack, _, _ in self._send:
             if pack is not None:
                 pack.launch()
+        self._receive_ghosts()
+
+    def _receive_ghosts(self) -> None:
+        """Exchange the packed ghosts with the neighbours and unpack what they sent."""
         self._exchange_ghosts()
         for _, unpack, _, _ in self._receive:
             if unpack is not None:
@@ -361,11 +365,9 @@ class DecomposedGranularModel(HealthChecks):
         return bool(self._most_moved[0] >= margin)
 
     def _rebuild_in_place(self) -> None:
-        """A list rebuild over the grains this rank holds, the ghosts brought up to date first."""
-        self._exchange_ghosts()
-        for _, unpack, _, _ in self._receive:
-            if unpack is not None:
-                unpack.launch()
+        """A list rebuild over the grains this rank holds, the ghosts (packed by the step's drift)
+        brought up to date first."""
+        self._receive_ghosts()
         self.local.build_neighbor_list()
         if self.local.capacity != self.capacity:
             self.capacity = self.local.capacity
