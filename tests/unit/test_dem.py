@@ -113,17 +113,20 @@ def test_collision_across_the_periodic_boundary_matches_one_inside():
     assert across.velocities()[1, 0] > 0.07  # they did bounce
 
 
-def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng):
-    """The full list: every pair within the skin from both sides, each grain's partners in
+@pytest.mark.parametrize("ordered", [True, False], ids=["ordered", "unordered"])
+def test_neighbor_list_grows_on_overflow_and_matches_brute_force(rng, ordered):
+    """Every pair within the skin: from both sides for the ordered sums (the full list), once, in
+    the lower index's row, for the unordered kernel (the half list); each grain's partners in
     ascending global id (the order its contact forces are summed in)."""
     particles = gas(rng, count=150, length=0.04, speed=0.0)
-    small = GranularModel(particles, PAPER_LAW, Box(0.04, True, []), gravity=(0, 0, 0), skin=1.0 * DIAMETER, neighbor_capacity=1)
+    small = GranularModel(particles, PAPER_LAW, Box(0.04, True, []), gravity=(0, 0, 0), skin=1.0 * DIAMETER, neighbor_capacity=1,
+                          ordered_sums=ordered)
     assert small.capacity > 1
     count = small.neighbor_count.numpy()
     rows = small.neighbors.numpy().reshape(small.count, small.capacity)
     listed = {(i, int(j)) for i in range(small.count) for j in rows[i, : count[i]]}
-    pairs = {tuple(p) for p in close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
-    assert listed == pairs | {(j, i) for i, j in pairs}
+    pairs = {(int(min(p)), int(max(p))) for p in close_pairs(particles.position, 0.5 * particles.diameter, small.box, 1.0 * DIAMETER)}
+    assert listed == (pairs | {(j, i) for i, j in pairs} if ordered else pairs)
     assert all(np.all(np.diff(rows[i, : count[i]]) > 0) for i in range(small.count))
 
 
@@ -174,6 +177,54 @@ def test_every_slot_holding_a_spring_is_flagged_and_an_ended_contact_holds_none(
     for each in (model, restarted):
         each.step(dt, 200)
     assert np.array_equal(model.positions(), restarted.positions())
+
+
+def test_a_half_list_is_saved_as_the_full_list_and_read_back_as_it_was(rng):
+    """A checkpoint keeps the full list whatever the model holds (state.full_rows), so that any
+    model continues from it. The unordered model's half list, saved, is the list an ordered model
+    builds at the same positions, each pair's other spring the negative; read back into an
+    unordered model it is its rows again, slot for slot (state.half_rows), and the two continue
+    to the bit; an ordered model reads it as its own list."""
+    particles = gas(rng, count=150, length=0.04, speed=0.3)
+    box = Box(0.04, True, [Wall((0, 0, 0), (0, 0, 1))])
+
+    def model_of(ordered):
+        return GranularModel(particles, PAPER_LAW, box, gravity=(0, 0, -9.81), skin=0.5 * DIAMETER, ordered_sums=ordered)
+
+    dt = 1e-5
+    half = model_of(False)
+    half.compute_forces(dt)
+    half.step(dt, 600)
+    saved = half.state_dict()
+    # an ordered model's list built where the half list was (x_reference)
+    at_build = ParticleSet(position=saved["x_reference"], diameter=particles.diameter, density=particles.density, fixed=particles.fixed)
+    full = GranularModel(at_build, PAPER_LAW, box, gravity=(0, 0, -9.81), skin=0.5 * DIAMETER, ordered_sums=True, check=False)
+    full.build_neighbor_list()
+
+    def partners(rows, count):
+        return [tuple(rows[a, : count[a]]) for a in range(len(count))]
+
+    rows = saved["neighbors"].reshape(half.count, -1)
+    assert partners(rows, saved["neighbor_count"]) == partners(full.neighbors.numpy().reshape(full.count, -1), full.neighbor_count.numpy())
+    springs = saved["history"].reshape(half.count, -1, 3)
+    i, k = np.nonzero(np.any(springs != 0.0, axis=2))
+    j = rows[i, k]
+    back = np.array([np.flatnonzero(rows[a] == b)[0] for a, b in zip(j, i)])
+    assert len(i) > 0 and np.array_equal(springs[j, back], -springs[i, k])
+    again = model_of(False)
+    again.load_state_dict(saved)
+    for name in ("neighbor_count", "neighbors", "history", "spring_flags"):
+        ours, theirs = getattr(half, name).numpy(), getattr(again, name).numpy()
+        if name != "neighbor_count" and half.capacity != again.capacity:
+            shape = (half.count, -1) + ours.shape[1:]
+            ours, theirs = ours.reshape(shape), theirs.reshape(shape)
+            narrow = min(ours.shape[1], theirs.shape[1])
+            assert not np.any(ours[:, narrow:]) and not np.any(theirs[:, narrow:])
+            ours, theirs = ours[:, :narrow], theirs[:, :narrow]
+        assert np.array_equal(ours, theirs), name
+    for each in (half, again):
+        each.step(dt, 300)
+    assert np.array_equal(half.positions(), again.positions())
 
 
 def test_spin_damping_decays_the_spin_exponentially_and_stops_when_switched_off():

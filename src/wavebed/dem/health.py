@@ -149,7 +149,7 @@ class HealthChecks:
     def overlaps(self) -> np.ndarray:
         """Largest overlap of each grain with a listed partner or a wall now, as a fraction of the
         smaller diameter (0 where it touches nothing); each grain of a pair reports it."""
-        ratio = wp.empty(self.count, dtype=wp.float64, device=self.device)
+        ratio = wp.zeros(self.count, dtype=wp.float64, device=self.device)
         wp.launch(
             kernels.overlap_ratio,
             dim=self.count,

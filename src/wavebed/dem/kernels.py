@@ -8,14 +8,16 @@ motion's vector types are inlined at compile time.
 Each kernel thread handles ``per_thread`` consecutive grains: 1 on a GPU, a few dozen on the CPU,
 where Warp runs threads one after another and a thread's set-up costs as much as a contact.
 
-Conventions: the neighbour list is full: each grain lists every partner, sorted by the partners'
-global ids (``gid``), and sums its own contact forces in that order, writing them without atomics.
-A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so the two forces
-are exact negatives (Newton's third law to the bit) and each side keeps its own spring, the
-other's negative. The force on a grain is then a function of its partners' states alone, not of
-how the grains are numbered, stored or spread over ranks and GPU threads: a decomposed run gives
-the serial run's numbers to the bit (:mod:`wavebed.parallel`). The faster unordered kernel
-(``time.ordered_sums = false``) evaluates each pair once instead, with atomics. Only the first ``owned`` grains are
+Conventions: with ordered sums the neighbour list is full: each grain lists every partner, sorted
+by the partners' global ids (``gid``), and sums its own contact forces in that order, writing them
+without atomics. A pair is evaluated from both sides; the contact laws are odd in (n, v_rel, ξ), so
+the two forces are exact negatives (Newton's third law to the bit) and each side keeps its own
+spring, the other's negative. The force on a grain is then a function of its partners' states
+alone, not of how the grains are numbered, stored or spread over ranks and GPU threads: a
+decomposed run gives the serial run's numbers to the bit (:mod:`wavebed.parallel`). The faster
+unordered kernel (``time.ordered_sums = false``) evaluates each pair once instead, with atomics,
+and its list is half: a grain lists only the partners it evaluates (:func:`computes_pair`), in the
+same order, and keeps the pair's one spring. Only the first ``owned`` grains are
 stepped; the rest are ghosts, copies of grains another rank owns. Positions are wrapped into [0, L)
 in a periodic x, and every pair distance uses the minimum image, which needs L > 2 × cut-off
 (checked by the model).
@@ -131,6 +133,14 @@ def minimum_image(dx: vec3, domain: Domain):
     return dx
 
 
+@wp.func
+def computes_pair(i: wp.int32, j: wp.int32, owned: wp.int32):
+    """Whether i's thread evaluates the pair (i, j): the lower global id does (the owned grains
+    are stored in global-id order, so the lower index), and a grain always does its pairs with
+    ghosts (the ghost's own side is evaluated on its owner's rank)."""
+    return i < j or j >= owned
+
+
 @wp.kernel
 def build_neighbor_list(
     grid: wp.uint64,
@@ -157,8 +167,10 @@ def build_neighbor_list(
     most_neighbors: wp.array(dtype=wp.int32),
     spring_flags: wp.array(dtype=wp.int32),
     per_thread: wp.int32,
+    half: wp.int32,
 ):
-    """Full Verlet list of the ``owned`` grains: every j within R_i + R_j + skin (owned or ghost),
+    """Verlet list of the ``owned`` grains: every j within R_i + R_j + skin (owned or ghost), or
+    with ``half`` only those i evaluates (:func:`computes_pair`: the unordered kernel's list),
     sorted by ``gid``, built in place over the previous list, each pair's tangential history
     (and its rolling spring, where the rolling model keeps one: ``rolling_history`` as long as
     ``neighbors``, else a placeholder) carried over and its slot flagged (``spring_flags``);
@@ -197,6 +209,8 @@ def build_neighbor_list(
                 j = int(0)
                 while wp.hash_grid_query_next(query, j):
                     if j == i:
+                        continue
+                    if half != 0 and not computes_pair(i, j, owned):
                         continue
                     if fixed[i] != 0 and fixed[j] != 0:
                         continue
@@ -305,14 +319,6 @@ def clear_forces(force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
     torque[i] = vec3(f64(0.0))
 
 
-@wp.func
-def computes_pair(i: wp.int32, j: wp.int32, owned: wp.int32):
-    """Whether i's thread evaluates the pair (i, j): the lower global id does (the owned grains
-    are stored in global-id order, so the lower index), and a grain always does its pairs with
-    ghosts (the ghost's own side is evaluated on its owner's rank)."""
-    return i < j or j >= owned
-
-
 def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: bool):
     """Force and torque on every grain from its contacts, the walls and the body forces, computed
     in the local types of ``motion`` (a :class:`wavebed.dem.motion.Motion`); ``normal_law`` gives
@@ -324,11 +330,10 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
     and sums them in its slots' order, its partners' global ids, without atomics (each pair is
     evaluated from both sides; the laws are odd, so the two are exact negatives, and each side
     keeps its own spring), so that a grain's force does not depend on where its partners are
-    stored. Otherwise each pair is evaluated once, by its lower index (:func:`computes_pair`),
-    which keeps the pair's spring in its slot (the other side's is left as it is:
-    ``state.own_side_springs`` makes it from the evaluating side's slot), and its reaction is added to the partner
-    with atomics (the accumulators zeroed first: :func:`clear_forces`): about half the cost in a
-    dense bed, the last bits then depending on the order the threads run in."""
+    stored. Otherwise the list is half: each pair is listed and evaluated once, by its lower index
+    (:func:`computes_pair`), which keeps the pair's spring in its slot, and its reaction is added to
+    the partner with atomics (the accumulators zeroed first: :func:`clear_forces`): about half the
+    cost in a dense bed, the last bits then depending on the order the threads run in."""
     local, stored = motion.local, motion.stored
     local_spin, stored_spin = motion.local_spin, motion.stored_spin
     spin_cross, moment = motion.spin_cross, motion.moment
@@ -395,10 +400,6 @@ def make_force_kernel(contact_law, normal_law, rolling_model, motion, ordered: b
             for k in range(count[i]):
                 slot = i * capacity + k
                 j = neighbors[slot]
-                if wp.static(not ordered):
-                    if not computes_pair(i, j, owned):
-                        held = held | (flags & slot_flag(k))
-                        continue
                 rj = radius[j]
                 dx = local(minimum_image(x[j] - x[i], domain))
                 distance = wp.length(dx)
@@ -576,7 +577,9 @@ def overlap_ratio(
     ratio: wp.array(dtype=f64),
 ):
     """Largest overlap of each grain with a listed partner or a wall, as a fraction of the
-    smaller diameter: a diagnostic for the health check, not needed by the step."""
+    smaller diameter: a diagnostic for the health check, not needed by the step. Each pair's
+    overlap goes to both of its grains (a half list names the pair in one row), so ``ratio``
+    starts at zero."""
     i = wp.tid()
     xi = x[i]
     ri = radius[i]
@@ -584,12 +587,14 @@ def overlap_ratio(
     for k in range(count[i]):
         j = neighbors[i * capacity + k]
         delta = ri + radius[j] - wp.length(minimum_image(x[j] - xi, domain))
-        worst = wp.max(worst, delta / (f64(2.0) * wp.min(ri, radius[j])))
+        pair = delta / (f64(2.0) * wp.min(ri, radius[j]))
+        worst = wp.max(worst, pair)
+        wp.atomic_max(ratio, j, pair)
     near = near_walls[i]
     for w in range(wall_point.shape[0]):
         if (near >> w) & 1 != 0:
             worst = wp.max(worst, (ri - wp.dot(xi - wall_point[w], wall_normal[w])) / (f64(2.0) * ri))
-    ratio[i] = worst
+    wp.atomic_max(ratio, i, worst)
 
 
 @wp.kernel

@@ -99,8 +99,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         initial state, which that owner has made.
     ordered_sums : each grain sums its contacts in its partners' global-id order (as a rank of a
         decomposed run does, whose numbers are then the serial run's to the bit), at about 1.5–2×
-        the force evaluation's cost in a dense bed; ``False``: each pair's reaction is added with
-        atomics, in the order the threads run.
+        the force evaluation's cost in a dense bed, over a full neighbour list; ``False``: each pair
+        is listed once (a half list) and its reaction added with atomics, in the order the threads run.
 
     The non-contact forces are read from ``external_force``, ``drag_coefficient`` and
     ``fluid_velocity`` (set by a fluid); after writing them call :meth:`update_body_forces`, or
@@ -162,6 +162,8 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
             self._check_motion(particles, gravity)
         self.owned = self.count if owned is None else int(owned)
         self.ordered_sums = bool(ordered_sums)
+        # the unordered kernel lists each pair once, where it is evaluated (kernels.computes_pair)
+        self.half_neighbor_list = not self.ordered_sums
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
