@@ -35,7 +35,9 @@ ROLLING_SLOT_BYTES = 24
 SETTLED_NEIGHBOR_SLOTS = {"plane": 8, "space": 16}
 """Slots a grain's row holds once the bed has settled (the rows widen to the most partners any
 grain lists, plus 2): the 2D tunnel bed settles with at most 6 partners (7 slots), the 3D one
-(tunnel-3d) with 13, and a settled 10,961-grain 3D bed went through 14 (16 slots)."""
+(tunnel-3d) with 13, and a settled 10,961-grain 3D bed went through 14 (16 slots). Those are the
+full lists of the ordered sums (every rank of a decomposed run); the one-core default's half list
+holds fewer (12 slots in that 3D bed), so the estimate stays on the safe side for both."""
 
 
 def grain_state_bytes(motion: str = "space", rolling_springs: bool = False) -> int:
