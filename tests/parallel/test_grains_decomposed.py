@@ -87,3 +87,27 @@ def test_unordered_sums_on_two_ranks_agree_with_serial_to_round_off(tmp_path):
     launch(2, SCRIPT, "2d", "500", str(tmp_path / "two.npz"), "--unordered")
     serial, two = np.load(tmp_path / "serial.npz"), np.load(tmp_path / "two.npz")
     assert np.abs(serial["x"] - two["x"]).max() < 1e-9
+
+
+def test_an_unordered_two_rank_checkpoint_holds_the_full_list_and_continues_in_either_order(tmp_path):
+    """Each rank of an unordered run keeps a half list (a pair with a ghost in its owned grain's
+    row, each side on its own rank). Its checkpoint must still hold the full list: every pair in
+    both rows, the two springs exact negatives (the laws are odd, and both sides see the same
+    states). Saved after 2500 steps (the bed in contact), continued 500 steps on 1 rank with ordered and with unordered sums, the two agree to
+    round-off (tolerance 1e-9 m, as above): an ordered model reads the rows as its own list, and a
+    missing row would drop contacts until the next rebuild."""
+    launch(2, SCRIPT, "2d", "2500", str(tmp_path / "half.npz"), "--unordered", "--save-state", str(tmp_path / "state.npz"))
+    state = np.load(tmp_path / "state.npz")
+    capacity = int(state["capacity"])
+    count, rows = state["neighbor_count"], state["neighbors"].reshape(-1, capacity)
+    springs = state["history"].reshape(-1, capacity, 3)
+    i, k = np.nonzero(np.arange(capacity)[None, :] < count[:, None])
+    j = rows[i, k]
+    pairs = set(zip(i.tolist(), j.tolist()))
+    assert pairs == {(b, a) for a, b in pairs}
+    back = np.array([np.flatnonzero(rows[b, : count[b]] == a)[0] for a, b in zip(i, j)])
+    assert np.any(springs[i, k] != 0.0) and np.array_equal(springs[j, back], -springs[i, k])
+    for name, flags in (("ordered", ()), ("unordered", ("--unordered",))):
+        launch(0, SCRIPT, "2d", "500", str(tmp_path / f"{name}.npz"), *flags, "--restart-from", str(tmp_path / "state.npz"))
+    ordered, unordered = np.load(tmp_path / "ordered.npz"), np.load(tmp_path / "unordered.npz")
+    assert np.abs(ordered["x"] - unordered["x"]).max() < 1e-9

@@ -97,8 +97,11 @@ class SavedState:
         i, k = np.nonzero(live)
         j, springs = neighbors[i, k], history[i, k]
         if self.half_neighbor_list:
-            # each pair is in one row: the other side's spring is the negative
-            i, j, springs = np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([springs, -springs])
+            # each pair is in one row: the other side's spring is the negative (an owned grain's
+            # own; a ghost's side is its owner's)
+            mirrored = j < self.owned
+            i, j, springs = (np.concatenate([i, j[mirrored]]), np.concatenate([j, i[mirrored]]),
+                             np.concatenate([springs, -springs[mirrored]]))
         if not both_sides:
             lower = self.global_ids[i] < self.global_ids[j]
             i, j, springs = i[lower], j[lower], springs[lower]
@@ -153,16 +156,24 @@ class SavedState:
         state = {name: getattr(self, name).numpy().copy() for name in self._STATE}
         if self.rolling_springs:
             state.update({name: getattr(self, name).numpy().copy() for name in self._ROLLING_STATE})
-        names = ("history", "rolling_history") if self.rolling_springs else ("history",)
-        springs = [self.own_side_springs(rolling=name == "rolling_history") for name in names]
-        count, partners = self.neighbor_count.numpy(), self.neighbors.numpy().reshape(-1, self.capacity)
-        capacity = self.capacity
-        if self.half_neighbor_list:
-            count, partners, springs, capacity = full_rows(count, partners, springs, self.global_ids)
-        state.update(neighbor_count=count.copy(), neighbors=partners.reshape(-1).copy(),
-                     **{name: spring.reshape(-1, 3) for name, spring in zip(names, springs)})
+        count, partners, springs, capacity = self.full_lists()
+        state.update(neighbor_count=count, neighbors=partners.reshape(-1),
+                     **{name: spring.reshape(-1, 3) for name, spring in springs.items()})
         state.update(scalar_state(self, capacity))
         return state
+
+    def full_lists(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], int]:
+        """The list as a full one, the layout a checkpoint keeps, whichever the model holds:
+        (partner counts, partners (grains, capacity) by local index, the springs by array name
+        ("history", and "rolling_history" where the rolling model keeps springs), capacity). Of
+        a half list with ghosts (a rank's unordered model) the owned grains' rows are full: a
+        pair with a ghost is in the row of the owned grain, and the ghost's owner lists its side."""
+        names = ("history", "rolling_history") if self.rolling_springs else ("history",)
+        springs = [self.own_side_springs(rolling=name == "rolling_history") for name in names]
+        count, partners, capacity = self.neighbor_count.numpy().copy(), self.neighbors.numpy().reshape(-1, self.capacity).copy(), self.capacity
+        if self.half_neighbor_list:
+            count, partners, springs, capacity = full_rows(count, partners, springs, self.global_ids)
+        return count, partners, dict(zip(names, springs)), capacity
 
     def _lists_of(self, state: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], int]:
         """The slot arrays of a saved state in this model's layout, and their capacity: a full list

@@ -573,28 +573,24 @@ class DecomposedGranularModel(HealthChecks):
         any number of ranks."""
         local, owned = self.local, self.owned
         state = {name: self.gather(getattr(local, name).numpy()) for name in SavedState._STATE if name not in SLOT_STATE}
-        capacity = self.comm.allreduce(local.capacity, op=self._mpi.MAX)
+        local_count, local_partners, local_springs, local_capacity = local.full_lists()
+        capacity = self.comm.allreduce(local_capacity, op=self._mpi.MAX)
 
-        def slots(array, dtype, width):
-            values = np.zeros((local.count, capacity) + width, dtype)
-            values[:, : local.capacity] = array.numpy().reshape((local.count, local.capacity) + width)
-            return values
+        def widened(values, width=(3,)):
+            wide = np.zeros((local.count, capacity) + width, values.dtype)
+            wide[:, :local_capacity] = values
+            return wide
 
-        def widened(springs):
-            values = np.zeros((local.count, capacity, 3))
-            values[:, : local.capacity] = springs
-            return values
-
-        partners = slots(local.neighbors, np.int32, ())
+        partners = widened(local_partners, ())
         partners[:owned] = local.global_ids[partners[:owned]]
-        count = state["neighbor_count"]
+        count = state["neighbor_count"] = self.gather(local_count)
         state["neighbors"] = np.where(np.arange(capacity)[None, :] < count[:, None], self.gather(partners), 0).reshape(-1)
-        state["history"] = self.gather(widened(local.own_side_springs())).reshape(-1, 3)
+        state["history"] = self.gather(widened(local_springs["history"])).reshape(-1, 3)
         walls = max(self.walls, 1)
         wall_history = local.wall_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
         state["wall_history"] = self.gather(wall_history).reshape(-1, 3)
         if self.rolling_springs:
-            state["rolling_history"] = self.gather(widened(local.own_side_springs(rolling=True))).reshape(-1, 3)
+            state["rolling_history"] = self.gather(widened(local_springs["rolling_history"])).reshape(-1, 3)
             wall_rolling = local.wall_rolling_history.numpy().reshape(-1, walls, 3) if self.walls else np.zeros((local.count, 0, 3))
             state["wall_rolling_history"] = self.gather(wall_rolling).reshape(-1, 3)
         state.update(scalar_state(self, capacity))
