@@ -162,8 +162,6 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
             self._check_motion(particles, gravity)
         self.owned = self.count if owned is None else int(owned)
         self.ordered_sums = bool(ordered_sums)
-        # the unordered kernel lists each pair once, where it is evaluated (kernels.computes_pair)
-        self.half_neighbor_list = not self.ordered_sums
 
         inverse_mass = np.where(particles.fixed, 0.0, 1.0 / self.mass)
         inertia = 0.4 * self.mass * (0.5 * self.diameter) ** 2
@@ -269,6 +267,12 @@ class GranularModel(NeighborLists, RecordedSteps, HealthChecks, SavedState):
         self.build_neighbor_list()
 
     # --- set-up -------------------------------------------------------------------------------
+
+    @property
+    def half_neighbor_list(self) -> bool:
+        """Whether the list is half: the unordered kernel lists each pair once, in the row of the
+        grain that evaluates it (``kernels.computes_pair``); the ordered sums need the full list."""
+        return not self.ordered_sums
 
     def set_added_mass(self, added_mass: np.ndarray) -> None:
         """Translational inertia m + m_a [kg] per grain (the fluid a grain must accelerate with it,

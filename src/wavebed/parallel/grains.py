@@ -572,7 +572,9 @@ class DecomposedGranularModel(HealthChecks):
         global-id order (its neighbour list with partners by global id): a checkpoint restarts on
         any number of ranks."""
         local, owned = self.local, self.owned
-        state = {name: self.gather(getattr(local, name).numpy()) for name in SavedState._STATE if name not in SLOT_STATE}
+        # the list's arrays come from full_lists, in the layout a checkpoint keeps
+        state = {name: self.gather(getattr(local, name).numpy()) for name in SavedState._STATE
+                 if name not in SLOT_STATE and name != "neighbor_count"}
         local_count, local_partners, local_springs, local_capacity = local.full_lists()
         capacity = self.comm.allreduce(local_capacity, op=self._mpi.MAX)
 
