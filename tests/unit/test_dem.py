@@ -184,7 +184,7 @@ def test_a_half_list_is_saved_as_the_full_list_and_read_back_as_it_was(rng):
     model continues from it. The unordered model's half list, saved, is the list an ordered model
     builds at the same positions, each pair's other spring the negative; read back into an
     unordered model it is its rows again, slot for slot (state.half_rows), and the two continue
-    to the bit; an ordered model reads it as its own list."""
+    to the bit (an ordered model continuing from it: tests/parallel/test_grains_decomposed.py)."""
     particles = gas(rng, count=150, length=0.04, speed=0.3)
     box = Box(0.04, True, [Wall((0, 0, 0), (0, 0, 1))])
 
